@@ -1,0 +1,3 @@
+from cmn_taichi.cli import main
+
+raise SystemExit(main())

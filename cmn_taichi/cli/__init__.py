@@ -1,0 +1,40 @@
+"""``python -m cmn_taichi``: one subcommand per module in this package.
+
+Each command module exposes ``register(subparsers)``, which adds its parser and sets
+``func`` to a callable taking the parsed arguments and returning an exit status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from cmn_taichi import __version__
+from cmn_taichi.errors import CmnError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from cmn_taichi.cli import houses, maps
+
+    parser = argparse.ArgumentParser(
+        prog="python -m cmn_taichi",
+        description="Coarse Map Navigator: robot navigation in unseen houses using coarse maps.",
+    )
+    parser.add_argument("--version", action="version", version=f"cmn_taichi {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in (houses, maps):
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CmnError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,93 @@
+"""Options and output shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from cmn_taichi.errors import CmnError
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+
+
+def add_force_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--force", action="store_true", help="overwrite output files that already exist"
+    )
+
+
+def add_mesh_argument(parser: argparse.ArgumentParser, required: bool = False) -> None:
+    """A positional MESH (a path, or the name of a bundled house) and its ``--up`` axis."""
+    parser.add_argument(
+        "mesh",
+        metavar="MESH",
+        nargs=None if required else "?",
+        default=None,
+        help="a .glb/.gltf/.obj/.ply file, or a bundled house name "
+        "(default: the bundled house test_00)",
+    )
+    parser.add_argument(
+        "--up",
+        choices=("auto", "x", "y", "z"),
+        default="auto",
+        help="the file's up axis (auto: y for glTF, otherwise the smallest extent)",
+    )
+
+
+def load_mesh_arg(args: argparse.Namespace):
+    """Load the mesh that ``add_mesh_argument`` options name."""
+    from cmn_taichi.scene.catalog import resolve_house
+    from cmn_taichi.scene.loading import load_mesh
+
+    return load_mesh(resolve_house(args.mesh), up=args.up)
+
+
+def check_writable(path: Path, force: bool) -> Path:
+    """Refuse to overwrite an existing file unless ``--force`` was given."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise CmnError(f"{path} exists; pass --force to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
+    """Print ``data`` as JSON with ``--json``, otherwise the human-readable ``lines``."""
+    if getattr(args, "json", False):
+        print(json.dumps(data, indent=2, sort_keys=True))
+    else:
+        print("\n".join(lines))
+
+
+def mpp_list(text: str) -> tuple[float, ...]:
+    """argparse type: comma-separated positive meters-per-cell values, e.g. ``0.3,0.4,0.5``."""
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a list of numbers: {text!r}") from None
+    if not values or any(v <= 0 for v in values):
+        raise argparse.ArgumentTypeError(f"meters per cell must be positive numbers: {text!r}")
+    return values
+
+
+def add_navigable_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--cell-size", type=float, default=0.05, help="metric-map cell size [m] (default 0.05)"
+    )
+    parser.add_argument(
+        "--floor-height",
+        type=float,
+        default=None,
+        help="floor height [m] (default: the height with the most upward-facing area)",
+    )
+
+
+def navigable_config(args: argparse.Namespace):
+    from cmn_taichi.config import NavigableConfig
+
+    if args.cell_size <= 0:
+        raise CmnError(f"--cell-size must be positive, got {args.cell_size}")
+    return NavigableConfig(cell_size=args.cell_size, floor_height=args.floor_height)

@@ -1,0 +1,200 @@
+"""``houses``: generate the fixed Gibson-style house set, list it, and picture a house."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from cmn_taichi.cli.common import (
+    add_force_flag,
+    add_json_flag,
+    add_navigable_options,
+    check_writable,
+    emit,
+    navigable_config,
+)
+from cmn_taichi.config import DEFAULT_MPPS
+from cmn_taichi.errors import CmnError
+
+SPLIT_CHOICES = ("train", "val", "test", "all")
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("houses", help="generate, list and show Gibson-style houses")
+    commands = parser.add_subparsers(dest="houses_command", metavar="ACTION", required=True)
+
+    generate = commands.add_parser(
+        "generate",
+        help="write a split of the fixed 45-house set as .glb + .json",
+        description="Write the houses of a split (33 train, 3 val, 9 test; fixed seeds). Houses "
+        "already in --out with the same seed are kept, so an interrupted run resumes.",
+    )
+    generate.add_argument("--split", choices=SPLIT_CHOICES, default="all")
+    generate.add_argument("--out", type=Path, required=True, help="output folder")
+    add_force_flag(generate)
+    add_json_flag(generate)
+    generate.set_defaults(func=run_generate)
+
+    listing = commands.add_parser("list", help="list the houses of a split and their seeds")
+    listing.add_argument("--split", choices=SPLIT_CHOICES, default="all")
+    add_json_flag(listing)
+    listing.set_defaults(func=run_list)
+
+    show = commands.add_parser(
+        "show",
+        help="picture a house: top-down view, metric map, coarse maps (like the paper's Fig. 3)",
+    )
+    show.add_argument(
+        "house",
+        metavar="HOUSE",
+        nargs="?",
+        default=None,
+        help="a house name or mesh file (default: the bundled house test_00)",
+    )
+    show.add_argument(
+        "--up",
+        choices=("auto", "x", "y", "z"),
+        default="auto",
+        help="the file's up axis (auto: y for glTF, otherwise the smallest extent)",
+    )
+    show.add_argument(
+        "--houses-dir",
+        type=Path,
+        action="append",
+        default=[],
+        help="folder to look for HOUSE.glb in before the bundled houses",
+    )
+    show.add_argument("--out", type=Path, required=True, help="output PNG")
+    add_navigable_options(show)
+    add_force_flag(show)
+    add_json_flag(show)
+    show.set_defaults(func=run_show)
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from cmn_taichi.scene.houses import generate_house, house_names, house_seed, write_house
+
+    names = house_names(args.split)
+    todo = []
+    for name in names:
+        state = _written_state(args.out, name, house_seed(name))
+        if state == "foreign" and not args.force:
+            raise CmnError(
+                f"{args.out / name}.* exist but are not house {name} (seed {house_seed(name)}); "
+                "pass --force to overwrite them"
+            )
+        if state != "done" or args.force:
+            todo.append(name)
+    start = time.perf_counter()
+    for name in tqdm(todo, desc="houses", unit="house", disable=args.json):
+        write_house(generate_house(house_seed(name), name), args.out)
+    seconds = time.perf_counter() - start
+    report = {
+        "split": args.split,
+        "out": str(args.out),
+        "written": todo,
+        "kept": [n for n in names if n not in todo],
+        "seconds": seconds,
+    }
+    emit(
+        args,
+        report,
+        [
+            f"wrote {len(todo)} houses to {args.out} in {seconds:.1f} s "
+            f"({len(names) - len(todo)} already there)"
+        ],
+    )
+    return 0
+
+
+def _written_state(folder: Path, name: str, seed: int) -> str:
+    """What ``folder`` holds of house ``name``: "absent"; "done" (both files, same seed);
+    "partial" (ours, from an interrupted run: redone); or "foreign" (not ours: kept)."""
+    glb, sidecar = folder / f"{name}.glb", folder / f"{name}.json"
+    if not glb.exists() and not sidecar.exists():
+        return "absent"
+    try:
+        ours = json.loads(sidecar.read_text()).get("seed") == seed
+    except (OSError, json.JSONDecodeError, AttributeError):
+        ours = False
+    if not ours:
+        return "foreign"
+    return "done" if glb.is_file() else "partial"
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from cmn_taichi.scene.catalog import bundled_houses
+    from cmn_taichi.scene.houses import SPLITS
+
+    bundled = set(bundled_houses())
+    splits = SPLITS if args.split == "all" else {args.split: SPLITS[args.split]}
+    rows = [
+        {"name": name, "split": split, "seed": seed, "bundled": name in bundled}
+        for split, houses in splits.items()
+        for name, seed in houses
+    ]
+    lines = [f"{'name':<10} {'split':<6} {'seed':>6}  bundled"]
+    lines += [
+        f"{r['name']:<10} {r['split']:<6} {r['seed']:>6}  {'yes' if r['bundled'] else ''}"
+        for r in rows
+    ]
+    emit(args, {"houses": rows}, lines)
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from cmn_taichi.grid import GridSpec
+    from cmn_taichi.maps.coarse import house_maps
+    from cmn_taichi.maps.figures import house_figure
+    from cmn_taichi.scene.catalog import house_info, resolve_house
+    from cmn_taichi.scene.loading import load_mesh
+    from cmn_taichi.scene.navigable import compute_navigable_space
+    from cmn_taichi.scene.topdown import top_down_view
+
+    if args.out.suffix.lower() != ".png":
+        raise CmnError(f"--out must be a .png file, got {args.out}")
+    check_writable(args.out, args.force)
+    path = resolve_house(args.house, args.houses_dir)
+    mesh = load_mesh(path, up=args.up)
+    space = compute_navigable_space(mesh, navigable_config(args))
+    metric, coarse = house_maps(space, DEFAULT_MPPS)
+    x0, x1, y0, y1 = metric.spec.extent
+    view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
+    cut = space.floor_height + _cut_height(house_info(path))
+    view = top_down_view(mesh, view_spec, cut_height=cut)
+    house_figure(view, view_spec.extent, metric, coarse, title=path.stem, out=args.out)
+
+    report = {
+        "house": str(path),
+        "figure": str(args.out),
+        "triangles": mesh.num_faces,
+        "up_axis": mesh.up_axis,
+        "floor_height": space.floor_height,
+        "largest_component_fraction": space.largest_component_fraction,
+        "metric_shape": list(metric.grid.shape),
+        "coarse_shapes": {f"{m:g}": list(c.grid.shape) for m, c in coarse.items()},
+    }
+    shapes = ", ".join(
+        f"MPP {m:g}: {c.grid.shape[0]} x {c.grid.shape[1]}" for m, c in coarse.items()
+    )
+    emit(
+        args,
+        report,
+        [
+            f"{path.stem}: {mesh.num_faces} triangles, metric map {metric.grid.shape[0]} x "
+            f"{metric.grid.shape[1]}, coarse maps {shapes}",
+            f"wrote {args.out}",
+        ],
+    )
+    return 0
+
+
+def _cut_height(info: dict | None) -> float:
+    """Height above the floor [m] at which the top-down view cuts the house: below the ceiling."""
+    if info and "wall_height" in info:
+        return 0.9 * float(info["wall_height"])
+    return 2.0

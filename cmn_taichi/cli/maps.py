@@ -1,0 +1,123 @@
+"""``maps``: the metric and coarse-grid maps of a house, or what a map file holds."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cmn_taichi.cli.common import (
+    add_force_flag,
+    add_json_flag,
+    add_mesh_argument,
+    add_navigable_options,
+    check_writable,
+    emit,
+    load_mesh_arg,
+    mpp_list,
+    navigable_config,
+)
+from cmn_taichi.config import DEFAULT_MPPS, CoarseMapConfig
+from cmn_taichi.errors import CmnError
+from cmn_taichi.maps.io import MAP_SUFFIXES
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "maps",
+        help="write a house's metric and coarse-grid maps (.npy + .png), or inspect a map file",
+        description="Compute the metric map (navigable space at --cell-size) and coarse-grid maps "
+        "at each MPP of a house and write them to --out as .npy (1 = occupied), .png (black = "
+        "occupied) and .json (grid placement). Given a .npy or .png map instead of a mesh, "
+        "report what the map holds.",
+    )
+    add_mesh_argument(parser)
+    parser.add_argument(
+        "--mpp",
+        type=mpp_list,
+        default=None,
+        help="coarse-map meters per cell, comma-separated (default "
+        f"{','.join(map(str, DEFAULT_MPPS))}); for a map file without a sidecar, its cell size",
+    )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=CoarseMapConfig.occupancy_threshold,
+        help="occupied fraction above which a coarse cell is occupied (default %(default)s)",
+    )
+    parser.add_argument("--out", type=Path, default=None, help="output folder")
+    add_navigable_options(parser)
+    add_force_flag(parser)
+    add_json_flag(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.mesh is not None and Path(args.mesh).suffix.lower() in MAP_SUFFIXES:
+        return _inspect(args)
+    from cmn_taichi.maps.coarse import house_maps
+    from cmn_taichi.maps.io import map_paths, save_map
+    from cmn_taichi.scene.navigable import compute_navigable_space
+
+    if args.out is None:
+        raise CmnError("give an output folder with --out")
+    if not 0.0 <= args.threshold < 1.0:
+        raise CmnError(f"--threshold must lie in [0, 1), got {args.threshold}")
+    mpps = args.mpp or DEFAULT_MPPS
+    stems = {"metric": args.out / "metric"}
+    stems.update({f"{mpp:g}": args.out / f"coarse_{mpp:g}" for mpp in mpps})
+    for stem in stems.values():
+        for path in map_paths(stem):
+            check_writable(path, args.force)
+
+    mesh = load_mesh_arg(args)
+    space = compute_navigable_space(mesh, navigable_config(args))
+    metric, coarse = house_maps(space, mpps, CoarseMapConfig(occupancy_threshold=args.threshold))
+    files = [str(p) for p in save_map(metric, stems["metric"])]
+    for mpp, occupancy in coarse.items():
+        files += [str(p) for p in save_map(occupancy, stems[f"{mpp:g}"])]
+
+    report = {
+        "mesh": mesh.source,
+        "up_axis": mesh.up_axis,
+        "floor_height": space.floor_height,
+        "largest_component_fraction": space.largest_component_fraction,
+        "metric": _summary(metric),
+        "coarse": {f"{mpp:g}": _summary(occ) for mpp, occ in coarse.items()},
+        "files": files,
+    }
+    lines = [
+        f"{mesh.source}: up axis {mesh.up_axis}, floor at z = {space.floor_height:.2f} m, "
+        f"largest navigable component {100 * space.largest_component_fraction:.1f}% of free floor",
+        _line("metric", metric),
+    ]
+    lines += [_line(f"coarse MPP {mpp:g}", occ) for mpp, occ in coarse.items()]
+    lines.append(f"wrote {len(files)} files to {args.out}")
+    emit(args, report, lines)
+    return 0
+
+
+def _inspect(args: argparse.Namespace) -> int:
+    from cmn_taichi.maps.io import load_map
+
+    if args.mpp is not None and len(args.mpp) != 1:
+        raise CmnError("a map file has one cell size; give a single --mpp")
+    occupancy = load_map(args.mesh, meters_per_cell=args.mpp[0] if args.mpp else None)
+    emit(args, {"map": args.mesh, **_summary(occupancy)}, [_line(args.mesh, occupancy)])
+    return 0
+
+
+def _summary(occupancy) -> dict:
+    return {
+        "shape": list(occupancy.grid.shape),
+        "cell_size": occupancy.spec.cell_size,
+        "free_fraction": occupancy.free_fraction,
+        "grid": occupancy.spec.to_dict(),
+    }
+
+
+def _line(label: str, occupancy) -> str:
+    rows, cols = occupancy.grid.shape
+    return (
+        f"{label}: {rows} x {cols} cells of {occupancy.spec.cell_size:g} m, "
+        f"{100 * occupancy.free_fraction:.1f}% free"
+    )

@@ -1,0 +1,97 @@
+"""Grid geometry: where a grid lies in the world, and world <-> cell in one place.
+
+Grids are laid out like images (and like the authors' ``.npy`` coarse maps): ``grid[row, col]``,
+row 0 at the top (north, the largest y), column 0 at the west (the smallest x). A grid's origin is
+the world (x, y) of the outer corner of its top-left cell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Placement of a 2-D grid in the world frame.
+
+    Attributes:
+        origin_x: world x of the grid's west edge [m].
+        origin_y: world y of the grid's north edge [m].
+        cell_size: side of one square cell [m] (for coarse maps: the MPP).
+        rows: number of rows (north to south).
+        cols: number of columns (west to east).
+    """
+
+    origin_x: float
+    origin_y: float
+    cell_size: float
+    rows: int
+    cols: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.rows, self.cols)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """World bounds (x_min, x_max, y_min, y_max) [m]."""
+        return (
+            self.origin_x,
+            self.origin_x + self.cols * self.cell_size,
+            self.origin_y - self.rows * self.cell_size,
+            self.origin_y,
+        )
+
+    def world_to_cell(self, x, y):
+        """Cell (row, col) holding world point(s) (x, y); may lie outside the grid."""
+        row = np.floor((self.origin_y - np.asarray(y, dtype=np.float64)) / self.cell_size)
+        col = np.floor((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)
+        return row.astype(np.int64), col.astype(np.int64)
+
+    def cell_to_world(self, row, col):
+        """World (x, y) of the centre(s) of cell(s) (row, col)."""
+        x = self.origin_x + (np.asarray(col, dtype=np.float64) + 0.5) * self.cell_size
+        y = self.origin_y - (np.asarray(row, dtype=np.float64) + 0.5) * self.cell_size
+        return x, y
+
+    def contains(self, row, col):
+        """Whether cell(s) (row, col) lie inside the grid."""
+        row, col = np.asarray(row), np.asarray(col)
+        return (row >= 0) & (row < self.rows) & (col >= 0) & (col < self.cols)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> GridSpec:
+        return cls(
+            origin_x=float(data["origin_x"]),
+            origin_y=float(data["origin_y"]),
+            cell_size=float(data["cell_size"]),
+            rows=int(data["rows"]),
+            cols=int(data["cols"]),
+        )
+
+    @classmethod
+    def covering(
+        cls,
+        x_min: float,
+        x_max: float,
+        y_min: float,
+        y_max: float,
+        cell_size: float,
+        border: int = 0,
+    ) -> GridSpec:
+        """The grid of ``cell_size`` whose interior starts at the north-west corner (x_min, y_max)
+        and covers the bounds, with ``border`` extra cells on every side."""
+        cols = int(np.ceil((x_max - x_min) / cell_size - 1e-9)) + 2 * border
+        rows = int(np.ceil((y_max - y_min) / cell_size - 1e-9)) + 2 * border
+        return cls(
+            origin_x=round(float(x_min - border * cell_size), 6),
+            origin_y=round(float(y_max + border * cell_size), 6),
+            cell_size=float(cell_size),
+            rows=max(rows, 1),
+            cols=max(cols, 1),
+        )

@@ -1,0 +1,1 @@
+"""Metric and coarse-grid maps: downsampling, reading and writing."""

@@ -1,0 +1,101 @@
+"""Reading and writing occupancy maps as .npy (1 = occupied, the authors' convention) and .png
+(black = occupied, white = free), with a JSON sidecar that records where the grid lies."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from cmn_taichi.errors import CmnError
+from cmn_taichi.grid import GridSpec
+from cmn_taichi.maps.coarse import OccupancyMap
+
+MAP_SUFFIXES = (".npy", ".png")
+
+
+def map_paths(stem: Path) -> list[Path]:
+    """The .npy, .png and .json files of the map ``stem`` (which may hold dots: ``coarse_0.3``)."""
+    stem = Path(stem)
+    return [stem.parent / f"{stem.name}{suffix}" for suffix in (".npy", ".png", ".json")]
+
+
+def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
+    """Write ``stem.npy``, ``stem.png`` and ``stem.json``; returns the paths written."""
+    paths = map_paths(stem)
+    paths[0].parent.mkdir(parents=True, exist_ok=True)
+    np.save(paths[0], occupancy.grid.astype(np.uint8))
+    cv2.imwrite(str(paths[1]), np.where(occupancy.grid > 0, 0, 255).astype(np.uint8))
+    paths[2].write_text(json.dumps({"grid": occupancy.spec.to_dict()}, indent=2) + "\n")
+    return paths
+
+
+def load_map(
+    path: str | Path,
+    meters_per_cell: float | None = None,
+    origin: tuple[float, float] | None = None,
+) -> OccupancyMap:
+    """Read an occupancy map from .npy or .png, made by cmn_taichi or elsewhere.
+
+    A map written by :func:`save_map` carries its placement in a JSON sidecar. A map made
+    elsewhere (e.g. a float .npy of 0/1, or a scanned drawing) has none: ``meters_per_cell`` is
+    then required and ``origin`` (world x, y of the top-left corner) defaults to (0, 0). Given
+    values override the sidecar's.
+
+    Raises:
+        CmnError: unreadable file, unknown format, missing cell size, an empty map or one with
+            no free cell.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CmnError(f"map file not found: {path}")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        grid = _grid_from_npy(path)
+    elif suffix == ".png":
+        grid = _grid_from_image(path)
+    else:
+        raise CmnError(f"unsupported map format {path.suffix!r}; use .npy or .png")
+    if grid.size == 0:
+        raise CmnError(f"map {path} is empty")
+    if not np.any(grid == 0):
+        raise CmnError(f"map {path} has no free cell")
+
+    sidecar = path.with_suffix(".json")
+    stored = None
+    if sidecar.is_file():
+        try:
+            stored = GridSpec.from_dict(json.loads(sidecar.read_text())["grid"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise CmnError(f"cannot read map sidecar {sidecar}: {exc}") from None
+    if meters_per_cell is None and stored is None:
+        raise CmnError(f"map {path} has no sidecar .json; give its meters per cell (--mpp)")
+    if meters_per_cell is not None and meters_per_cell <= 0:
+        raise CmnError(f"meters per cell must be positive, got {meters_per_cell}")
+    cell = meters_per_cell if meters_per_cell is not None else stored.cell_size
+    if origin is None:
+        origin = (stored.origin_x, stored.origin_y) if stored is not None else (0.0, 0.0)
+    spec = GridSpec(float(origin[0]), float(origin[1]), float(cell), *grid.shape)
+    return OccupancyMap(grid, spec)
+
+
+def _grid_from_npy(path: Path) -> np.ndarray:
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise CmnError(f"cannot read map {path}: {exc}") from None
+    if array.ndim != 2 or array.dtype.kind not in "buif":
+        raise CmnError(f"map {path} must be a 2-D numeric array, got {array.dtype} {array.shape}")
+    array = array.astype(np.float64)
+    if not np.all(np.isfinite(array)) or array.min(initial=0) < 0 or array.max(initial=0) > 1:
+        raise CmnError(f"map {path} must hold values in [0, 1] (1 = occupied)")
+    return (array >= 0.5).astype(np.uint8)
+
+
+def _grid_from_image(path: Path) -> np.ndarray:
+    image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise CmnError(f"cannot read map image {path}")
+    return (image < 128).astype(np.uint8)  # dark pixels are occupied, as on a drawn map

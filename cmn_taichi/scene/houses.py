@@ -1,0 +1,1471 @@
+"""Seeded Gibson-style houses: room layout, furniture, textured meshes, files, fixed splits.
+
+A house is one floor of 3 to 10 rooms (living room, kitchen, bedrooms, bathrooms, corridor) in a
+5-20 m footprint, sometimes L-shaped. The footprint is split like a BSP tree into rectangular
+rooms; rooms that share a long enough wall are linked by doors, first along a random spanning
+tree of that adjacency (so every room is reachable) and then a few more for loops. Walls are
+boxes (interior 0.1 m, outer 0.2 m thick, centred on the room boundaries) with door openings and
+lintels; floors and ceilings are one quad per room. Furniture is built from boxes, mostly along
+the walls, never in front of a door, and an item is dropped when it would cut the free floor of
+its room (as seen by a robot of radius :data:`ROBOT_RADIUS`) off from the room's doors.
+
+World frame: metres, z up, floor at z = 0. :func:`write_house` rotates to glTF's y up.
+
+The fixed 45-house set (:data:`SPLITS`) mirrors Gibson's: ``train_00``..``train_32`` have seeds
+1000..1032, ``val_00``..``val_02`` seeds 2000..2002 and ``test_00``..``test_08`` seeds
+3000..3008 (split offset + index).
+
+Every random draw comes from ``numpy.random.default_rng(seed)``, so one seed gives the same
+house, and the same ``.glb`` and ``.json`` bytes, in every process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from PIL import Image
+from scipy import ndimage
+
+from cmn_taichi.errors import CmnError
+from cmn_taichi.scene import textures
+from cmn_taichi.scene.textures import Surface
+
+GENERATOR_VERSION = 1
+
+INNER_WALL_THICKNESS = 0.1
+"""Interior walls [m]."""
+OUTER_WALL_THICKNESS = 0.2
+"""Outer walls [m]."""
+DOOR_HEIGHT = 2.1
+"""Top of every door opening; a lintel fills the wall above [m]."""
+DOOR_CLEARANCE = 0.8
+"""Depth kept free of furniture in front of a door, on both sides [m]."""
+ROBOT_RADIUS = 0.1
+"""Radius of the robot the free-floor check keeps room for [m]."""
+OBSTACLE_BAND = (0.1, 1.5)
+"""Heights above the floor where geometry blocks the robot [m]."""
+WALL_WAIST = 1.55
+"""Bottom of kitchen wall cabinets: above the robot's height, so open underneath [m]."""
+
+_SPLIT_SEEDS = {"train": (1000, 33), "val": (2000, 3), "test": (3000, 9)}
+
+SPLITS: dict[str, list[tuple[str, int]]] = {
+    split: [(f"{split}_{i:02d}", offset + i) for i in range(count)]
+    for split, (offset, count) in _SPLIT_SEEDS.items()
+}
+"""The fixed house set: split -> [(name, seed)]; see the module docstring for the rule."""
+
+ROOM_KINDS = ("living_room", "kitchen", "bedroom", "bathroom", "corridor")
+
+Rect = tuple[float, float, float, float]
+"""(x_min, y_min, x_max, y_max) [m]."""
+Box = tuple[float, float, float, float, float, float]
+"""(x_min, y_min, z_min, x_max, y_max, z_max) [m]."""
+
+# The layout is drawn on a grid of ticks so that shared walls compare exactly.
+_TICK = 0.05  # [m]
+_MIN_ROOM_SIDE = 40  # [ticks]
+_CORRIDOR_WIDTH = (24, 32)  # [ticks]
+_NARROW_STRIP_MAX_LENGTH = 90  # [ticks] longest wall of a narrow strip room
+_HALLWAY = (44, 2.2)  # a room at most this wide [ticks] and this elongated is a hallway
+_DOOR_WIDTH = (16, 20)  # [ticks]
+_DOOR_END_MARGIN = 4  # [ticks] half the thickest wall plus a jamb, at each end of a shared wall
+_FOOTPRINT_CELL = 0.05  # [m] resolution of the free-floor check
+# Passages must be a little wider than the robot, so that grids at other resolutions and
+# alignments than this check's still see them open.
+_PASSAGE_MARGIN = 0.05  # [m]
+_MAX_POCKET_CELLS = 16  # free cells a room may lose to tiny unreachable pockets
+_BUILD_ATTEMPTS = 3  # fresh draws of an item's sizes before it is left out
+_SPOT_STEP = 0.1  # [m] spacing of the spots tried along a wall
+_FREE_TRIES = 30  # random spots tried for a free-standing group
+_MAX_FLOOR_CHECKS = 6  # spots that would cut the free floor before a group is given up
+_Z_UP_TO_Y_UP = np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+
+
+# --------------------------------------------------------------------------------------------
+# The fixed house set
+
+
+def house_names(split: str) -> list[str]:
+    """Names of the houses in ``split`` ("train", "val", "test" or "all")."""
+    if split == "all":
+        return [name for part in SPLITS.values() for name, _ in part]
+    if split not in SPLITS:
+        raise CmnError(f"unknown split {split!r}; choose one of train, val, test, all")
+    return [name for name, _ in SPLITS[split]]
+
+
+def house_seed(name: str) -> int:
+    """The seed of the house called ``name`` in :data:`SPLITS`."""
+    for part in SPLITS.values():
+        for house, seed in part:
+            if house == name:
+                return seed
+    raise CmnError(
+        f"unknown house {name!r}; houses are train_00..train_32, val_00..val_02, test_00..test_08"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Layout: cells (rooms between wall centre lines) on the tick grid, shared walls, doors
+
+TickRect = tuple[int, int, int, int]
+
+
+@dataclass(frozen=True)
+class _Edge:
+    """The wall two cells share: the line ``coord`` across ``axis`` from ``start`` to ``end``.
+
+    ``axis`` 0 means the wall is the plane x = coord; ``low`` is the cell on the smaller side.
+    """
+
+    low: int
+    high: int
+    axis: int
+    coord: int
+    start: int
+    end: int
+
+
+@dataclass(frozen=True)
+class _Door:
+    edge: _Edge
+    start: int  # along the wall [ticks]
+    end: int
+
+
+@dataclass(frozen=True)
+class _Layout:
+    cells: list[TickRect]
+    kinds: list[str]
+    edges: list[_Edge]
+    doors: list[_Door]
+
+
+def _side(rect: TickRect, axis: int) -> int:
+    return rect[axis + 2] - rect[axis]
+
+
+def _area(rect: TickRect) -> int:
+    return _side(rect, 0) * _side(rect, 1)
+
+
+def _split(rect: TickRect, axis: int, at: int) -> tuple[TickRect, TickRect]:
+    low, high = list(rect), list(rect)
+    low[axis + 2], high[axis] = at, at
+    return tuple(low), tuple(high)
+
+
+def _draw_footprint(rng: np.random.Generator, rooms: int) -> TickRect:
+    """A rectangle of about 12-18 m^2 per room, each side 5-20 m."""
+    area = rooms * rng.uniform(12.0, 18.0)
+    aspect = rng.uniform(1.0, 1.8)
+    long_side = float(np.clip(math.sqrt(area * aspect), 5.5, 19.5))
+    short_side = float(np.clip(area / long_side, 5.0, 19.5))
+    sides = [round(long_side / _TICK), round(short_side / _TICK)]
+    if rng.random() < 0.5:
+        sides.reverse()
+    return (0, 0, sides[0], sides[1])
+
+
+def _cut_corner(rng: np.random.Generator, rect: TickRect) -> list[TickRect]:
+    """Split across the long side and shorten one half: an L-shaped footprint."""
+    axis = 0 if _side(rect, 0) >= _side(rect, 1) else 1
+    other = 1 - axis
+    at = rect[axis] + round(_side(rect, axis) * rng.uniform(0.4, 0.65))
+    halves = list(_split(rect, axis, at))
+    which = int(rng.integers(2))
+    keep = round(_side(rect, other) * rng.uniform(0.45, 0.75))
+    cut = list(halves[which])
+    if rng.random() < 0.5:
+        cut[other + 2] = cut[other] + keep
+    else:
+        cut[other] = cut[other + 2] - keep
+    halves[which] = tuple(cut)
+    return halves
+
+
+def _add_corridor(rng: np.random.Generator, cells: list[TickRect], corridor: list[bool]) -> None:
+    """Split the largest wide enough cell into room strip | corridor | room strip."""
+    width = int(rng.integers(_CORRIDOR_WIDTH[0], _CORRIDOR_WIDTH[1] + 1))
+    fits = [
+        i
+        for i, c in enumerate(cells)
+        if min(_side(c, 0), _side(c, 1)) >= 2 * _MIN_ROOM_SIDE + width
+        and max(_side(c, 0), _side(c, 1)) >= 100
+    ]
+    if not fits:
+        return
+    i = max(fits, key=lambda k: (_area(cells[k]), -k))
+    rect = cells[i]
+    across = 0 if _side(rect, 0) < _side(rect, 1) else 1
+    low, high = rect[across] + _MIN_ROOM_SIDE, rect[across + 2] - _MIN_ROOM_SIDE - width
+    at = int(rng.integers(low, high + 1))
+    first, rest = _split(rect, across, at)
+    hall, second = _split(rest, across, at + width)
+    cells[i] = first
+    cells += [hall, second]
+    corridor += [True, False]
+
+
+def _split_some_cell(rng: np.random.Generator, cells: list[TickRect], corridor: list[bool]) -> bool:
+    """Split one cell (large ones more likely) in two; False when no cell can be split."""
+    splittable = [
+        i
+        for i, c in enumerate(cells)
+        if not corridor[i] and max(_side(c, 0), _side(c, 1)) >= 2 * _MIN_ROOM_SIDE
+    ]
+    if not splittable:
+        return False
+    weights = np.array([_area(cells[i]) for i in splittable], dtype=np.float64) ** 2
+    i = splittable[int(rng.choice(len(splittable), p=weights / weights.sum()))]
+    rect = cells[i]
+    axes = [a for a in (0, 1) if _side(rect, a) >= 2 * _MIN_ROOM_SIDE]
+    longest = max(axes, key=lambda a: _side(rect, a))
+    nearly_square = max(_side(rect, 0), _side(rect, 1)) < 1.3 * min(_side(rect, 0), _side(rect, 1))
+    axis = axes[int(rng.integers(len(axes)))] if nearly_square else longest
+    low, high = rect[axis] + _MIN_ROOM_SIDE, rect[axis + 2] - _MIN_ROOM_SIDE
+    if _side(rect, 1 - axis) <= _NARROW_STRIP_MAX_LENGTH and rng.random() < 0.4:
+        # A narrow strip at one end: room for a bathroom or a small bedroom.
+        narrow = int(rng.integers(0, min(12, high - low) + 1))
+        at = low + narrow if rng.random() < 0.5 else high - narrow
+    else:
+        at = int(rng.integers(low, high + 1))
+    cells[i], new = _split(rect, axis, at)
+    cells.append(new)
+    corridor.append(False)
+    return True
+
+
+def _draw_cells(rng: np.random.Generator, rooms: int) -> tuple[list[TickRect], list[bool]]:
+    """BSP-like split of a (maybe L-shaped) footprint into about ``rooms`` cells."""
+    cells = [_draw_footprint(rng, rooms)]
+    if rooms >= 4 and rng.random() < 0.45:
+        cells = _cut_corner(rng, cells[0])
+    corridor = [False] * len(cells)
+    if rooms >= 5 and rng.random() < 0.55:
+        _add_corridor(rng, cells, corridor)
+    while len(cells) < rooms and _split_some_cell(rng, cells, corridor):
+        pass
+    return cells, corridor
+
+
+def _is_hallway(cell: TickRect) -> bool:
+    short, long = sorted((_side(cell, 0), _side(cell, 1)))
+    return short <= _HALLWAY[0] and long >= _HALLWAY[1] * short
+
+
+def _assign_kinds(
+    rng: np.random.Generator, cells: list[TickRect], corridor: list[bool]
+) -> list[str]:
+    """Corridors and hallway-shaped rooms: corridor; largest other room: living room;
+    smallest: bathroom(s); one of the rest: kitchen; the others: bedrooms."""
+    corridor = [
+        is_corridor or _is_hallway(c) for c, is_corridor in zip(cells, corridor, strict=True)
+    ]
+    if all(corridor):
+        corridor = [False] * len(cells)
+    kinds = ["corridor" if is_corridor else "bedroom" for is_corridor in corridor]
+    by_size = sorted(
+        (i for i in range(len(cells)) if not corridor[i]), key=lambda i: (-_area(cells[i]), i)
+    )
+    kinds[by_size[0]] = "living_room"
+    rest = by_size[1:]
+    bathrooms = 2 if len(rest) >= 6 else 1
+    for i in rest[-bathrooms:]:
+        kinds[i] = "bathroom"
+    middle = rest[:-bathrooms]
+    if middle and (len(middle) >= 2 or rng.random() < 0.5):
+        kinds[middle[int(rng.integers(len(middle)))]] = "kitchen"
+    return kinds
+
+
+def _shared_edges(cells: list[TickRect]) -> list[_Edge]:
+    """Every wall segment two cells share, in a fixed order."""
+    edges = []
+    for i, a in enumerate(cells):
+        for j in range(i + 1, len(cells)):
+            b = cells[j]
+            for axis in (0, 1):
+                if a[axis + 2] == b[axis]:
+                    low, high = i, j
+                elif b[axis + 2] == a[axis]:
+                    low, high = j, i
+                else:
+                    continue
+                other = 1 - axis
+                start, end = max(a[other], b[other]), min(a[other + 2], b[other + 2])
+                if end > start:
+                    edges.append(_Edge(low, high, axis, cells[high][axis], start, end))
+    return edges
+
+
+def _find(parent: list[int], i: int) -> int:
+    while parent[i] != i:
+        i = parent[i]
+    return i
+
+
+def _place_doors(
+    rng: np.random.Generator, kinds: list[str], edges: list[_Edge]
+) -> list[_Door] | None:
+    """Doors on a random spanning tree of the room adjacency, plus a few for loops.
+
+    Bathrooms and bedrooms are kept at the leaves where possible (one door leaves more wall for
+    a bed), corridors and living rooms favoured as hubs, and doors are often put near a corner.
+    Returns None when the rooms cannot all be linked.
+    """
+    usable = [e for e in edges if e.end - e.start >= _DOOR_WIDTH[1] + 2 * _DOOR_END_MARGIN]
+
+    def touches(edge: _Edge, *wanted: str) -> bool:
+        return kinds[edge.low] in wanted or kinds[edge.high] in wanted
+
+    weights = rng.random(len(usable))
+    for k, edge in enumerate(usable):
+        weights[k] += (
+            1.0 * touches(edge, "bathroom")
+            + 0.5 * touches(edge, "bedroom")
+            - 0.5 * touches(edge, "corridor", "living_room")
+        )
+    parent = list(range(len(kinds)))
+    chosen = []
+    for k in sorted(range(len(usable)), key=lambda k: (weights[k], k)):
+        a, b = _find(parent, usable[k].low), _find(parent, usable[k].high)
+        if a != b:
+            parent[a] = b
+            chosen.append(k)
+    if len({_find(parent, i) for i in range(len(kinds))}) != 1:
+        return None
+    for k, edge in enumerate(usable):
+        loop_chance = 0.6 if touches(edge, "corridor") else 0.3
+        private = touches(edge, "bathroom", "bedroom")
+        if k not in chosen and not private and rng.random() < loop_chance:
+            chosen.append(k)
+    doors = []
+    for k in sorted(chosen):
+        edge = usable[k]
+        width = int(rng.integers(_DOOR_WIDTH[0], _DOOR_WIDTH[1] + 1))
+        first, last = edge.start + _DOOR_END_MARGIN, edge.end - _DOOR_END_MARGIN - width
+        place = rng.random()
+        start = (
+            first if place < 0.3 else last if place < 0.6 else int(rng.integers(first, last + 1))
+        )
+        doors.append(_Door(edge, start, start + width))
+    return doors
+
+
+def _draw_layout(rng: np.random.Generator) -> _Layout:
+    """Cells, room kinds and doors; redrawn until every room can be reached."""
+    for _ in range(1000):
+        cells, corridor = _draw_cells(rng, int(rng.integers(3, 11)))
+        if len(cells) < 3:
+            continue
+        kinds = _assign_kinds(rng, cells, corridor)
+        edges = _shared_edges(cells)
+        doors = _place_doors(rng, kinds, edges)
+        if doors is not None:
+            return _Layout(cells, kinds, edges, doors)
+    raise RuntimeError("no connected layout in 1000 draws")
+
+
+# --------------------------------------------------------------------------------------------
+# Rooms and walls in metres
+
+
+@dataclass(frozen=True)
+class _Room:
+    """A room: ``cell`` runs to the wall centre lines, ``interior`` to the wall faces [m]."""
+
+    kind: str
+    name: str
+    cell: Rect
+    interior: Rect
+
+
+@dataclass(frozen=True)
+class _Wall:
+    """A straight wall: the plane ``coord`` across ``axis`` (0: x = coord), from ``start`` to
+    ``end`` along it, with door ``openings`` (intervals along it) [m]."""
+
+    axis: int
+    coord: float
+    start: float
+    end: float
+    thickness: float
+    openings: tuple[tuple[float, float], ...] = ()
+
+
+def _m(ticks: int) -> float:
+    return ticks * _TICK
+
+
+def _outer_intervals(
+    layout: _Layout, cell: int, axis: int, high_side: bool
+) -> list[tuple[int, int]]:
+    """Parts of one side of a cell that no other cell shares: the outer wall there [ticks]."""
+    rect = layout.cells[cell]
+    other = 1 - axis
+    shared = sorted(
+        (e.start, e.end)
+        for e in layout.edges
+        if e.axis == axis and (e.low == cell if high_side else e.high == cell)
+    )
+    intervals, cursor = [], rect[other]
+    for start, end in shared + [(rect[other + 2], rect[other + 2])]:
+        if start > cursor:
+            intervals.append((cursor, start))
+        cursor = max(cursor, end)
+    return intervals
+
+
+def _rooms(layout: _Layout) -> list[_Room]:
+    """Rooms with names (``bedroom_0``, ...) and interiors shrunk by half the wall thickness."""
+    counts: dict[str, int] = {}
+    rooms = []
+    for i, (cell, kind) in enumerate(zip(layout.cells, layout.kinds, strict=True)):
+        bounds = [_m(v) for v in cell]
+        for axis in (0, 1):
+            for high_side, sign in ((False, 1.0), (True, -1.0)):
+                outer = _outer_intervals(layout, i, axis, high_side)
+                half = (OUTER_WALL_THICKNESS if outer else INNER_WALL_THICKNESS) / 2
+                bounds[axis + 2 * high_side] += sign * half
+        name = f"{kind}_{counts.get(kind, 0)}"
+        counts[kind] = counts.get(kind, 0) + 1
+        rooms.append(_Room(kind, name, tuple(_m(v) for v in cell), tuple(bounds)))
+    return rooms
+
+
+def _walls(layout: _Layout) -> list[_Wall]:
+    """Interior walls (one per shared edge, with its doors) and outer walls.
+
+    Outer walls run past a footprint corner by half their thickness, so corners close; where
+    two outer walls of neighbouring rooms continue one another they just meet.
+    """
+    walls = []
+    for edge in layout.edges:
+        openings = tuple((_m(d.start), _m(d.end)) for d in layout.doors if d.edge == edge)
+        walls.append(
+            _Wall(
+                edge.axis,
+                _m(edge.coord),
+                _m(edge.start),
+                _m(edge.end),
+                INNER_WALL_THICKNESS,
+                openings,
+            )
+        )
+    outer = []
+    for i, cell in enumerate(layout.cells):
+        for axis in (0, 1):
+            for high_side in (False, True):
+                coord = cell[axis + 2] if high_side else cell[axis]
+                for start, end in _outer_intervals(layout, i, axis, high_side):
+                    outer.append((axis, coord, high_side, start, end))
+    starts = {(axis, coord, side, start) for axis, coord, side, start, _ in outer}
+    stops = {(axis, coord, side, end) for axis, coord, side, _, end in outer}
+    half = OUTER_WALL_THICKNESS / 2
+    for axis, coord, side, start, end in outer:
+        continued_before = (axis, coord, side, start) in stops
+        continued_after = (axis, coord, side, end) in starts
+        walls.append(
+            _Wall(
+                axis,
+                _m(coord),
+                _m(start) - (0.0 if continued_before else half),
+                _m(end) + (0.0 if continued_after else half),
+                OUTER_WALL_THICKNESS,
+            )
+        )
+    return walls
+
+
+def _wall_box(wall: _Wall, start: float, end: float, bottom: float, top: float) -> Box:
+    half = wall.thickness / 2
+    if wall.axis == 0:
+        return (wall.coord - half, start, bottom, wall.coord + half, end, top)
+    return (start, wall.coord - half, bottom, end, wall.coord + half, top)
+
+
+def _wall_boxes(wall: _Wall, wall_height: float) -> list[Box]:
+    """Full-height pieces between the openings, and a lintel over each opening."""
+    boxes, cursor = [], wall.start
+    for start, end in sorted(wall.openings):
+        boxes.append(_wall_box(wall, cursor, start, 0.0, wall_height))
+        boxes.append(_wall_box(wall, start, end, DOOR_HEIGHT, wall_height))
+        cursor = end
+    boxes.append(_wall_box(wall, cursor, wall.end, 0.0, wall_height))
+    return boxes
+
+
+def _door_zones(room_index: int, room: _Room, layout: _Layout) -> list[Rect]:
+    """Floor to keep clear in front of each of the room's doors [m]."""
+    zones = []
+    x0, y0, x1, y1 = room.interior
+    for door in layout.doors:
+        edge = door.edge
+        if room_index not in (edge.low, edge.high):
+            continue
+        along = (
+            max(_m(door.start) - ROBOT_RADIUS, (x0, y0)[1 - edge.axis]),
+            min(_m(door.end) + ROBOT_RADIUS, (x1, y1)[1 - edge.axis]),
+        )
+        if room_index == edge.low:
+            across = (room.interior[edge.axis + 2] - DOOR_CLEARANCE, room.interior[edge.axis + 2])
+        else:
+            across = (room.interior[edge.axis], room.interior[edge.axis] + DOOR_CLEARANCE)
+        if edge.axis == 0:
+            zones.append((across[0], along[0], across[1], along[1]))
+        else:
+            zones.append((along[0], across[0], along[1], across[1]))
+    return zones
+
+
+# --------------------------------------------------------------------------------------------
+# Furniture: pieces built from boxes in a local frame (front at y = 0, back at the largest y)
+
+
+@dataclass(frozen=True)
+class _Part:
+    box: Box
+    material: str  # a key of textures.furniture_surfaces
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """One item of furniture (a bed, a chair): the unit recorded in the house info."""
+
+    kind: str
+    parts: tuple[_Part, ...]
+
+    @cached_property
+    def footprint(self) -> Rect:
+        boxes = np.array([p.box for p in self.parts])
+        return (boxes[:, 0].min(), boxes[:, 1].min(), boxes[:, 3].max(), boxes[:, 4].max())
+
+    @cached_property
+    def z_range(self) -> tuple[float, float]:
+        boxes = np.array([p.box for p in self.parts])
+        return (float(boxes[:, 2].min()), float(boxes[:, 5].max()))
+
+    @property
+    def is_rug(self) -> bool:
+        return self.kind == "rug"
+
+    @property
+    def is_obstacle(self) -> bool:
+        z_min, z_max = self.z_range
+        return z_min < OBSTACLE_BAND[1] and z_max > OBSTACLE_BAND[0]
+
+    def mapped(
+        self, point: Callable[[float, float], tuple[float, float]], dz: float = 0.0
+    ) -> _Piece:
+        parts = []
+        for part in self.parts:
+            x0, y0, z0, x1, y1, z1 = part.box
+            (ax, ay), (bx, by) = point(x0, y0), point(x1, y1)
+            box = (min(ax, bx), min(ay, by), z0 + dz, max(ax, bx), max(ay, by), z1 + dz)
+            parts.append(_Part(box, part.material))
+        return _Piece(self.kind, tuple(parts))
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Pieces placed together (a bed with its nightstands), in a local [0, w] x [0, d] frame."""
+
+    pieces: tuple[_Piece, ...]
+    width: float
+    depth: float
+
+
+@dataclass(frozen=True)
+class _Space:
+    """What a builder may size itself by: the room's clear floor and height [m]."""
+
+    width: float
+    depth: float
+    wall_height: float
+
+
+def _group(pieces: list[_Piece]) -> _Group:
+    """Shift pieces so the bounding box of all but rugs starts at the local origin.
+
+    Rugs that come with furniture may reach past that box: they are dropped where they do not
+    fit, so they do not make the group too large for a room.
+    """
+    rects = np.array([p.footprint for p in pieces if not p.is_rug] or [p.footprint for p in pieces])
+    dx, dy = -rects[:, 0].min(), -rects[:, 1].min()
+    shifted = tuple(p.mapped(lambda x, y: (x + dx, y + dy)) for p in pieces)
+    return _Group(shifted, float(rects[:, 2].max() + dx), float(rects[:, 3].max() + dy))
+
+
+def _material(rng: np.random.Generator, role: str) -> str:
+    return f"{role}_{int(rng.integers(textures.FURNITURE_SURFACE_COUNTS[role]))}"
+
+
+def _wood_or_paint(rng: np.random.Generator) -> str:
+    return _material(rng, "wood" if rng.random() < 0.6 else "paint")
+
+
+def _legs(
+    x0: float, y0: float, x1: float, y1: float, top: float, size: float, material: str
+) -> list[_Part]:
+    return [
+        _Part((x, y, 0.0, x + size, y + size, top), material)
+        for x in (x0, x1 - size)
+        for y in (y0, y1 - size)
+    ]
+
+
+def _table(kind: str, width: float, depth: float, height: float, material: str) -> _Piece:
+    """A top on four legs, open underneath."""
+    top = 0.04
+    legs = _legs(0.03, 0.03, width - 0.03, depth - 0.03, height - top, 0.05, material)
+    return _Piece(kind, (_Part((0.0, 0.0, height - top, width, depth, height), material), *legs))
+
+
+def _chair(seat: str, frame: str) -> _Piece:
+    """A chair on legs facing -y, its back at the largest y."""
+    width, depth, seat_height = 0.44, 0.46, 0.45
+    legs = _legs(0.0, 0.0, width, depth, seat_height - 0.04, 0.04, frame)
+    return _Piece(
+        "chair",
+        (
+            *legs,
+            _Part((0.0, 0.0, seat_height - 0.04, width, depth, seat_height), seat),
+            _Part((0.0, depth - 0.05, seat_height, width, depth, 0.9), frame),
+        ),
+    )
+
+
+def _cabinet(
+    kind: str,
+    width: float,
+    depth: float,
+    height: float,
+    body: str,
+    front: str,
+    doors: int,
+    drawers: int = 1,
+) -> _Piece:
+    """A closed box with a grid of door or drawer fronts on its face."""
+    parts = [_Part((0.0, 0.02, 0.0, width, depth, height), body)]
+    gap = 0.01
+    for col in range(doors):
+        for row in range(drawers):
+            x0, x1 = width * col / doors + gap, width * (col + 1) / doors - gap
+            z0 = 0.06 + (height - 0.09) * row / drawers + gap
+            z1 = 0.06 + (height - 0.09) * (row + 1) / drawers - gap
+            parts.append(_Part((x0, 0.0, z0, x1, 0.02, z1), front))
+    return _Piece(kind, tuple(parts))
+
+
+def _bed_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """Bed (frame, mattress, headboard, cover, pillows) with nightstands and maybe a rug."""
+    width = float(rng.choice([0.9, 1.2, 1.4, 1.6] if space.width > 3.0 else [0.9, 1.2]))
+    length, frame, cover = 2.05, _wood_or_paint(rng), _material(rng, "fabric")
+    head = float(rng.uniform(0.8, 1.1))
+    pillows = 1 if width < 1.3 else 2
+    pillow_width = (width - 0.1) / pillows - 0.05
+    bed = [
+        _Part((0.0, 0.0, 0.0, width, length - 0.06, 0.3), frame),
+        _Part((0.0, length - 0.06, 0.0, width, length, head), frame),
+        _Part((0.03, 0.03, 0.3, width - 0.03, length - 0.08, 0.5), "bedding"),
+        _Part((0.0, 0.0, 0.5, width, 0.65 * length, 0.54), cover),
+        *(
+            _Part((x, length - 0.5, 0.5, x + pillow_width, length - 0.12, 0.62), "bedding")
+            for x in 0.075 + np.arange(pillows) * (pillow_width + 0.05)
+        ),
+    ]
+    pieces = [_Piece("bed", tuple(bed))]
+    stand = _cabinet("nightstand", 0.45, 0.4, 0.55, frame, _wood_or_paint(rng), 1, 2)
+    # A narrow room has space for one nightstand at most.
+    chance = 0.75 if min(space.width, space.depth) > width + 1.2 else 0.35
+    for x in (-0.5, width + 0.05):
+        if rng.random() < chance:
+            pieces.append(stand.mapped(lambda px, py, x=x: (px + x, py + length - 0.4)))
+    if rng.random() < 0.5:
+        rug = (-0.4, -0.5, 0.0, width + 0.4, 1.0, 0.01)
+        pieces.append(_Piece("rug", (_Part(rug, _material(rng, "rug")),)))
+    return pieces
+
+
+def _wardrobe(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    width = float(rng.choice([1.0, 1.2, 1.5, 2.0]))
+    height = min(2.2, space.wall_height - 0.2)
+    doors = 2 if width < 1.4 else 3
+    return [
+        _cabinet("wardrobe", width, 0.6, height, _wood_or_paint(rng), _wood_or_paint(rng), doors)
+    ]
+
+
+def _dresser(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    width = float(rng.uniform(0.8, 1.3))
+    return [_cabinet("dresser", width, 0.45, 0.85, _wood_or_paint(rng), _wood_or_paint(rng), 2, 3)]
+
+
+def _sideboard(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    width = float(rng.uniform(1.2, 1.8))
+    doors = int(rng.integers(2, 5))
+    return [
+        _cabinet("sideboard", width, 0.45, 0.8, _wood_or_paint(rng), _wood_or_paint(rng), doors)
+    ]
+
+
+def _desk_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A desk on legs against the wall with a chair in front of it."""
+    width = float(rng.uniform(1.0, 1.4))
+    material = _wood_or_paint(rng)
+    desk = _table("desk", width, 0.6, 0.75, material).mapped(lambda x, y: (x, y + 0.55))
+    chair = _chair(_material(rng, "fabric"), material)
+    # The chair faces the desk: turned half round, centred on it.
+    chair = chair.mapped(lambda x, y: (width / 2 + 0.22 - x, 0.46 - y))
+    return [desk, chair]
+
+
+def _bookcase(rng: np.random.Generator, space: _Space, height: float | None = None) -> list[_Piece]:
+    """Sides, back, shelves, and rows of books of a few colours on each shelf."""
+    width = float(rng.choice([0.6, 0.8, 1.0, 1.2]))
+    height = float(rng.uniform(1.8, 2.1)) if height is None else height
+    depth, board, frame = 0.32, 0.02, _wood_or_paint(rng)
+    levels = max(2, int((height - 0.08) / 0.38))
+    pitch = (height - 0.08) / levels
+    parts = [
+        _Part((0.0, 0.0, 0.0, board, depth, height), frame),
+        _Part((width - board, 0.0, 0.0, width, depth, height), frame),
+        _Part((board, depth - board, 0.0, width - board, depth, height), frame),
+        _Part((board, 0.0, 0.0, width - board, depth - board, 0.06), frame),
+    ]
+    for level in range(levels + 1):
+        z = 0.06 + level * pitch - (board if level == levels else 0.0)
+        parts.append(_Part((board, 0.0, z, width - board, depth - board, z + board), frame))
+        if level == levels:
+            break
+        x = board + float(rng.uniform(0.0, 0.1))
+        while True:
+            book_width = float(rng.uniform(0.1, 0.35))
+            if x + book_width > width - board - 0.01:
+                break
+            top = z + board + float(rng.uniform(0.16, min(0.3, pitch - 0.06)))
+            parts.append(
+                _Part(
+                    (
+                        x,
+                        depth - board - float(rng.uniform(0.2, 0.26)),
+                        z + board,
+                        x + book_width,
+                        depth - board,
+                        top,
+                    ),
+                    _material(rng, "book"),
+                )
+            )
+            x += book_width + float(rng.uniform(0.0, 0.12))
+    return [_Piece("bookcase" if height > 1.5 else "shelf", tuple(parts))]
+
+
+def _low_shelf(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    return _bookcase(rng, space, height=float(rng.uniform(0.8, 1.2)))
+
+
+def _sofa(kind: str, width: float, fabric: str) -> _Piece:
+    """Base, seat cushions, back and arms."""
+    depth, arm, back = 0.9, 0.18, 0.22
+    seats = max(1, round((width - 2 * arm) / 0.6))
+    seat_width = (width - 2 * arm) / seats
+    cushions = [
+        _Part(
+            (
+                arm + k * seat_width + 0.005,
+                0.02,
+                0.3,
+                arm + (k + 1) * seat_width - 0.005,
+                depth - back,
+                0.45,
+            ),
+            fabric,
+        )
+        for k in range(seats)
+    ]
+    return _Piece(
+        kind,
+        (
+            _Part((arm, 0.0, 0.0, width - arm, depth, 0.3), fabric),
+            _Part((arm, depth - back, 0.3, width - arm, depth, 0.85), fabric),
+            _Part((0.0, 0.0, 0.0, arm, depth, 0.62), fabric),
+            _Part((width - arm, 0.0, 0.0, width, depth, 0.62), fabric),
+            *cushions,
+        ),
+    )
+
+
+def _sofa_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A sofa against the wall, a coffee table in front of it, usually a rug under the table."""
+    width = float(rng.uniform(1.6, 2.4))
+    sofa = _sofa("sofa", width, _material(rng, "fabric"))
+    table_width, table_depth = float(rng.uniform(0.9, 1.2)), float(rng.uniform(0.5, 0.6))
+    table_front = -0.4 - table_depth
+    table = _table("coffee_table", table_width, table_depth, 0.42, _wood_or_paint(rng))
+    table = table.mapped(lambda x, y: (x + (width - table_width) / 2, y + table_front))
+    pieces = [sofa, table]
+    if rng.random() < 0.8:
+        rug = (
+            width / 2 - table_width / 2 - 0.5,
+            table_front - 0.5,
+            0.0,
+            width / 2 + table_width / 2 + 0.5,
+            0.1,
+            0.01,
+        )
+        pieces.append(_Piece("rug", (_Part(rug, _material(rng, "rug")),)))
+    return pieces
+
+
+def _armchair(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    return [_sofa("armchair", float(rng.uniform(0.8, 0.95)), _material(rng, "fabric"))]
+
+
+def _tv_stand(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A low cabinet with a flat screen standing on it."""
+    width = float(rng.uniform(1.2, 1.8))
+    stand = _cabinet("tv_stand", width, 0.45, 0.5, _wood_or_paint(rng), _wood_or_paint(rng), 2)
+    screen = float(rng.uniform(0.8, min(1.4, width - 0.2)))
+    x0 = (width - screen) / 2
+    tv = (
+        _Part((width / 2 - 0.15, 0.2, 0.5, width / 2 + 0.15, 0.35, 0.55), "dark"),
+        _Part((x0, 0.25, 0.55, x0 + screen, 0.3, 0.55 + 0.5625 * screen), "dark"),
+    )
+    return [_Piece("tv_stand", stand.parts + tv)]
+
+
+def _dining_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A table on legs with chairs on its long sides (and maybe its ends), facing it."""
+    width = float(rng.uniform(1.2, 1.8)) if space.width * space.depth > 14 else 0.9
+    depth = float(rng.uniform(0.8, 0.95))
+    material = _wood_or_paint(rng)
+    pieces = [_table("dining_table", width, depth, 0.75, material)]
+    seat, per_side = _material(rng, "fabric"), max(1, int(width / 0.6))
+    chair = _chair(seat, material)
+    for k in range(per_side):
+        x = width * (k + 0.5) / per_side - 0.22
+        pieces.append(chair.mapped(lambda cx, cy, x=x: (cx + x, cy + depth + 0.05)))
+        pieces.append(chair.mapped(lambda cx, cy, x=x: (x + 0.44 - cx, -0.05 - cy)))
+    if width >= 1.5 and rng.random() < 0.5:
+        y = depth / 2 - 0.22
+        pieces.append(chair.mapped(lambda cx, cy: (-0.05 - cy, y + cx)))
+        pieces.append(chair.mapped(lambda cx, cy: (width + 0.05 + cy, y + 0.44 - cx)))
+    return pieces
+
+
+def _kitchen_run(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """Counter (cabinets, stone top, sink, hob), wall cabinets above it, maybe a fridge."""
+    length = float(np.clip(rng.uniform(0.35, 0.85) * max(space.width, space.depth), 1.2, 3.6))
+    depth, body, front = 0.62, _material(rng, "paint"), _wood_or_paint(rng)
+    doors = max(2, round(length / 0.6))
+    counter = _cabinet("counter", length, depth - 0.03, 0.86, body, front, doors)
+    counter = counter.mapped(lambda x, y: (x, y + 0.03))
+    sink = float(rng.uniform(0.1, length - 0.7))
+    hob = sink + 0.7 if sink + 1.4 < length else sink - 0.7
+    top = (
+        _Part((0.0, 0.0, 0.86, length, depth, 0.9), "stone"),
+        _Part((sink, 0.12, 0.9, sink + 0.6, 0.5, 0.905), "metal"),
+    )
+    if hob >= 0.0:
+        top += (_Part((hob, 0.08, 0.9, hob + 0.6, 0.55, 0.91), "dark"),)
+    pieces = [_Piece("counter", counter.parts + top)]
+    cabinet_top = min(2.25, space.wall_height - 0.15)
+    wall = _cabinet("wall_cabinet", length, 0.35, cabinet_top - WALL_WAIST, body, front, doors)
+    pieces.append(wall.mapped(lambda x, y: (x, y + depth - 0.35), dz=WALL_WAIST))
+    if rng.random() < 0.8:
+        x = length + 0.02 if rng.random() < 0.5 else -0.72
+        shell = _material(rng, "paint") if rng.random() < 0.3 else "metal"
+        fridge = (
+            _Part((x, 0.0, 0.0, x + 0.7, 0.7, 1.2), shell),
+            _Part((x, 0.01, 1.2, x + 0.7, 0.7, 1.22), "dark"),
+            _Part((x, 0.0, 1.22, x + 0.7, 0.7, 1.85), shell),
+        )
+        pieces.append(_Piece("fridge", fridge).mapped(lambda px, py: (px, py - 0.08)))
+    return pieces
+
+
+def _bathtub(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A tub with a floor and four rims, open on top."""
+    width, depth, height, rim = float(rng.uniform(1.5, 1.7)), 0.72, 0.55, 0.07
+    return [
+        _Piece(
+            "bathtub",
+            (
+                _Part((0.0, 0.0, 0.0, width, depth, 0.15), "white"),
+                _Part((0.0, 0.0, 0.15, width, rim, height), "white"),
+                _Part((0.0, depth - rim, 0.15, width, depth, height), "white"),
+                _Part((0.0, rim, 0.15, rim, depth - rim, height), "white"),
+                _Part((width - rim, rim, 0.15, width, depth - rim, height), "white"),
+            ),
+        )
+    ]
+
+
+def _toilet(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    return [
+        _Piece(
+            "toilet",
+            (
+                _Part((0.1, 0.1, 0.0, 0.3, 0.45, 0.38), "white"),
+                _Part((0.02, 0.0, 0.38, 0.38, 0.5, 0.43), "white"),
+                _Part((0.0, 0.5, 0.0, 0.4, 0.68, 0.8), "white"),
+            ),
+        )
+    ]
+
+
+def _sink_cabinet(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A vanity cabinet with a basin, and a mirror on the wall above it."""
+    width = float(rng.uniform(0.6, 1.0))
+    cabinet = _cabinet(
+        "sink_cabinet", width, 0.5, 0.82, _wood_or_paint(rng), _wood_or_paint(rng), 2
+    )
+    basin = width / 2 - 0.22
+    extra = (
+        _Part((0.0, 0.0, 0.82, width, 0.5, 0.86), "white"),
+        _Part((basin, 0.08, 0.86, basin + 0.44, 0.42, 0.92), "white"),
+        _Part((0.05, 0.48, 1.2, width - 0.05, 0.5, 1.9), "mirror"),
+    )
+    return [_Piece("sink_cabinet", cabinet.parts + extra)]
+
+
+def _tall_cabinet(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    width = float(rng.uniform(0.4, 0.6))
+    return [_cabinet("cabinet", width, 0.35, 1.8, _wood_or_paint(rng), _wood_or_paint(rng), 1)]
+
+
+def _console(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    width = float(rng.uniform(0.8, 1.2))
+    return [_table("console_table", width, 0.35, 0.8, _wood_or_paint(rng))]
+
+
+def _plant(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    crown = float(rng.uniform(1.0, 1.5))
+    return [
+        _Piece(
+            "plant",
+            (
+                _Part((0.05, 0.05, 0.0, 0.35, 0.35, 0.35), "pot"),
+                _Part((0.0, 0.0, 0.35, 0.4, 0.4, 0.8), "leaves"),
+                _Part((0.08, 0.08, 0.8, 0.32, 0.32, crown), "leaves"),
+            ),
+        )
+    ]
+
+
+def _rug(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A flat rug (1 cm), a runner in corridors."""
+    width = float(rng.uniform(0.5, 0.8) * space.width)
+    depth = float(rng.uniform(0.5, 0.8) * space.depth)
+    return [_Piece("rug", (_Part((0.0, 0.0, 0.0, width, depth, 0.01), _material(rng, "rug")),))]
+
+
+def _bath_mat(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    return [_Piece("rug", (_Part((0.0, 0.0, 0.0, 0.8, 0.5, 0.01), _material(rng, "rug")),))]
+
+
+Builder = Callable[[np.random.Generator, _Space], list[_Piece]]
+
+_FURNISHING: dict[str, list[tuple[Builder, str, float]]] = {
+    # room kind: (builder, placement, probability), biggest items first
+    "living_room": [
+        (_sofa_set, "wall", 1.0),
+        (_tv_stand, "wall", 0.8),
+        (_dining_set, "free", 0.4),
+        (_armchair, "wall", 0.5),
+        (_bookcase, "wall", 0.6),
+        (_sideboard, "wall", 0.4),
+        (_low_shelf, "wall", 0.3),
+        (_plant, "corner", 0.6),
+        (_plant, "corner", 0.3),
+    ],
+    "bedroom": [
+        (_bed_set, "wall", 1.0),
+        (_wardrobe, "wall", 0.8),
+        (_desk_set, "wall", 0.5),
+        (_dresser, "wall", 0.5),
+        (_bookcase, "wall", 0.3),
+        (_plant, "corner", 0.3),
+    ],
+    "kitchen": [
+        (_kitchen_run, "wall", 1.0),
+        (_dining_set, "free", 0.6),
+        (_low_shelf, "wall", 0.3),
+        (_tall_cabinet, "wall", 0.3),
+        (_plant, "corner", 0.2),
+    ],
+    "bathroom": [
+        (_bathtub, "corner", 0.8),
+        (_toilet, "wall", 1.0),
+        (_sink_cabinet, "wall", 1.0),
+        (_tall_cabinet, "wall", 0.4),
+        (_bath_mat, "free", 0.5),
+    ],
+    "corridor": [
+        (_rug, "free", 0.5),
+        (_console, "wall", 0.4),
+        (_low_shelf, "wall", 0.3),
+        (_plant, "corner", 0.3),
+    ],
+}
+
+
+def _overlap(a: Rect, b: Rect, eps: float = 1e-9) -> bool:
+    return a[0] < b[2] - eps and b[0] < a[2] - eps and a[1] < b[3] - eps and b[1] < a[3] - eps
+
+
+def _inside(a: Rect, b: Rect, eps: float = 1e-9) -> bool:
+    return a[0] >= b[0] - eps and a[1] >= b[1] - eps and a[2] <= b[2] + eps and a[3] <= b[3] + eps
+
+
+def _robot_disk(radius: float, cell: float) -> np.ndarray:
+    r = int(round(radius / cell))
+    offsets = np.arange(-r, r + 1)
+    return offsets[:, None] ** 2 + offsets[None, :] ** 2 <= r * r
+
+
+def _cell_span(low: float, high: float, origin: float) -> slice:
+    """Indices of the free-floor cells that [low, high] touches, cells starting at origin."""
+    first = math.floor((low - origin) / _FOOTPRINT_CELL + 1e-9)
+    return slice(max(0, first), math.ceil((high - origin) / _FOOTPRINT_CELL - 1e-9))
+
+
+class _Furnisher:
+    """Places furniture groups in one room: inside it, clear of doors and of each other, and
+    keeping the room's free floor (for a robot of :data:`ROBOT_RADIUS`) joined to its doors."""
+
+    def __init__(self, interior: Rect, door_zones: list[Rect]):
+        self.interior = interior
+        self.door_zones = door_zones
+        self.pieces: list[_Piece] = []
+        x0, y0, x1, y1 = interior
+        shape = (
+            math.ceil((y1 - y0) / _FOOTPRINT_CELL - 1e-9),
+            math.ceil((x1 - x0) / _FOOTPRINT_CELL - 1e-9),
+        )
+        self.blocked = np.zeros(shape, dtype=bool)
+        self.doorways = np.zeros(shape, dtype=bool)
+        for zone in door_zones:
+            self.doorways[self._cells(zone)] = True
+        self.disk = _robot_disk(ROBOT_RADIUS + _PASSAGE_MARGIN, _FOOTPRINT_CELL)
+
+    def _cells(self, rect: Rect) -> tuple[slice, slice]:
+        """Grid cells (rows along y, columns along x) a rectangle touches."""
+        return (
+            _cell_span(rect[1], rect[3], self.interior[1]),
+            _cell_span(rect[0], rect[2], self.interior[0]),
+        )
+
+    def place(self, rng: np.random.Generator, group: _Group, mode: str) -> bool:
+        """Put ``group`` at a random spot that fits (``mode``: wall, corner or free).
+
+        A rug that does not fit is left out rather than the whole group.
+        """
+        floor_checks = 0
+        for turns, fx, fy in self._spots(rng, group, mode):
+            candidate = self._turned(group, turns, fx, fy)
+            pieces = [p for p in candidate if not p.is_rug or self._rug_fits(p)]
+            if not pieces or not self._clear(pieces):
+                continue
+            if not self._floor_stays_joined(pieces):
+                floor_checks += 1
+                if floor_checks == _MAX_FLOOR_CHECKS:
+                    return False
+                continue
+            for piece in pieces:
+                if piece.is_obstacle:
+                    self.blocked[self._cells(piece.footprint)] = True
+            self.pieces += pieces
+            return True
+        return False
+
+    def _spots(
+        self, rng: np.random.Generator, group: _Group, mode: str
+    ) -> list[tuple[int, float, float]]:
+        """Candidate (turns, x, y) placements in random order; see :meth:`_turned`.
+
+        ``wall``: back against a wall, every :data:`_SPOT_STEP` along it; ``corner``: back
+        against a wall and a side against another; ``free``: anywhere, at random.
+        """
+        x0, y0, x1, y1 = self.interior
+        w, d = group.width, group.depth
+        spots = []
+        if mode == "free":
+            for _ in range(_FREE_TRIES):
+                turns = int(rng.integers(4))
+                fw, fd = (w, d) if turns % 2 == 0 else (d, w)
+                slack_x, slack_y = x1 - x0 - fw, y1 - y0 - fd
+                if slack_x >= 0 and slack_y >= 0:
+                    # Keep a walkway round free-standing groups where the room allows.
+                    margin_x, margin_y = min(0.5, slack_x / 2), min(0.5, slack_y / 2)
+                    fx = x0 + float(rng.uniform(margin_x, slack_x - margin_x))
+                    fy = y0 + float(rng.uniform(margin_y, slack_y - margin_y))
+                    spots.append((turns, fx, fy))
+            return spots
+        for turns in range(4):
+            # turns: the wall the group's back goes against: 0 north, 1 west, 2 south, 3 east.
+            length = (x1 - x0) if turns % 2 == 0 else (y1 - y0)
+            room_depth = (y1 - y0) if turns % 2 == 0 else (x1 - x0)
+            if w > length or d > room_depth:
+                continue
+            along = [0.0, length - w]
+            if mode == "wall":
+                along += np.arange(_SPOT_STEP, length - w, _SPOT_STEP).tolist()
+            for t in along:
+                corner = {
+                    0: (x0 + t, y1 - d),
+                    1: (x0, y0 + t),
+                    2: (x0 + t, y0),
+                    3: (x1 - d, y0 + t),
+                }
+                spots.append((turns, *corner[turns]))
+        return [spots[k] for k in rng.permutation(len(spots)).tolist()]
+
+    @staticmethod
+    def _turned(group: _Group, turns: int, fx: float, fy: float) -> list[_Piece]:
+        """The group turned by ``turns`` quarter turns anticlockwise (its back from north to
+        west, south, east), its footprint's lower corner at (fx, fy)."""
+        w, d = group.width, group.depth
+        maps = {
+            0: lambda x, y: (fx + x, fy + y),
+            1: lambda x, y: (fx + d - y, fy + x),
+            2: lambda x, y: (fx + w - x, fy + d - y),
+            3: lambda x, y: (fx + y, fy + w - x),
+        }
+        return [piece.mapped(maps[turns]) for piece in group.pieces]
+
+    def _rug_fits(self, rug: _Piece) -> bool:
+        """Inside the room and off other rugs (rugs may lie under furniture and doors)."""
+        rect = rug.footprint
+        return _inside(rect, self.interior) and not any(
+            o.is_rug and _overlap(rect, o.footprint) for o in self.pieces
+        )
+
+    def _clear(self, pieces: list[_Piece]) -> bool:
+        """Whether pieces other than rugs lie inside the room, off the doorways and off other
+        furniture at the same heights."""
+        for piece in pieces:
+            rect = piece.footprint
+            if piece.is_rug:
+                continue
+            if not _inside(rect, self.interior):
+                return False
+            if any(_overlap(rect, zone) for zone in self.door_zones):
+                return False
+            low, high = piece.z_range
+            for other in self.pieces:
+                other_low, other_high = other.z_range
+                if not other.is_rug and low < other_high and other_low < high:
+                    if _overlap(rect, other.footprint):
+                        return False
+        return True
+
+    def _floor_stays_joined(self, pieces: list[_Piece]) -> bool:
+        """Whether the robot could still reach all free floor of the room from its doors."""
+        obstacles = [p for p in pieces if p.is_obstacle]
+        if not obstacles:
+            return True
+        blocked = self.blocked.copy()
+        for piece in obstacles:
+            blocked[self._cells(piece.footprint)] = True
+        free = ~ndimage.binary_dilation(blocked, structure=self.disk, border_value=1)
+        labels, _ = ndimage.label(free)
+        reached = np.unique(labels[self.doorways & free])
+        reached = reached[reached > 0]
+        if len(reached) != 1:
+            return False
+        return int(free.sum() - (labels == reached[0]).sum()) <= _MAX_POCKET_CELLS
+
+
+def _furnish(
+    rng: np.random.Generator, room: _Room, zones: list[Rect], wall_height: float
+) -> list[_Piece]:
+    """Furniture for one room by its kind; items that do not fit are left out."""
+    x0, y0, x1, y1 = room.interior
+    space = _Space(x1 - x0, y1 - y0, wall_height)
+    furnisher = _Furnisher(room.interior, zones)
+    for builder, mode, probability in _FURNISHING[room.kind]:
+        if rng.random() >= probability:
+            continue
+        for _ in range(_BUILD_ATTEMPTS):
+            if furnisher.place(rng, _group(builder(rng, space)), mode):
+                break
+    return furnisher.pieces
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry: quads (4 own vertices each, for planar UVs) grouped by material
+
+# (normal axis, sign): corners (choice of min/max per axis), anticlockwise seen from outside.
+_BOX_FACES = {
+    (0, 1): ((1, 0, 0), (1, 1, 0), (1, 1, 1), (1, 0, 1)),
+    (0, -1): ((0, 1, 0), (0, 0, 0), (0, 0, 1), (0, 1, 1)),
+    (1, 1): ((1, 1, 0), (0, 1, 0), (0, 1, 1), (1, 1, 1)),
+    (1, -1): ((0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1)),
+    (2, 1): ((0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)),
+    (2, -1): ((0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 0, 0)),
+}
+
+FaceMaterial = Callable[[int, int, np.ndarray], str | None]
+"""(normal axis, normal sign, face centre) -> material name, or None to leave the face out."""
+
+
+@dataclass
+class _MeshBuilder:
+    """Collects quads per material and turns them into one textured mesh per material."""
+
+    quads: dict[str, list[tuple[np.ndarray, int, int]]] = field(default_factory=dict)
+
+    def add_face(self, material: str, box: Box, axis: int, sign: int) -> None:
+        lo, hi = np.array(box[:3]), np.array(box[3:])
+        pick = np.array(_BOX_FACES[(axis, sign)])
+        corners = np.where(pick == 1, hi[None, :], lo[None, :])
+        self.quads.setdefault(material, []).append((corners, axis, sign))
+
+    def add_box(self, box: Box, material_of: FaceMaterial) -> None:
+        lo, hi = np.array(box[:3]), np.array(box[3:])
+        for axis, sign in _BOX_FACES:
+            centre = (lo + hi) / 2
+            centre[axis] = hi[axis] if sign > 0 else lo[axis]
+            material = material_of(axis, sign, centre)
+            if material is not None:
+                self.add_face(material, box, axis, sign)
+
+    def scene(self, surfaces: dict[str, Surface]) -> trimesh.Scene:
+        scene = trimesh.Scene()
+        for name in sorted(self.quads):
+            scene.add_geometry(
+                self._mesh(surfaces[name], self.quads[name]), geom_name=name, node_name=name
+            )
+        return scene
+
+    @staticmethod
+    def _mesh(surface: Surface, quads: list[tuple[np.ndarray, int, int]]) -> trimesh.Trimesh:
+        corners = np.stack([q[0] for q in quads])
+        axis = np.repeat([q[1] for q in quads], 4)
+        sign = np.repeat([q[2] for q in quads], 4).astype(np.float64)
+        vertices = corners.reshape(-1, 3)
+        x, y, z = vertices.T
+        # u runs to the right as seen from outside the face, v up (or along y on floors).
+        u = np.where(axis == 0, sign * y, np.where(axis == 1, -sign * x, x))
+        v = np.where(axis == 2, sign * y, z)
+        uv = np.stack([u, v], axis=1) / surface.tile_size
+        first = 4 * np.arange(len(quads))[:, None]
+        faces = (first + np.array([[0, 1, 2], [0, 2, 3]]).reshape(1, 6)).reshape(-1, 3)
+        material = trimesh.visual.material.PBRMaterial(
+            name=surface.name,
+            baseColorFactor=[*surface.color, 255],
+            baseColorTexture=None if surface.texture is None else Image.fromarray(surface.texture),
+            metallicFactor=0.0,
+            roughnessFactor=0.9,
+        )
+        return trimesh.Trimesh(
+            vertices=vertices,
+            faces=faces,
+            visual=trimesh.visual.TextureVisuals(uv=uv, material=material),
+            process=False,
+        )
+
+
+def _in_rect(point: np.ndarray, rect: Rect) -> bool:
+    return rect[0] < point[0] < rect[2] and rect[1] < point[1] < rect[3]
+
+
+def _wall_face_material(rooms: list[_Room], wall: _Wall) -> FaceMaterial:
+    """Faces towards a room get that room's wall surface; jambs, lintel undersides and wall
+    ends the door trim; tops and outside faces the exterior surface; bottoms on the floor are
+    left out."""
+
+    def material_of(axis: int, sign: int, centre: np.ndarray) -> str | None:
+        if axis == 2 and sign > 0:
+            return "exterior"
+        if axis == 2:
+            return "door_trim" if centre[2] > 0.0 else None
+        if axis != wall.axis:
+            return "door_trim"
+        probe = centre.copy()
+        probe[axis] += 0.01 * sign
+        for room in rooms:
+            if _in_rect(probe, room.cell):
+                return f"wall_{room.name}"
+        return "exterior"
+
+    return material_of
+
+
+def _furniture_face_material(material: str, box: Box) -> FaceMaterial:
+    """Every face of a part in its material, except a bottom resting on the floor."""
+    on_floor = box[2] <= 0.0
+
+    def material_of(axis: int, sign: int, centre: np.ndarray) -> str | None:
+        return None if (on_floor and axis == 2 and sign < 0) else f"furniture_{material}"
+
+    return material_of
+
+
+# --------------------------------------------------------------------------------------------
+# Houses
+
+
+@dataclass
+class House:
+    """A generated house.
+
+    Attributes:
+        name: house name (``train_00``, ...).
+        seed: the seed it was generated from.
+        scene: textured meshes in the world frame (metres, z up, floor at z = 0), one geometry
+            per material, named by what it is (``floor_bedroom_0``, ``wall_kitchen_0``,
+            ``ceiling``, ``door_trim``, ``exterior``, ``furniture_wood_1``, ...).
+        info: JSON-serialisable description: name, seed, generator_version, bounds (outer wall
+            faces, [x_min, y_min, x_max, y_max]), wall_height, floor_height, rooms (kind, name,
+            bounds of the clear floor between the wall faces), doors (center, width, height,
+            rooms [i, j], normal from room i to room j), furniture (kind, room index, bounds,
+            height of its top, z_min of its bottom), num_triangles; lengths in metres.
+    """
+
+    name: str
+    seed: int
+    scene: trimesh.Scene
+    info: dict
+
+
+def _r(value: float) -> float:
+    """Rounded for the info file: millimetres are plenty, and the numbers stay readable."""
+    return round(float(value), 4)
+
+
+def _door_info(door: _Door) -> dict:
+    edge = door.edge
+    along = (_m(door.start) + _m(door.end)) / 2
+    center = [_m(edge.coord), along] if edge.axis == 0 else [along, _m(edge.coord)]
+    return {
+        "center": [_r(v) for v in center],
+        "width": _r(_m(door.end - door.start)),
+        "height": DOOR_HEIGHT,
+        "rooms": [edge.low, edge.high],
+        "normal": [1.0, 0.0] if edge.axis == 0 else [0.0, 1.0],
+    }
+
+
+def _surfaces(rng: np.random.Generator, rooms: list[_Room]) -> dict[str, Surface]:
+    palette = textures.draw_palette(rng)
+    surfaces = textures.structure_surfaces(rng, palette)
+    for room in rooms:
+        floor, wall = f"floor_{room.name}", f"wall_{room.name}"
+        surfaces[floor] = textures.floor_surface(rng, floor, room.kind, palette)
+        surfaces[wall] = textures.wall_surface(rng, wall, room.kind, palette)
+    for role, surface in textures.furniture_surfaces(rng, palette).items():
+        surfaces[f"furniture_{role}"] = surface
+    return surfaces
+
+
+def generate_house(seed: int, name: str | None = None) -> House:
+    """Generate the house for ``seed`` (bit for bit the same for the same seed).
+
+    Args:
+        seed: random seed.
+        name: house name; defaults to ``house_<seed>``.
+    """
+    layout_rng, look_rng, furniture_rng = np.random.default_rng(seed).spawn(3)
+    layout = _draw_layout(layout_rng)
+    rooms = _rooms(layout)
+    wall_height = round(float(layout_rng.uniform(2.5, 3.0)) / _TICK) * _TICK
+    surfaces = _surfaces(look_rng, rooms)
+
+    builder = _MeshBuilder()
+    for room in rooms:
+        x0, y0, x1, y1 = room.cell
+        builder.add_face(f"floor_{room.name}", (x0, y0, 0.0, x1, y1, 0.0), 2, 1)
+        builder.add_face("ceiling", (x0, y0, wall_height, x1, y1, wall_height), 2, -1)
+    for wall in _walls(layout):
+        material_of = _wall_face_material(rooms, wall)
+        for box in _wall_boxes(wall, wall_height):
+            builder.add_box(box, material_of)
+    furniture = []
+    for index, room in enumerate(rooms):
+        zones = _door_zones(index, room, layout)
+        for piece in _furnish(furniture_rng, room, zones, wall_height):
+            for part in piece.parts:
+                builder.add_box(part.box, _furniture_face_material(part.material, part.box))
+            z_min, z_max = piece.z_range
+            furniture.append(
+                {
+                    "kind": piece.kind,
+                    "room": index,
+                    "bounds": [_r(v) for v in piece.footprint],
+                    "height": _r(z_max),
+                    "z_min": _r(z_min),
+                }
+            )
+    scene = builder.scene(surfaces)
+
+    name = f"house_{seed}" if name is None else name
+    cells = np.array([room.cell for room in rooms])
+    half = OUTER_WALL_THICKNESS / 2
+    bounds = [
+        cells[:, 0].min() - half,
+        cells[:, 1].min() - half,
+        cells[:, 2].max() + half,
+        cells[:, 3].max() + half,
+    ]
+    info = {
+        "name": name,
+        "seed": int(seed),
+        "generator_version": GENERATOR_VERSION,
+        "bounds": [_r(v) for v in bounds],
+        "wall_height": _r(wall_height),
+        "floor_height": 0.0,
+        "rooms": [
+            {"kind": r.kind, "name": r.name, "bounds": [_r(v) for v in r.interior]} for r in rooms
+        ],
+        "doors": [_door_info(door) for door in layout.doors],
+        "furniture": furniture,
+        "num_triangles": int(sum(len(g.faces) for g in scene.geometry.values())),
+    }
+    return House(name=name, seed=int(seed), scene=scene, info=info)
+
+
+def _y_up(scene: trimesh.Scene) -> trimesh.Scene:
+    """A copy with every vertex rotated (x, y, z) -> (x, z, -y), as glTF wants y up."""
+    rotated = trimesh.Scene()
+    for name, geometry in scene.geometry.items():
+        mesh = geometry.copy()
+        mesh.apply_transform(_Z_UP_TO_Y_UP)
+        rotated.add_geometry(mesh, geom_name=name, node_name=name)
+    return rotated
+
+
+def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
+    """Write ``<name>.glb`` (y up, textures embedded) and ``<name>.json`` (the info, z up).
+
+    Returns:
+        The paths of the .glb and .json files.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    glb_path, json_path = out_dir / f"{house.name}.glb", out_dir / f"{house.name}.json"
+    # Each file appears whole or not at all, the sidecar last, so that an interrupted run
+    # leaves nothing that looks finished (``houses generate`` resumes from what is there).
+    _write_atomically(glb_path, _y_up(house.scene).export(file_type="glb"))
+    _write_atomically(json_path, (json.dumps(house.info, indent=2, sort_keys=True) + "\n").encode())
+    return glb_path, json_path
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    partial = path.with_name(path.name + ".partial")
+    partial.write_bytes(data)
+    os.replace(partial, path)

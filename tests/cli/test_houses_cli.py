@@ -1,0 +1,63 @@
+"""``python -m cmn_taichi houses``: generate (and resume), list, show."""
+
+import json
+
+import pytest
+
+from cmn_taichi.cli import main
+from cmn_taichi.scene.catalog import bundled_houses
+
+
+def test_generate_writes_a_split_and_resumes(tmp_path, capsys):
+    out = tmp_path / "houses"
+    assert main(["houses", "generate", "--split", "val", "--out", str(out), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["written"] == ["val_00", "val_01", "val_02"]
+    sidecar = json.loads((out / "val_01.json").read_text())
+    assert sidecar["seed"] == 2001 and sidecar["name"] == "val_01"
+    before = (out / "val_01.glb").read_bytes()
+
+    # an interrupted run: one house missing, one left by an older run with another seed
+    (out / "val_00.glb").unlink()
+    sidecar["seed"] = 99
+    (out / "val_02.json").write_text(json.dumps(sidecar))
+    assert main(["houses", "generate", "--split", "val", "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err  # the foreign val_02 is not overwritten
+    assert json.loads((out / "val_02.json").read_text())["seed"] == 99
+
+    (out / "val_02.json").unlink()
+    (out / "val_02.glb").unlink()
+    assert main(["houses", "generate", "--split", "val", "--out", str(out), "--json"]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["written"] == ["val_00", "val_02"] and second["kept"] == ["val_01"]
+    assert (out / "val_01.glb").read_bytes() == before
+
+
+def test_list_names_the_fixed_splits(capsys):
+    assert main(["houses", "list", "--json"]) == 0
+    houses = json.loads(capsys.readouterr().out)["houses"]
+    counts = {s: sum(h["split"] == s for h in houses) for s in ("train", "val", "test")}
+    assert counts == {"train": 33, "val": 3, "test": 9}
+    assert len({h["seed"] for h in houses}) == 45
+    assert {h["name"] for h in houses if h["bundled"]} == set(bundled_houses())
+
+
+@pytest.mark.skipif(not bundled_houses(), reason="no bundled houses")
+def test_show_writes_a_figure_of_the_default_house(tmp_path, capsys):
+    figure = tmp_path / "house.png"
+    assert main(["houses", "show", "--out", str(figure), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert figure.stat().st_size > 10_000
+    assert report["house"].endswith("test_00.glb") and report["up_axis"] == "y"
+    assert set(report["coarse_shapes"]) == {"0.3", "0.4", "0.5"}
+    assert main(["houses", "show", "--out", str(figure)]) == 2  # exists: needs --force
+    assert "--force" in capsys.readouterr().err
+    assert main(["houses", "show", "nowhere_42", "--out", str(tmp_path / "x.png")]) == 2
+    assert "no house named" in capsys.readouterr().err
+
+
+def test_wrong_split_is_refused(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["houses", "generate", "--split", "everything", "--out", "x"])
+    assert exit_info.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err

@@ -1,0 +1,88 @@
+"""``python -m cmn_taichi maps``: files written, numbers reported, bad input refused cleanly."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cmn_taichi.cli import main
+from tests.helpers import flatten, room_scene
+
+
+@pytest.fixture()
+def room_file(tmp_path):
+    path = tmp_path / "room.ply"
+    flatten(room_scene(4.0, 3.0)).export(path)
+    return path
+
+
+def test_maps_writes_npy_png_json_and_reports_them(tmp_path, room_file, capsys):
+    out = tmp_path / "maps"
+    status = main(["maps", str(room_file), "--mpp", "0.3,0.5", "--out", str(out), "--json"])
+    assert status == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["up_axis"] == "z"
+    assert set(report["coarse"]) == {"0.3", "0.5"}
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(
+        f"{stem}{suffix}"
+        for stem in ("metric", "coarse_0.3", "coarse_0.5")
+        for suffix in (".npy", ".png", ".json")
+    )
+    coarse = np.load(out / "coarse_0.3.npy")
+    assert list(coarse.shape) == report["coarse"]["0.3"]["shape"]
+    assert report["coarse"]["0.3"]["free_fraction"] == pytest.approx(np.mean(coarse == 0))
+    assert coarse[0].all() and coarse[:, 0].all()  # the occupied border
+
+    # the map reads back through the same command, with its placement from the sidecar
+    assert main(["maps", str(out / "coarse_0.3.png"), "--json"]) == 0
+    inspected = json.loads(capsys.readouterr().out)
+    assert inspected["grid"] == report["coarse"]["0.3"]["grid"]
+
+
+def test_maps_refuses_to_overwrite_without_force(tmp_path, room_file, capsys):
+    out = tmp_path / "maps"
+    assert main(["maps", str(room_file), "--mpp", "0.4", "--out", str(out)]) == 0
+    before = (out / "metric.npy").read_bytes()
+    assert main(["maps", str(room_file), "--mpp", "0.4", "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "metric.npy").read_bytes() == before
+    assert main(["maps", str(room_file), "--mpp", "0.4", "--out", str(out), "--force"]) == 0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["maps", "missing.glb", "--out", "x"], "not found"),
+        (["maps", "no_such_house", "--out", "x"], "no house named"),
+        (["maps", "{room}", "--out", "{tmp}/o", "--threshold", "1.5"], "threshold"),
+        (["maps", "{bad}", "--out", "{tmp}/o"], "cannot read mesh"),
+        (["maps", "{theirs}"], "--mpp"),
+    ],
+)
+def test_bad_input_is_one_error_line(tmp_path, room_file, capsys, args, message):
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(b"\x00\xff garbage")
+    theirs = tmp_path / "theirs.npy"  # a map made elsewhere: no sidecar
+    np.save(theirs, np.zeros((4, 4)))
+    args = [a.format(room=room_file, tmp=tmp_path, bad=bad, theirs=theirs) for a in args]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and message in err[0]
+
+
+def test_entry_point_help_and_no_traceback(tmp_path):
+    run = [sys.executable, "-m", "cmn_taichi"]
+    helped = subprocess.run([*run, "--help"], capture_output=True, text=True, check=True)
+    for command in ("houses", "maps"):
+        assert command in helped.stdout
+    subprocess.run([*run, "maps", "--help"], capture_output=True, text=True, check=True)
+    failed = subprocess.run(
+        [*run, "maps", str(tmp_path / "none.ply"), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert failed.returncode == 2
+    assert "Traceback" not in failed.stderr and failed.stderr.startswith("error:")

@@ -1,0 +1,47 @@
+"""Small hand-made scenes for tests (independent of the house generator)."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+
+def box(extents, center) -> trimesh.Trimesh:
+    return trimesh.creation.box(extents, trimesh.transformations.translation_matrix(center))
+
+
+def room_scene(width: float = 4.0, depth: float = 3.0, table: bool = True) -> trimesh.Scene:
+    """A z-up room [0, width] x [0, depth] with 0.1 m walls, a 2.5 m ceiling and a table whose
+    top (1 x 1 m at 0.75 m) stands on four legs, so that it is open underneath."""
+    scene = trimesh.Scene()
+    scene.add_geometry(box([width, depth, 0.02], [width / 2, depth / 2, -0.01]), geom_name="floor")
+    walls = [
+        ([width + 0.2, 0.1, 2.5], [width / 2, -0.05, 1.25]),
+        ([width + 0.2, 0.1, 2.5], [width / 2, depth + 0.05, 1.25]),
+        ([0.1, depth, 2.5], [-0.05, depth / 2, 1.25]),
+        ([0.1, depth, 2.5], [width + 0.05, depth / 2, 1.25]),
+    ]
+    for i, (extents, center) in enumerate(walls):
+        scene.add_geometry(box(extents, center), geom_name=f"wall_{i}")
+    if table:
+        cx, cy = width / 2, depth / 2
+        scene.add_geometry(box([1.0, 1.0, 0.05], [cx, cy, 0.75]), geom_name="table_top")
+        for j, (dx, dy) in enumerate([(-0.45, -0.45), (-0.45, 0.45), (0.45, -0.45), (0.45, 0.45)]):
+            scene.add_geometry(box([0.05, 0.05, 0.725], [cx + dx, cy + dy, 0.3625]), f"leg_{j}")
+    return scene
+
+
+def flatten(scene: trimesh.Scene) -> trimesh.Trimesh:
+    return trimesh.util.concatenate(scene.dump())
+
+
+def rotate_to_up(mesh: trimesh.Trimesh, up: str) -> trimesh.Trimesh:
+    """A copy of a z-up mesh re-expressed so that ``up`` is its up axis."""
+    to = {
+        "z": np.eye(3),
+        "y": np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=float),  # (x, y, z) -> (x, z, -y)
+        "x": np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], dtype=float),  # (x, y, z) -> (z, y, -x)
+    }[up]
+    out = mesh.copy()
+    out.vertices = mesh.vertices @ to.T
+    return out

@@ -1,0 +1,28 @@
+import numpy as np
+
+from cmn_taichi.grid import GridSpec
+
+
+def test_row_zero_is_north_and_column_zero_is_west():
+    spec = GridSpec(origin_x=10.0, origin_y=5.0, cell_size=0.5, rows=4, cols=6)
+    assert spec.world_to_cell(10.1, 4.9) == (0, 0)
+    assert spec.world_to_cell(12.9, 3.1) == (3, 5)
+    assert spec.extent == (10.0, 13.0, 3.0, 5.0)
+    x, y = spec.cell_to_world(3, 5)
+    assert (x, y) == (12.75, 3.25)
+
+
+def test_cell_centres_map_back_to_their_cells():
+    spec = GridSpec(origin_x=-1.3, origin_y=2.2, cell_size=0.3, rows=7, cols=9)
+    rows, cols = np.indices(spec.shape)
+    back = spec.world_to_cell(*spec.cell_to_world(rows, cols))
+    np.testing.assert_array_equal(back[0], rows)
+    np.testing.assert_array_equal(back[1], cols)
+    assert not spec.contains(-1, 0) and not spec.contains(0, 9) and spec.contains(6, 8)
+
+
+def test_covering_grid_starts_at_the_north_west_corner_with_its_border():
+    spec = GridSpec.covering(1.0, 2.95, -1.0, 0.5, cell_size=0.5, border=1)
+    assert (spec.origin_x, spec.origin_y) == (0.5, 1.0)
+    assert spec.shape == (3 + 2, 4 + 2)
+    assert GridSpec.from_dict(spec.to_dict()) == spec

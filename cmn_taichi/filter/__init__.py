@@ -1,0 +1,2 @@
+"""The modified discrete Bayes filter on coarse maps (paper IV-C): NumPy reference and Taichi
+kernels."""

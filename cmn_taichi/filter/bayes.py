@@ -1,0 +1,83 @@
+"""The modified discrete Bayes filter of the paper (IV-C), one function per equation, in NumPy.
+
+This is the reference the Taichi kernels (:mod:`cmn_taichi.filter.kernels`) are tested against.
+States are the free cells of the coarse map (``coarse_map == 0``); occupied cells hold no mass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cmn_taichi.filter.headings import STEP
+
+LOG_FLOOR = 1e-12  # keeps log(0) finite: a cell that matches nothing keeps a tiny weight
+
+
+def uniform_belief(coarse_map: np.ndarray) -> np.ndarray:
+    """The initial belief: uniform over the free cells (the start is unknown)."""
+    free = coarse_map == 0
+    return free / free.sum()
+
+
+def predictive_belief(
+    belief: np.ndarray, coarse_map: np.ndarray, heading: int, p: float
+) -> np.ndarray:
+    """The "noisy" transition update (eq. 1) after one move_forward along ``heading``.
+
+    Mass moves one cell along the heading with probability ``p`` and stays with ``1 - p``; mass
+    whose next cell is occupied or off the map stays where it is.
+    """
+    free = coarse_map == 0
+    d_row, d_col = STEP[heading]
+    blocked = ~_shift(free, -d_row, -d_col, fill=False)  # the next cell is not free
+    moving = p * belief * ~blocked
+    arrived = _shift(moving, d_row, d_col, fill=0.0)
+    return (belief - moving + arrived) * free
+
+
+def measurement_likelihood(local_occupancy: np.ndarray, coarse_map: np.ndarray) -> np.ndarray:
+    """The measurement model (eq. 2) of every cell: ``1 - |m_hat - m| / n^2``.
+
+    Args:
+        local_occupancy: (n, n) observed local occupancy in the map frame, n odd; values in [0, 1].
+        coarse_map: (H, W) 1 = occupied; the outside of the map counts as occupied.
+
+    Returns:
+        (H, W) likelihood, 0 on occupied cells.
+    """
+    n = local_occupancy.shape[0]
+    half = n // 2
+    padded = np.pad(coarse_map.astype(np.float64), half, constant_values=1.0)
+    rows, cols = coarse_map.shape
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (n, n))[:rows, :cols]
+    difference = np.abs(windows - local_occupancy).sum(axis=(-2, -1)) / n**2
+    return (1.0 - difference) * (coarse_map == 0)
+
+
+def corrected_belief(
+    predictive: np.ndarray, likelihood: np.ndarray, w_obs: float = 2.0, w_trans: float = 1.0
+) -> np.ndarray:
+    """The correction (eq. 3) in log space: ``belief ~ exp(w_obs log p(m|s) + w_trans log Bel^-)``,
+    normalised over the free cells. Where no cell keeps any mass, the belief restarts from the
+    likelihood alone (and from uniform if that is zero too)."""
+    support = likelihood > 0
+    log_belief = w_obs * np.log(np.maximum(likelihood, LOG_FLOOR)) + w_trans * np.log(
+        np.maximum(predictive, LOG_FLOOR)
+    )
+    log_belief = np.where(support, log_belief, -np.inf)
+    if not np.any(support):
+        return predictive / predictive.sum()
+    weights = np.exp(log_belief - log_belief.max())
+    return weights / weights.sum()
+
+
+def _shift(array: np.ndarray, d_row: int, d_col: int, fill) -> np.ndarray:
+    """``out[r, c] = array[r - d_row, c - d_col]`` (values move by (d_row, d_col))."""
+    out = np.full_like(array, fill)
+    rows, cols = array.shape
+    src_r = slice(max(0, -d_row), rows - max(0, d_row))
+    dst_r = slice(max(0, d_row), rows - max(0, -d_row))
+    src_c = slice(max(0, -d_col), cols - max(0, d_col))
+    dst_c = slice(max(0, d_col), cols - max(0, -d_col))
+    out[dst_r, dst_c] = array[src_r, src_c]
+    return out

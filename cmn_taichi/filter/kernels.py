@@ -1,0 +1,175 @@
+"""Taichi kernels of the modified Bayes filter, batched: B beliefs on one coarse map, each kernel
+launch updating all of them (parallel over (episode, row, column)).
+
+The maths is :mod:`cmn_taichi.filter.bayes`; tests hold the two together. No float atomics: sums
+run per row, then per episode, so results are the same from run to run. (No ``from __future__
+import annotations`` here: Taichi reads the annotations as objects.)
+"""
+
+import numpy as np
+import taichi as ti
+
+from cmn_taichi.filter.bayes import LOG_FLOOR
+from cmn_taichi.filter.headings import STEP
+
+_STEP_ROW = STEP[:, 0].astype(np.int32)
+_STEP_COL = STEP[:, 1].astype(np.int32)
+
+
+@ti.func
+def _is_free(coarse_map: ti.template(), r: int, c: int) -> bool:
+    rows, cols = coarse_map.shape[0], coarse_map.shape[1]
+    return 0 <= r < rows and 0 <= c < cols and coarse_map[r, c] == 0
+
+
+@ti.kernel
+def noisy_transition(
+    belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
+    d_row: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    d_col: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    p: ti.types.ndarray(dtype=ti.f32, ndim=1),
+):
+    """Eq. 1 for every episode b: move with probability p[b] along (d_row[b], d_col[b])."""
+    for b, r, c in ti.ndrange(belief.shape[0], belief.shape[1], belief.shape[2]):
+        value = 0.0
+        if coarse_map[r, c] == 0:
+            dr, dc = d_row[b], d_col[b]
+            stay = 1.0 - p[b]
+            if not _is_free(coarse_map, r + dr, c + dc):
+                stay = 1.0  # facing a wall or the map's edge: the mass stays
+            value = stay * belief[b, r, c]
+            if _is_free(coarse_map, r - dr, c - dc):
+                value += p[b] * belief[b, r - dr, c - dc]
+        out[b, r, c] = value
+
+
+@ti.kernel
+def measurement_likelihood(
+    local_occupancy: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
+    out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+):
+    """Eq. 2 for every episode b and cell: 1 - |m_hat[b] - crop| / n^2, outside = occupied."""
+    n = local_occupancy.shape[1]
+    half = n // 2
+    for b, r, c in ti.ndrange(out.shape[0], out.shape[1], out.shape[2]):
+        value = 0.0
+        if coarse_map[r, c] == 0:
+            difference = 0.0
+            for i, j in ti.ndrange(n, n):
+                cell = 1.0
+                rr, cc = r + i - half, c + j - half
+                if 0 <= rr < coarse_map.shape[0] and 0 <= cc < coarse_map.shape[1]:
+                    cell = ti.cast(coarse_map[rr, cc], ti.f32)
+                difference += ti.abs(local_occupancy[b, i, j] - cell)
+            value = 1.0 - difference / (n * n)
+        out[b, r, c] = value
+
+
+@ti.kernel
+def _weigh(
+    predictive: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    likelihood: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    w_obs: ti.f32,
+    w_trans: ti.f32,
+):
+    """exp(w_obs log lik + w_trans log pred) written as powers, with per-row sums."""
+    for b, r in ti.ndrange(out.shape[0], out.shape[1]):
+        total = 0.0
+        for c in range(out.shape[2]):
+            weight = 0.0
+            lik = likelihood[b, r, c]
+            if lik > 0.0:
+                weight = ti.pow(ti.max(lik, LOG_FLOOR), w_obs) * ti.pow(
+                    ti.max(predictive[b, r, c], LOG_FLOOR), w_trans
+                )
+            out[b, r, c] = weight
+            total += weight
+        row_sums[b, r] = total
+
+
+@ti.kernel
+def _normalise(
+    weights: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    fallback: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
+):
+    for b in range(weights.shape[0]):
+        total = 0.0
+        for r in range(weights.shape[1]):
+            total += row_sums[b, r]
+        totals[b] = total
+    for b, r, c in ti.ndrange(weights.shape[0], weights.shape[1], weights.shape[2]):
+        if totals[b] > 0.0:
+            weights[b, r, c] = weights[b, r, c] / totals[b]
+        else:  # no cell is compatible with the observation: keep the prediction
+            weights[b, r, c] = fallback[b, r, c]
+
+
+class BatchBayesFilter:
+    """B beliefs over one coarse map, kept on the Taichi side across the steps of an episode
+    batch. Call :func:`cmn_taichi.runtime.init_taichi` first."""
+
+    def __init__(
+        self, coarse_map: np.ndarray, batch: int, w_obs: float = 2.0, w_trans: float = 1.0
+    ):
+        self.coarse_map = np.ascontiguousarray(coarse_map, dtype=np.uint8)
+        self.batch = batch
+        self.w_obs, self.w_trans = float(w_obs), float(w_trans)
+        shape = (batch, *self.coarse_map.shape)
+        self._map = ti.ndarray(ti.u8, self.coarse_map.shape)
+        self._map.from_numpy(self.coarse_map)
+        self._belief = ti.ndarray(ti.f32, shape)
+        self._scratch = ti.ndarray(ti.f32, shape)
+        self._likelihood = ti.ndarray(ti.f32, shape)
+        self._row_sums = ti.ndarray(ti.f32, shape[:2])
+        self._totals = ti.ndarray(ti.f32, (batch,))
+        self.reset()
+
+    def reset(self, episodes: np.ndarray | None = None) -> None:
+        """Uniform belief over the free cells, for all episodes or the given ones."""
+        free = (self.coarse_map == 0).astype(np.float32)
+        uniform = free / free.sum()
+        belief = np.broadcast_to(uniform, (self.batch, *free.shape)).copy()
+        if episodes is not None:
+            current = self._belief.to_numpy()
+            current[episodes] = belief[episodes]
+            belief = current
+        self._belief.from_numpy(belief)
+
+    def predict(self, headings: np.ndarray, p: np.ndarray) -> None:
+        """Eq. 1 for every episode; p = 0 leaves an episode's belief as it is (a turn)."""
+        headings = np.asarray(headings, dtype=np.int64)
+        noisy_transition(
+            self._belief,
+            self._scratch,
+            self._map,
+            _STEP_ROW[headings],
+            _STEP_COL[headings],
+            np.asarray(p, dtype=np.float32),
+        )
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def correct(self, local_occupancy: np.ndarray) -> None:
+        """Eqs. 2 and 3 for every episode; ``local_occupancy`` is (B, n, n) in the map frame."""
+        measurement_likelihood(
+            np.ascontiguousarray(local_occupancy, dtype=np.float32), self._map, self._likelihood
+        )
+        _weigh(
+            self._belief, self._likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans
+        )
+        _normalise(self._scratch, self._row_sums, self._belief, self._totals)
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def belief(self) -> np.ndarray:
+        """(B, H, W) float32 copy of the beliefs."""
+        return self._belief.to_numpy()
+
+    def likelihood(self) -> np.ndarray:
+        """(B, H, W) float32 copy of the last measurement likelihoods."""
+        return self._likelihood.to_numpy()

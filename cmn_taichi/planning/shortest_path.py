@@ -1,0 +1,79 @@
+"""Shortest paths to the goal on a coarse map, for the global heuristic (paper IV-D).
+
+The paper runs A* from the location estimate to the goal at every step. The goal is fixed for an
+episode, so one Dijkstra search outward from the goal gives the cost-to-go of every cell at once;
+following it downhill from any cell is a shortest (A*-optimal) path. Moves are 8-connected
+(diagonals cost sqrt 2) and never cut the corner of an occupied cell.
+"""
+
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+
+# (d_row, d_col) of the 8 moves; straight moves first so that ties prefer them
+MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1), (-1, 1), (1, 1), (1, -1), (-1, -1))
+_COSTS = tuple(float(np.hypot(dr, dc)) for dr, dc in MOVES)
+
+
+class ShortestPaths:
+    """Cost-to-go from every free cell of ``coarse_map`` to ``goal`` (inf where cut off)."""
+
+    def __init__(self, coarse_map: np.ndarray, goal: tuple[int, int]):
+        self.free = coarse_map == 0
+        self.goal = (int(goal[0]), int(goal[1]))
+        if not self._is_free(*self.goal):
+            raise ValueError(f"goal cell {self.goal} is not free on the map")
+        self.cost_to_go = self._dijkstra()
+
+    def reachable(self, cell: tuple[int, int]) -> bool:
+        return bool(np.isfinite(self.cost_to_go[cell]))
+
+    def next_cell(self, cell: tuple[int, int]) -> tuple[int, int] | None:
+        """The cell after ``cell`` on a shortest path to the goal (None at the goal or when cut
+        off)."""
+        cell = (int(cell[0]), int(cell[1]))
+        if cell == self.goal or not self.reachable(cell):
+            return None
+        best, best_cost = None, self.cost_to_go[cell]
+        for (dr, dc), step in zip(MOVES, _COSTS, strict=True):
+            nr, nc = cell[0] + dr, cell[1] + dc
+            if self._can_move(cell[0], cell[1], dr, dc):
+                cost = step + self.cost_to_go[nr, nc]
+                if cost < best_cost - 1e-9 or best is None and cost <= best_cost + 1e-9:
+                    best, best_cost = (nr, nc), cost
+        return best
+
+    def path(self, cell: tuple[int, int]) -> list[tuple[int, int]]:
+        """The whole shortest path from ``cell`` to the goal (empty when cut off)."""
+        if not self.reachable(cell):
+            return []
+        path = [(int(cell[0]), int(cell[1]))]
+        while path[-1] != self.goal:
+            path.append(self.next_cell(path[-1]))
+        return path
+
+    def _is_free(self, r: int, c: int) -> bool:
+        rows, cols = self.free.shape
+        return 0 <= r < rows and 0 <= c < cols and bool(self.free[r, c])
+
+    def _can_move(self, r: int, c: int, dr: int, dc: int) -> bool:
+        if not self._is_free(r + dr, c + dc):
+            return False
+        return dr == 0 or dc == 0 or (self._is_free(r + dr, c) and self._is_free(r, c + dc))
+
+    def _dijkstra(self) -> np.ndarray:
+        cost = np.full(self.free.shape, np.inf)
+        cost[self.goal] = 0.0
+        queue = [(0.0, self.goal)]
+        while queue:
+            d, (r, c) = heapq.heappop(queue)
+            if d > cost[r, c]:
+                continue
+            for (dr, dc), step in zip(MOVES, _COSTS, strict=True):
+                # moves are symmetric, so the reverse move is allowed exactly when this one is
+                if self._can_move(r, c, dr, dc) and d + step < cost[r + dr, c + dc]:
+                    cost[r + dr, c + dc] = d + step
+                    heapq.heappush(queue, (d + step, (r + dr, c + dc)))
+        return cost

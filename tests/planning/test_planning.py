@@ -1,0 +1,94 @@
+"""Shortest paths against brute force, and the tree planner on worked examples."""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.sparse import lil_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from cmn_taichi.filter.headings import EAST, NORTH, SOUTH, WEST
+from cmn_taichi.planning.shortest_path import ShortestPaths
+from cmn_taichi.planning.tree_planner import (
+    MOVE_FORWARD,
+    TURN_LEFT,
+    TURN_RIGHT,
+    heuristic_vector,
+    leaf_displacement,
+    plan_action,
+)
+
+
+def _scipy_cost_to_go(free: np.ndarray, goal) -> np.ndarray:
+    """Oracle: the same 8-connected, no-corner-cutting graph solved by SciPy's Dijkstra."""
+    rows, cols = free.shape
+    graph = lil_matrix((rows * cols, rows * cols))
+    for r, c in itertools.product(range(rows), range(cols)):
+        for dr, dc in itertools.product((-1, 0, 1), repeat=2):
+            nr, nc = r + dr, c + dc
+            if (dr, dc) == (0, 0) or not (0 <= nr < rows and 0 <= nc < cols):
+                continue
+            if not (free[r, c] and free[nr, nc] and free[r, nc] and free[nr, c]):
+                continue
+            graph[r * cols + c, nr * cols + nc] = np.hypot(dr, dc)
+    return dijkstra(graph.tocsr(), indices=goal[0] * cols + goal[1]).reshape(rows, cols)
+
+
+def test_cost_to_go_matches_scipy_on_random_maps():
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        grid = (rng.random((14, 17)) < 0.3).astype(np.uint8)
+        grid[3, 4] = 0
+        paths = ShortestPaths(grid, (3, 4))
+        np.testing.assert_allclose(paths.cost_to_go, _scipy_cost_to_go(grid == 0, (3, 4)))
+        for cell in zip(*np.nonzero(np.isfinite(paths.cost_to_go)), strict=True):
+            path = paths.path(cell)
+            assert path[0] == tuple(cell) and path[-1] == (3, 4)
+            length = sum(np.hypot(a[0] - b[0], a[1] - b[1]) for a, b in itertools.pairwise(path))
+            assert length == pytest.approx(paths.cost_to_go[cell])
+
+
+def test_unreachable_and_blocked_goal():
+    grid = np.zeros((3, 5), np.uint8)
+    grid[:, 2] = 1
+    paths = ShortestPaths(grid, (1, 0))
+    assert not paths.reachable((1, 4)) and paths.next_cell((1, 4)) is None
+    assert paths.path((1, 4)) == []
+    with pytest.raises(ValueError, match="not free"):
+        ShortestPaths(grid, (0, 2))
+
+
+def test_heuristic_vector_is_a_unit_vector_in_world_axes():
+    np.testing.assert_allclose(heuristic_vector((5, 5), (4, 5)), [0, 1])  # north
+    np.testing.assert_allclose(heuristic_vector((5, 5), (5, 6)), [1, 0])  # east
+    np.testing.assert_allclose(heuristic_vector((5, 5), (6, 4)), [-(0.5**0.5), -(0.5**0.5)])
+
+
+def test_leaf_displacement():
+    np.testing.assert_allclose(leaf_displacement(EAST, (MOVE_FORWARD, MOVE_FORWARD)), [2, 0])
+    np.testing.assert_allclose(leaf_displacement(EAST, (TURN_LEFT, MOVE_FORWARD)), [0, 1])
+    np.testing.assert_allclose(leaf_displacement(NORTH, (TURN_RIGHT, MOVE_FORWARD)), [1, 0])
+    np.testing.assert_allclose(leaf_displacement(SOUTH, (TURN_LEFT, TURN_LEFT)), [0, 0])
+
+
+@pytest.mark.parametrize(
+    ("heading", "h", "expected"),
+    [
+        (EAST, (1, 0), MOVE_FORWARD),
+        (EAST, (0, 1), TURN_LEFT),
+        (EAST, (0, -1), TURN_RIGHT),
+        (EAST, (-1, 0), TURN_LEFT),  # behind: turn (left wins the tie), then go
+        (NORTH, (-1, 0), TURN_LEFT),
+        (WEST, (0, 1), TURN_RIGHT),
+        (EAST, (2**-0.5, 2**-0.5), MOVE_FORWARD),  # diagonal: the tie favours forward
+    ],
+)
+def test_tree_planner_turns_towards_the_heuristic(heading, h, expected):
+    assert plan_action(heading, np.array(h, dtype=float), depth=2) == expected
+
+
+def test_deeper_trees_still_choose_forward_when_aligned():
+    assert plan_action(NORTH, np.array([0.0, 1.0]), depth=3) == MOVE_FORWARD
+    # with one step only forward moves the robot, so a depth-1 tree cannot turn
+    assert plan_action(NORTH, np.array([1.0, 0.0]), depth=1) == MOVE_FORWARD
+    assert plan_action(NORTH, np.array([1.0, 0.0]), depth=3) == TURN_RIGHT

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+from collections.abc import Iterator
 
 ARCHS = ("cpu", "cuda", "vulkan", "metal", "opengl", "gpu")
 
@@ -16,7 +19,8 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
         debug: Taichi's debug mode (bounds checks), slow.
     """
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    import taichi as ti
+    with stdout_to_stderr():
+        import taichi as ti
 
     from cmn_taichi.errors import CmnError
 
@@ -25,4 +29,24 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
     kwargs: dict = {"arch": getattr(ti, arch), "debug": debug, "log_level": ti.WARN}
     if num_threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = num_threads
-    ti.init(**kwargs)
+    with stdout_to_stderr():
+        ti.init(**kwargs)
+
+
+@contextlib.contextmanager
+def stdout_to_stderr() -> Iterator[None]:
+    """Send what is written to stdout to stderr meanwhile: Taichi prints banners on stdout (from
+    Python and from C++) at import and init, and stdout carries results (--json)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        if sys.stdout is sys.__stdout__:  # Python's prints reach file descriptor 1
+            yield
+        else:  # stdout is replaced (captured, wrapped): redirect at the Python level too
+            with contextlib.redirect_stdout(sys.stderr):
+                yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -18,7 +18,6 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import DEFAULT_MPPS, CoarseMapConfig
 from cmn_taichi.errors import CmnError
-from cmn_taichi.maps.io import MAP_SUFFIXES
 
 
 def register(subparsers) -> None:
@@ -52,6 +51,8 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cmn_taichi.maps.io import MAP_SUFFIXES
+
     if args.mesh is not None and Path(args.mesh).suffix.lower() in MAP_SUFFIXES:
         return _inspect(args)
     from cmn_taichi.maps.coarse import house_maps

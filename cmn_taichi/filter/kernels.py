@@ -166,6 +166,18 @@ class BatchBayesFilter:
         _normalise(self._scratch, self._row_sums, self._belief, self._totals)
         self._belief, self._scratch = self._scratch, self._belief
 
+    def reset_to_likelihood(self, episodes: np.ndarray) -> None:
+        """Restart the given episodes' beliefs from their last measurement likelihood alone
+        (the authors' move when the location estimate reaches the goal but the robot has not)."""
+        episodes = np.asarray(episodes, dtype=np.int64)
+        if episodes.size == 0:
+            return
+        belief, likelihood = self._belief.to_numpy(), self._likelihood.to_numpy()
+        for b in episodes:
+            total = likelihood[b].sum()
+            belief[b] = likelihood[b] / total if total > 0 else belief[b]
+        self._belief.from_numpy(belief)
+
     def belief(self) -> np.ndarray:
         """(B, H, W) float32 copy of the beliefs."""
         return self._belief.to_numpy()

@@ -22,6 +22,11 @@ def map_paths(stem: Path) -> list[Path]:
     return [stem.parent / f"{stem.name}{suffix}" for suffix in (".npy", ".png", ".json")]
 
 
+def map_sidecar(path: Path) -> Path:
+    """The JSON sidecar that records where the grid of map file ``path`` lies."""
+    return Path(path).with_suffix(".json")
+
+
 def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     """Write ``stem.npy``, ``stem.png`` and ``stem.json``; returns the paths written."""
     paths = map_paths(stem)
@@ -63,7 +68,7 @@ def load_map(
     if not np.any(grid == 0):
         raise CmnError(f"map {path} has no free cell")
 
-    sidecar = path.with_suffix(".json")
+    sidecar = map_sidecar(path)
     stored = None
     if sidecar.is_file():
         try:

@@ -1,0 +1,290 @@
+"""``evaluate``: episodes per house and MPP for each method, SR and SPL tables (paper V)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from cmn_taichi.cli.common import add_force_flag, add_json_flag, emit, mpp_list
+from cmn_taichi.config import DEFAULT_MPPS
+from cmn_taichi.errors import CmnError
+from cmn_taichi.runtime import ARCHS
+
+TASKS = ("CG",)  # Tasks CI and HD need the perception model
+RECORDS, RUN, RESULTS, TABLE, FIGURES = (
+    "episodes.jsonl",
+    "run.json",
+    "results.json",
+    "table.md",
+    "figures",
+)
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "evaluate",
+        help="run navigation episodes and write SR / SPL tables like the paper's",
+        description="Run --episodes episodes per house and MPP for each method (the same "
+        "episodes for every method); write per-episode records (episodes.jsonl), results.json "
+        "and a Markdown table (table.md) to --out. An interrupted run resumes where it stopped; "
+        "the same seed gives the same numbers.",
+    )
+    parser.add_argument("--task", choices=TASKS, default="CG", help="the task (default CG)")
+    parser.add_argument("--methods", default="cmn,rmn,rnd", help="comma-separated: cmn,rmn,rnd")
+    parser.add_argument("--mpp", type=mpp_list, default=DEFAULT_MPPS, help="coarse-map MPPs")
+    parser.add_argument("--split", choices=("train", "val", "test", "all"), default="test")
+    parser.add_argument(
+        "--mesh",
+        type=Path,
+        action="append",
+        default=[],
+        help="evaluate on this mesh instead of a split (repeatable)",
+    )
+    parser.add_argument(
+        "--up", choices=("auto", "x", "y", "z"), default="auto", help="up axis of the --mesh files"
+    )
+    parser.add_argument(
+        "--coarse-map",
+        type=Path,
+        default=None,
+        help="your own coarse map (.npy/.png) of the one --mesh, at the one --mpp",
+    )
+    parser.add_argument(
+        "--map-origin",
+        default=None,
+        metavar="X,Y",
+        help="world position of the coarse map's top-left corner [m]; write "
+        "--map-origin=X,Y when X is negative "
+        "(default: from the map's .json sidecar if it has one, else the north-west corner of "
+        "the house's navigable bounds)",
+    )
+    parser.add_argument("--episodes", type=int, default=50, help="episodes per house and MPP")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tree-depth", type=int, default=2, help="k of the lookahead tree")
+    parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
+    parser.add_argument("--figures", action="store_true", help="a PNG per episode (Fig. 5)")
+    parser.add_argument("--arch", choices=ARCHS, default="cpu", help="Taichi backend")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    add_force_flag(parser)
+    add_json_flag(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
+    from cmn_taichi.runtime import init_taichi
+
+    methods = _methods(args.methods)
+    if args.episodes <= 0 or args.tree_depth <= 0:
+        raise CmnError("--episodes and --tree-depth must be positive")
+    origin = _parse_origin(args.map_origin)
+    if args.coarse_map is not None and (len(args.mesh) != 1 or len(args.mpp) != 1):
+        raise CmnError("--coarse-map needs exactly one --mesh and one --mpp (the map's own)")
+    if origin is not None and args.coarse_map is None:
+        raise CmnError("--map-origin places a --coarse-map; give the map too")
+    settings = {
+        "task": args.task,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "tree_depth": args.tree_depth,
+        "sliding": not args.no_sliding,
+        "coarse_map": str(args.coarse_map) if args.coarse_map else None,
+        "map_origin": list(origin) if origin else None,
+        "up": args.up,
+    }
+    records = _open_run(args.out, settings, args.force)
+    done = {(r["method"], r["mpp"], r["house"]) for r in records}
+    houses = _houses(args)
+    init_taichi(args.arch)
+
+    bar = tqdm(
+        total=len(houses) * len(args.mpp) * len(methods),
+        desc="evaluate",
+        unit="batch",
+        disable=args.json,
+    )
+    for name, load_mesh in houses:
+        todo = {
+            mpp: [m for m in methods if (m, mpp_key(mpp), name) not in done] for mpp in args.mpp
+        }
+        bar.update(sum(len(methods) - len(t) for t in todo.values()))
+        if not any(todo.values()):
+            continue
+        world = _world(name, load_mesh(), args, origin)
+        for mpp, mpp_methods in todo.items():
+            for method in mpp_methods:
+                batch = _run_batch(world, mpp, method, args, settings)
+                records += batch
+                _append(args.out / RECORDS, batch)
+                rate = sum(r["success"] for r in batch) / len(batch)
+                bar.set_postfix_str(f"{name} MPP {mpp:g} {method}: SR {100 * rate:.0f}%")
+                bar.update(1)
+    bar.close()
+
+    names = [name for name, _ in houses]
+    mpps = [mpp_key(m) for m in args.mpp]
+    chosen = [
+        r for r in records if r["method"] in methods and r["mpp"] in mpps and r["house"] in names
+    ]
+    results = summarise(chosen)
+    table = markdown_table(results, args.task, methods, mpps)
+    summary = {"results": results, "houses": names, "settings": settings}
+    (args.out / RESULTS).write_text(json.dumps(summary, indent=2) + "\n")
+    (args.out / TABLE).write_text(table)
+    emit(args, {**summary, "out": str(args.out)}, [table.rstrip(), f"wrote {args.out}"])
+    return 0
+
+
+def _methods(text: str) -> list[str]:
+    from cmn_taichi.agents.base import METHODS
+
+    methods = [m.strip().lower() for m in text.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise CmnError(
+            f"unknown method {', '.join(unknown) or text!r}; choose from {', '.join(METHODS)}"
+        )
+    return methods
+
+
+def _parse_origin(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise CmnError(f"--map-origin must be X,Y in metres, got {text!r}") from None
+    return (x, y)
+
+
+def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
+    """(name, a function loading its mesh) for the split or the --mesh files."""
+    from cmn_taichi.evaluation.worlds import split_mesh
+    from cmn_taichi.scene.houses import house_names
+    from cmn_taichi.scene.loading import load_mesh
+
+    if args.mesh:
+        missing = [str(p) for p in args.mesh if not p.is_file()]
+        if missing:
+            raise CmnError(f"mesh file not found: {missing[0]}")
+        stems = [p.stem for p in args.mesh]
+        if len(set(stems)) != len(stems):
+            raise CmnError("two --mesh files share a name; rename one")
+        return [(p.stem, lambda p=p: load_mesh(p, up=args.up)) for p in args.mesh]
+    return [(name, lambda name=name: split_mesh(name)) for name in house_names(args.split)]
+
+
+def _world(name, mesh, args, origin):
+    from cmn_taichi.evaluation.worlds import user_coarse_map, world_from_mesh
+
+    world = world_from_mesh(name, mesh, tuple(args.mpp))
+    if args.coarse_map is not None:
+        mpp = args.mpp[0]
+        world.coarse_maps[mpp] = user_coarse_map(args.coarse_map, world, mpp, origin)
+    return world
+
+
+def _run_batch(world, mpp: float, method: str, args, settings: dict) -> list[dict]:
+    import numpy as np
+
+    from cmn_taichi.agents.base import AgentConfig, make_agent
+    from cmn_taichi.env import EnvConfig
+    from cmn_taichi.evaluation.figures import episode_figure
+    from cmn_taichi.evaluation.report import mpp_key
+    from cmn_taichi.evaluation.runner import run_batch
+    from cmn_taichi.evaluation.worlds import agent_seed, episode_seed, sample_episodes
+
+    env_config = EnvConfig(sliding=settings["sliding"])
+    coarse_map = world.coarse_maps[mpp]
+    episodes = sample_episodes(
+        world, coarse_map, args.episodes, episode_seed(args.seed, world.name, mpp), env_config
+    )
+    agent = make_agent(method, AgentConfig(tree_depth=args.tree_depth))
+    rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, method))
+    results = run_batch(world, coarse_map, episodes, agent, rng, env_config, args.figures)
+    records = []
+    for index, result in enumerate(results):
+        records.append(
+            {
+                "task": args.task,
+                "method": method,
+                "mpp": mpp_key(mpp),
+                "house": world.name,
+                "episode": index,
+                **result.episode.to_dict(),
+                "success": result.success,
+                "spl": result.spl,
+                "steps": result.steps,
+                "path_length": result.path_length,
+                "final_distance": result.final_distance,
+            }
+        )
+        if args.figures:
+            folder = args.out / FIGURES
+            folder.mkdir(parents=True, exist_ok=True)
+            belief_spec = agent.map.spec if hasattr(agent, "map") else None
+            episode_figure(
+                result,
+                world.metric,
+                coarse_map,
+                belief_spec,
+                f"{method.upper()} on {world.name}, MPP {mpp:g}, episode {index}",
+                folder / f"{world.name}_{mpp_key(mpp)}_{method}_{index:03d}.png",
+            )
+    return records
+
+
+def _open_run(out: Path, settings: dict, force: bool) -> list[dict]:
+    """The records of an earlier run in ``out`` with the same settings (to resume), or none.
+
+    A folder holding a run with other settings is left alone unless ``force``.
+    """
+    run_file = out / RUN
+    if run_file.is_file():
+        try:
+            previous = json.loads(run_file.read_text())
+        except (OSError, json.JSONDecodeError):
+            previous = None
+        if previous != settings:
+            if not force:
+                raise CmnError(
+                    f"{out} holds a run with other settings; pass --force to replace "
+                    "it, or choose another --out"
+                )
+            for name in (RECORDS, RESULTS, TABLE):
+                (out / name).unlink(missing_ok=True)
+            shutil.rmtree(out / FIGURES, ignore_errors=True)
+    elif out.exists() and any(out.iterdir()) and not force:
+        raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    run_file.write_text(json.dumps(settings, indent=2) + "\n")
+    return _read_records(out / RECORDS, settings["episodes"])
+
+
+def _read_records(path: Path, episodes: int) -> list[dict]:
+    """Records of whole batches only: a batch cut short by an interruption is run again."""
+    if not path.is_file():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue  # a line cut short when the run was interrupted
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((r["method"], r["mpp"], r["house"]), []).append(r)
+    whole = [r for g in groups.values() if len(g) == episodes for r in g]
+    if len(whole) != len(records):
+        path.write_text("".join(json.dumps(r) + "\n" for r in whole))
+    return whole
+
+
+def _append(path: Path, records: list[dict]) -> None:
+    with path.open("a") as handle:
+        handle.write("".join(json.dumps(r) + "\n" for r in records))
+        handle.flush()

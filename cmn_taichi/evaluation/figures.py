@@ -1,0 +1,54 @@
+"""An episode in pictures, like the paper's Fig. 5: the true trajectory on the metric map and
+the final belief on the map the robot was given."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from cmn_taichi.evaluation.runner import EpisodeResult
+from cmn_taichi.grid import GridSpec
+from cmn_taichi.maps.coarse import OccupancyMap
+
+
+def episode_figure(
+    result: EpisodeResult,
+    metric: OccupancyMap,
+    coarse_map: OccupancyMap,
+    belief_spec: GridSpec | None,
+    title: str,
+    out: Path,
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 5))
+    xs = [p.x for p in result.trajectory]
+    ys = [p.y for p in result.trajectory]
+    start, goal = result.episode.start, result.episode.goal
+    left.imshow(1 - metric.grid, extent=metric.spec.extent, cmap="gray", vmin=0, vmax=1)
+    left.plot(xs, ys, "-", color="tab:blue", lw=1.5, label="trajectory")
+    left.set_title(
+        f"metric map, {'success' if result.success else 'failure'} in {result.steps} steps"
+    )
+
+    right.imshow(1 - coarse_map.grid, extent=coarse_map.spec.extent, cmap="gray", vmin=0, vmax=1)
+    if result.final_belief is not None and belief_spec is not None:
+        belief = np.ma.masked_less_equal(result.final_belief, result.final_belief.max() * 1e-3)
+        right.imshow(belief, extent=belief_spec.extent, cmap="magma_r", alpha=0.75)
+    right.plot(xs, ys, "-", color="tab:blue", lw=1.0, alpha=0.6)
+    right.set_title(f"final belief on the coarse map (MPP {coarse_map.spec.cell_size:g})")
+    for ax in (left, right):
+        ax.plot(start.x, start.y, "o", color="tab:green", ms=8, label="start")
+        ax.plot(goal[0], goal[1], "*", color="tab:red", ms=12, label="goal")
+        ax.set_xlabel("x [m]")
+        ax.set_aspect("equal")
+    left.set_ylabel("y [m]")
+    left.legend(loc="lower right", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)

@@ -1,0 +1,50 @@
+"""Results of an evaluation: per-episode records, the results object, the Markdown table."""
+
+from __future__ import annotations
+
+from cmn_taichi.evaluation.metrics import house_averaged
+
+METHOD_LABELS = {"rnd": "RND", "rmn": "RMN", "mcse": "MCSE", "cmn": "CMN"}
+TASK_TITLES = {
+    "CG": "Task CG: coarse-grid maps with grid observations",
+    "CI": "Task CI: coarse-grid maps with image observations",
+    "HD": "Task HD: hand-drawn maps with image observations",
+}
+
+
+def mpp_key(mpp: float) -> str:
+    """MPP as written in results and file names, e.g. "0.3"."""
+    return f"{mpp:g}"
+
+
+def summarise(records: list[dict]) -> dict:
+    """``results[task][method][mpp]`` = {sr, spl, episodes, houses}: house-averaged means."""
+    results: dict = {}
+    keys = sorted({(r["task"], r["method"], r["mpp"]) for r in records})
+    for task, method, mpp in keys:
+        chosen = [r for r in records if (r["task"], r["method"], r["mpp"]) == (task, method, mpp)]
+        results.setdefault(task, {}).setdefault(method, {})[mpp] = {
+            "sr": house_averaged(chosen, "success"),
+            "spl": house_averaged(chosen, "spl"),
+            "episodes": len(chosen),
+            "houses": len({r["house"] for r in chosen}),
+        }
+    return results
+
+
+def markdown_table(results: dict, task: str, methods: list[str], mpps: list[str]) -> str:
+    """SR and SPL per method per MPP, laid out like the paper's Tables II and III."""
+    header = "| Method | " + " | ".join(f"MPP = {m} SR | MPP = {m} SPL" for m in mpps) + " |"
+    rule = "|---|" + "---:|" * (2 * len(mpps))
+    lines = [f"**{TASK_TITLES.get(task, task)}**", "", header, rule]
+    for method in methods:
+        cells = []
+        for mpp in mpps:
+            entry = results.get(task, {}).get(method, {}).get(mpp)
+            cells += (
+                ["-", "-"]
+                if entry is None
+                else [f"{100 * entry['sr']:.1f}%", f"{100 * entry['spl']:.1f}%"]
+            )
+        lines.append(f"| {METHOD_LABELS.get(method, method)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,79 @@
+"""``python -m cmn_taichi evaluate``: outputs, resuming, the same numbers from the same seed,
+a user's own coarse map, and bad options."""
+
+import json
+
+import pytest
+
+from cmn_taichi.cli import main
+from cmn_taichi.scene.catalog import resolve_house
+
+SMALL = ["--episodes", "3", "--mpp", "0.5", "--methods", "cmn,rnd", "--seed", "4"]
+
+
+@pytest.fixture()
+def house():
+    return str(resolve_house("test_01"))
+
+
+def test_evaluate_writes_records_results_and_table(tmp_path, house, capsys, taichi_cpu):
+    out = tmp_path / "run"
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    entry = report["results"]["CG"]["cmn"]["0.5"]
+    assert entry["episodes"] == 3 and entry["houses"] == 1 and 0.0 <= entry["sr"] <= 1.0
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(records) == 6
+    cmn = [r for r in records if r["method"] == "cmn"]
+    assert entry["sr"] == pytest.approx(sum(r["success"] for r in cmn) / 3)
+    # both methods faced the same episodes
+    rnd = [r for r in records if r["method"] == "rnd"]
+    assert [r["start"] for r in cmn] == [r["start"] for r in rnd]
+    assert "| CMN |" in (out / "table.md").read_text()
+    assert json.loads((out / "results.json").read_text())["results"] == report["results"]
+
+    # interrupted in the middle of a batch: the cut batch is run again, to the same numbers
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    (out / "episodes.jsonl").write_text("\n".join(lines[:4]) + "\n" + lines[4][:20])
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["results"] == report["results"]
+    again = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert sorted(map(json.dumps, again)) == sorted(map(json.dumps, records))
+
+    # another seed in the same folder is refused unless --force
+    other = [*SMALL[:-1], "5"]
+    assert main(["evaluate", "--mesh", house, *other, "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+
+
+def test_a_users_coarse_map_without_metadata(tmp_path, house, capsys, taichi_cpu):
+    import numpy as np
+
+    assert main(["maps", house, "--mpp", "0.5", "--out", str(tmp_path / "maps")]) == 0
+    capsys.readouterr()
+    theirs = tmp_path / "theirs.npy"  # a bare 0/1 float array, as maps made elsewhere come
+    np.save(theirs, np.load(tmp_path / "maps" / "coarse_0.5.npy").astype(float))
+    sidecar = json.loads((tmp_path / "maps" / "coarse_0.5.json").read_text())["grid"]
+    origin = f"{sidecar['origin_x']},{sidecar['origin_y']}"
+    args = ["evaluate", "--mesh", house, *SMALL, "--coarse-map", str(theirs), "--json"]
+    assert main([*args, f"--map-origin={origin}", "--out", str(tmp_path / "a")]) == 0
+    placed = json.loads(capsys.readouterr().out)["results"]
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(tmp_path / "b"), "--json"]) == 0
+    ours = json.loads(capsys.readouterr().out)["results"]
+    assert placed == ours  # the same map at the same place: the same episodes and numbers
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--methods", "cmn,slam"], "unknown method"),
+        (["--episodes", "0"], "positive"),
+        (["--map-origin", "1,2"], "give the map too"),
+        (["--coarse-map", "x.npy"], "exactly one --mesh"),
+        (["--mesh", "missing.glb"], "not found"),
+    ],
+)
+def test_bad_options_are_one_error_line(tmp_path, capsys, extra, message):
+    assert main(["evaluate", "--out", str(tmp_path / "o"), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]

@@ -1,0 +1,42 @@
+"""SPL and the house-averaged tables on hand-worked records."""
+
+import pytest
+
+from cmn_taichi.evaluation.metrics import house_averaged, spl
+from cmn_taichi.evaluation.report import markdown_table, summarise
+
+
+def test_spl_worked_examples():
+    assert spl(True, 3.0, 6.0) == pytest.approx(0.5)
+    assert spl(True, 3.0, 2.0) == pytest.approx(1.0)  # shorter than l (sliding): capped at 1
+    assert spl(False, 3.0, 3.0) == 0.0
+
+
+def _record(house, success, spl_value, method="cmn", mpp="0.3"):
+    return {
+        "task": "CG",
+        "method": method,
+        "mpp": mpp,
+        "house": house,
+        "success": success,
+        "spl": spl_value,
+    }
+
+
+def test_results_average_the_per_house_means():
+    # house a: 1 of 1 episodes succeeds; house b: 1 of 3. Per house 1.0 and 1/3 -> SR 2/3,
+    # not the episode mean 2/4.
+    records = [_record("a", True, 0.5)] + [
+        _record("b", s, v) for s, v in [(True, 0.9), (False, 0.0), (False, 0.0)]
+    ]
+    assert house_averaged(records, "success") == pytest.approx(2 / 3)
+    results = summarise(records + [_record("a", False, 0.0, method="rnd")])
+    entry = results["CG"]["cmn"]["0.3"]
+    assert entry["sr"] == pytest.approx(2 / 3)
+    assert entry["spl"] == pytest.approx((0.5 + 0.3) / 2)
+    assert entry["episodes"] == 4 and entry["houses"] == 2
+    table = markdown_table(results, "CG", ["rnd", "cmn"], ["0.3", "0.4"])
+    lines = table.splitlines()
+    assert lines[2].startswith("| Method | MPP = 0.3 SR | MPP = 0.3 SPL | MPP = 0.4 SR")
+    assert lines[4] == "| RND | 0.0% | 0.0% | - | - |"
+    assert lines[5] == "| CMN | 66.7% | 40.0% | - | - |"

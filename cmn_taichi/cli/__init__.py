@@ -14,7 +14,7 @@ from cmn_taichi.errors import CmnError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from cmn_taichi.cli import evaluate, houses, maps
+    from cmn_taichi.cli import evaluate, houses, maps, render
 
     parser = argparse.ArgumentParser(
         prog="python -m cmn_taichi",
@@ -22,7 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"cmn_taichi {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (houses, maps, evaluate):
+    for module in (houses, maps, render, evaluate):
         module.register(subparsers)
     return parser
 

@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 
 from cmn_taichi.cli.common import add_force_flag, add_json_flag, emit, mpp_list
-from cmn_taichi.config import DEFAULT_MPPS
+from cmn_taichi.config import DEFAULT_MPPS, CoarseMapConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.runtime import ARCHS
 
@@ -60,6 +60,12 @@ def register(subparsers) -> None:
         "(default: from the map's .json sidecar if it has one, else the north-west corner of "
         "the house's navigable bounds)",
     )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=CoarseMapConfig.occupancy_threshold,
+        help="occupied fraction above which a coarse cell is occupied (default %(default)s)",
+    )
     parser.add_argument("--episodes", type=int, default=50, help="episodes per house and MPP")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tree-depth", type=int, default=2, help="k of the lookahead tree")
@@ -81,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     methods = _methods(args.methods)
     if args.episodes <= 0 or args.tree_depth <= 0:
         raise CmnError("--episodes and --tree-depth must be positive")
+    if not 0.0 <= args.threshold < 1.0:
+        raise CmnError(f"--threshold must lie in [0, 1), got {args.threshold}")
     origin = _parse_origin(args.map_origin)
     if args.coarse_map is not None and (len(args.mesh) != 1 or len(args.mpp) != 1):
         raise CmnError("--coarse-map needs exactly one --mesh and one --mpp (the map's own)")
@@ -92,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "tree_depth": args.tree_depth,
         "sliding": not args.no_sliding,
+        "threshold": args.threshold,
         "coarse_map": str(args.coarse_map) if args.coarse_map else None,
         "map_origin": list(origin) if origin else None,
         "up": args.up,
@@ -181,7 +190,9 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
 def _world(name, mesh, args, origin):
     from cmn_taichi.evaluation.worlds import user_coarse_map, world_from_mesh
 
-    world = world_from_mesh(name, mesh, tuple(args.mpp))
+    world = world_from_mesh(
+        name, mesh, tuple(args.mpp), CoarseMapConfig(occupancy_threshold=args.threshold)
+    )
     if args.coarse_map is not None:
         mpp = args.mpp[0]
         world.coarse_maps[mpp] = user_coarse_map(args.coarse_map, world, mpp, origin)

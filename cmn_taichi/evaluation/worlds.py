@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cmn_taichi.config import NavigableConfig
+from cmn_taichi.config import CoarseMapConfig, NavigableConfig
 from cmn_taichi.env import EnvConfig, Episode, NavigationEnv
 from cmn_taichi.errors import CmnError
 from cmn_taichi.maps.coarse import OccupancyMap, house_maps
@@ -29,9 +29,14 @@ class World:
     coarse_maps: dict[float, OccupancyMap] = field(default_factory=dict)
 
 
-def world_from_mesh(name: str, mesh: TriangleMesh, mpps: tuple[float, ...]) -> World:
+def world_from_mesh(
+    name: str,
+    mesh: TriangleMesh,
+    mpps: tuple[float, ...],
+    coarse_config: CoarseMapConfig = CoarseMapConfig(),
+) -> World:
     space = compute_navigable_space(mesh, NavigableConfig())
-    metric, coarse = house_maps(space, mpps)
+    metric, coarse = house_maps(space, mpps, coarse_config)
     return World(name, space, GeodesicDistance(space.navigable, space.spec), metric, coarse)
 
 

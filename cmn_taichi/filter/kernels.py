@@ -22,6 +22,11 @@ def _is_free(coarse_map: ti.template(), r: int, c: int) -> bool:
     return 0 <= r < rows and 0 <= c < cols and coarse_map[r, c] == 0
 
 
+# Every kernel runs parallel over (episode, row) with a serial loop along the row: measured
+# here 3 x faster than a parallel loop over (episode, row, column), whose index arithmetic per
+# element dominates such light per-cell work.
+
+
 @ti.kernel
 def noisy_transition(
     belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
@@ -32,17 +37,18 @@ def noisy_transition(
     p: ti.types.ndarray(dtype=ti.f32, ndim=1),
 ):
     """Eq. 1 for every episode b: move with probability p[b] along (d_row[b], d_col[b])."""
-    for b, r, c in ti.ndrange(belief.shape[0], belief.shape[1], belief.shape[2]):
-        value = 0.0
-        if coarse_map[r, c] == 0:
-            dr, dc = d_row[b], d_col[b]
-            stay = 1.0 - p[b]
-            if not _is_free(coarse_map, r + dr, c + dc):
-                stay = 1.0  # facing a wall or the map's edge: the mass stays
-            value = stay * belief[b, r, c]
-            if _is_free(coarse_map, r - dr, c - dc):
-                value += p[b] * belief[b, r - dr, c - dc]
-        out[b, r, c] = value
+    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+        dr, dc, move = d_row[b], d_col[b], p[b]
+        for c in range(belief.shape[2]):
+            value = 0.0
+            if coarse_map[r, c] == 0:
+                stay = 1.0 - move
+                if not _is_free(coarse_map, r + dr, c + dc):
+                    stay = 1.0  # facing a wall or the map's edge: the mass stays
+                value = stay * belief[b, r, c]
+                if _is_free(coarse_map, r - dr, c - dc):
+                    value += move * belief[b, r - dr, c - dc]
+            out[b, r, c] = value
 
 
 @ti.kernel
@@ -54,18 +60,22 @@ def measurement_likelihood(
     """Eq. 2 for every episode b and cell: 1 - |m_hat[b] - crop| / n^2, outside = occupied."""
     n = local_occupancy.shape[1]
     half = n // 2
-    for b, r, c in ti.ndrange(out.shape[0], out.shape[1], out.shape[2]):
-        value = 0.0
-        if coarse_map[r, c] == 0:
-            difference = 0.0
-            for i, j in ti.ndrange(n, n):
-                cell = 1.0
-                rr, cc = r + i - half, c + j - half
-                if 0 <= rr < coarse_map.shape[0] and 0 <= cc < coarse_map.shape[1]:
-                    cell = ti.cast(coarse_map[rr, cc], ti.f32)
-                difference += ti.abs(local_occupancy[b, i, j] - cell)
-            value = 1.0 - difference / (n * n)
-        out[b, r, c] = value
+    rows, cols = coarse_map.shape[0], coarse_map.shape[1]
+    for b, r in ti.ndrange(out.shape[0], out.shape[1]):
+        for c in range(out.shape[2]):
+            value = 0.0
+            if coarse_map[r, c] == 0:
+                difference = 0.0
+                for i in range(n):
+                    rr = r + i - half
+                    for j in range(n):
+                        cc = c + j - half
+                        cell = 1.0
+                        if 0 <= rr < rows and 0 <= cc < cols:
+                            cell = ti.cast(coarse_map[rr, cc], ti.f32)
+                        difference += ti.abs(local_occupancy[b, i, j] - cell)
+                value = 1.0 - difference / (n * n)
+            out[b, r, c] = value
 
 
 @ti.kernel
@@ -104,11 +114,12 @@ def _normalise(
         for r in range(weights.shape[1]):
             total += row_sums[b, r]
         totals[b] = total
-    for b, r, c in ti.ndrange(weights.shape[0], weights.shape[1], weights.shape[2]):
-        if totals[b] > 0.0:
-            weights[b, r, c] = weights[b, r, c] / totals[b]
-        else:  # no cell is compatible with the observation: keep the prediction
-            weights[b, r, c] = fallback[b, r, c]
+    for b, r in ti.ndrange(weights.shape[0], weights.shape[1]):
+        for c in range(weights.shape[2]):
+            if totals[b] > 0.0:
+                weights[b, r, c] = weights[b, r, c] / totals[b]
+            else:  # no cell is compatible with the observation: keep the prediction
+                weights[b, r, c] = fallback[b, r, c]
 
 
 class BatchBayesFilter:

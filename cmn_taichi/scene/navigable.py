@@ -75,11 +75,10 @@ def compute_navigable_space(
         CmnError: the mesh has no floor or no free space at robot height.
     """
     triangles = mesh.triangles().astype(np.float64)
-    normals = mesh.face_normals()
-    upward = normals[:, 2] > 0.7
+    upward = mesh.face_normals()[:, 2] > 0.7
     floor_height = config.floor_height
     if floor_height is None:
-        floor_height = estimate_floor_height(triangles[upward])
+        floor_height = floor_height_of(mesh)
     margin = 2 * config.cell_size
     (x_min, y_min, _), (x_max, y_max, _) = mesh.bounds.astype(np.float64)
     spec = GridSpec.covering(
@@ -103,6 +102,13 @@ def compute_navigable_space(
     sizes = np.bincount(labels.ravel())[1:]
     navigable = labels == (1 + int(np.argmax(sizes)))
     return NavigableSpace(spec, float(floor_height), floor, obstacles, free, navigable)
+
+
+def floor_height_of(mesh: TriangleMesh) -> float:
+    """The floor's height [m] of a z-up house mesh (see :func:`estimate_floor_height`)."""
+    return estimate_floor_height(
+        mesh.triangles().astype(np.float64)[mesh.face_normals()[:, 2] > 0.7]
+    )
 
 
 def estimate_floor_height(upward_triangles: np.ndarray, bin_size: float = 0.02) -> float:

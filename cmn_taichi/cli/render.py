@@ -1,0 +1,121 @@
+"""``render``: the panorama the robot sees from one pose, as a PNG."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from cmn_taichi.cli.common import (
+    add_force_flag,
+    add_json_flag,
+    add_mesh_argument,
+    check_writable,
+    emit,
+    load_mesh_arg,
+)
+from cmn_taichi.errors import CmnError
+from cmn_taichi.runtime import ARCHS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "render",
+        help="render the 4-view panorama seen from a pose",
+        description="Render the front, left, back and right views seen from a pose, side by "
+        "side, with their depth (colour-mapped) beneath, and say how long it took.",
+    )
+    add_mesh_argument(parser)
+    parser.add_argument(
+        "--pose",
+        required=True,
+        metavar="X,Y,HEADING",
+        help="camera position [m] and heading [deg, counter-clockwise from east (+x)]",
+    )
+    parser.add_argument("--out", required=True, type=Path, help="the PNG to write")
+    parser.add_argument(
+        "--camera-height", type=float, default=0.25, help="above the floor [m] (default 0.25)"
+    )
+    parser.add_argument("--size", type=int, default=80, help="pixels per view side (default 80)")
+    parser.add_argument(
+        "--fov", type=float, default=90.0, help="horizontal field of view [deg] (default 90)"
+    )
+    parser.add_argument("--arch", choices=ARCHS, default="cpu", help="Taichi backend")
+    parser.add_argument("--threads", type=int, default=None, help="CPU threads (default all)")
+    add_json_flag(parser)
+    add_force_flag(parser)
+    parser.set_defaults(func=run)
+
+
+def parse_pose(text: str) -> tuple[float, float, float]:
+    """``"X,Y,HEADING"`` -> (x [m], y [m], heading [rad]); HEADING is given in degrees."""
+    parts = text.split(",")
+    try:
+        x, y, heading_deg = (float(p) for p in parts)
+    except ValueError:
+        raise CmnError(
+            f"--pose must be X,Y,HEADING (metres, metres, degrees), got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) for v in (x, y, heading_deg)):
+        raise CmnError(f"--pose must be finite numbers, got {text!r}")
+    return x, y, math.radians(heading_deg)
+
+
+def run(args: argparse.Namespace) -> int:
+    pose = parse_pose(args.pose)
+    out = check_writable(args.out, args.force)
+    start = time.perf_counter()
+    mesh = load_mesh_arg(args)
+    load_s = time.perf_counter() - start
+
+    import numpy as np
+    from PIL import Image
+
+    from cmn_taichi.runtime import init_taichi
+    from cmn_taichi.scene.navigable import floor_height_of
+
+    init_taichi(args.arch, args.threads)  # before the render modules import taichi
+    from cmn_taichi.render.panorama import PanoramaCamera, PanoramaRenderer, compose_image
+
+    camera = PanoramaCamera(args.size, args.size, args.fov, args.camera_height)
+    floor = floor_height_of(mesh)
+    renderer = PanoramaRenderer(mesh, camera, floor_height=floor)
+    start = time.perf_counter()
+    panorama = renderer.render(np.array([pose]))
+    first_s = time.perf_counter() - start  # includes compiling the kernel (cached on disk)
+    start = time.perf_counter()
+    panorama = renderer.render(np.array([pose]))
+    render_s = time.perf_counter() - start
+
+    Image.fromarray(compose_image(panorama.rgb[0], panorama.depth[0])).save(out)
+    hit_fraction = float(np.isfinite(panorama.depth).mean())
+    data = {
+        "mesh": mesh.source,
+        "triangles": mesh.num_faces,
+        "pose": {"x": pose[0], "y": pose[1], "heading_deg": math.degrees(pose[2])},
+        "floor_height_m": floor,
+        "camera": {
+            "size": args.size,
+            "fov_deg": args.fov,
+            "camera_height_m": args.camera_height,
+        },
+        "arch": args.arch,
+        "out": str(out),
+        "load_s": load_s,
+        "bvh_build_s": renderer.caster.build_time_s,
+        "first_render_s": first_s,
+        "render_s": render_s,
+        "rays": int(panorama.depth.size),
+        "hit_fraction": hit_fraction,
+    }
+    lines = [
+        f"wrote {out}: 4 views of {args.size} x {args.size} from ({pose[0]:g}, {pose[1]:g}) "
+        f"heading {math.degrees(pose[2]):g} deg, {100 * hit_fraction:.1f}% of rays hit",
+        f"render {1e3 * render_s:.1f} ms ({panorama.depth.size / render_s / 1e6:.1f} Mrays/s); "
+        f"first render {1e3 * first_s:.0f} ms (with kernel compile), "
+        f"BVH build {1e3 * renderer.caster.build_time_s:.0f} ms over {mesh.num_faces} triangles, "
+        f"mesh load {1e3 * load_s:.0f} ms",
+    ]
+    emit(args, data, lines)
+    return 0

@@ -34,7 +34,15 @@ class NavigableConfig:
 @dataclass(frozen=True)
 class CoarseMapConfig:
     """Coarse-grid maps (paper IV-A): a cell is occupied when the occupied fraction of the
-    metric map's area it covers exceeds ``occupancy_threshold``."""
+    metric map's area it covers exceeds ``occupancy_threshold``.
 
-    occupancy_threshold: float = 0.5  # occupied fraction above which a coarse cell is occupied
+    The default keeps every wall: in the metric map a wall is a band at least 0.3 m thick (a
+    0.1 m wall plus the robot's radius on both sides), so wherever the band falls, one of the
+    cell rows it crosses is at least 0.15 / MPP occupied, which is 0.3 or more up to MPP 0.5.
+    A majority rule (0.5) erases walls that straddle two cell rows and opens passages that do
+    not exist. Door openings (0.6 m and more of navigable width) stay open: a cell inside one
+    holds at most a sliver of the jambs.
+    """
+
+    occupancy_threshold: float = 0.25  # occupied fraction above which a coarse cell is occupied
     border_cells: int = 1  # occupied border around the map [cells]

@@ -130,6 +130,8 @@ def bench_map(name, coarse_map, repeats, ti, kernels, torch) -> dict:
     )[0]
     map_nd = ti.ndarray(ti.u8, coarse_map.shape)
     map_nd.from_numpy(coarse_map.astype(np.uint8))
+    padded_nd = ti.ndarray(ti.u8, (rows + N - 1, cols + N - 1))
+    padded_nd.from_numpy(np.pad(coarse_map.astype(np.uint8), N // 2, constant_values=1))
     belief1 = free / free.sum()
     loop = {
         "likelihood": best_time(lambda: loop_likelihood(np.zeros((N, N)), coarse_map), 1),
@@ -137,13 +139,13 @@ def bench_map(name, coarse_map, repeats, ti, kernels, torch) -> dict:
     }
     report = {"map": name, "shape": [rows, cols]}
     for batch in (1, 64):
-        context = (coarse_map, free, belief1, unfolded, map_nd, loop, repeats)
+        context = (coarse_map, free, belief1, unfolded, map_nd, padded_nd, loop, repeats)
         report[f"batch_{batch}"] = bench_batch(batch, context, ti, kernels, torch)
     return report
 
 
 def bench_batch(batch, context, ti, kernels, torch) -> dict:
-    coarse_map, free, belief1, unfolded, map_nd, loop, repeats = context
+    coarse_map, free, belief1, unfolded, map_nd, padded_nd, loop, repeats = context
     rows, cols = coarse_map.shape
     rng = np.random.default_rng(batch)
     local = (rng.random((batch, N, N)) < 0.4).astype(np.float32)
@@ -158,7 +160,7 @@ def bench_batch(batch, context, ti, kernels, torch) -> dict:
     t_free, t_head, t_p = torch.from_numpy(free), torch.from_numpy(headings), torch.from_numpy(p)
 
     def taichi_likelihood():
-        kernels.measurement_likelihood(local, map_nd, out_nd)
+        kernels.measurement_likelihood(local, padded_nd, out_nd, N)
         ti.sync()
         return out_nd
 

@@ -161,11 +161,12 @@ def main(argv: list[str] | None = None) -> int:
 
     import open3d as o3d
 
-    from cmn_taichi.render.panorama import PanoramaCamera, PanoramaRenderer, camera_rays
-    from cmn_taichi.render.raycast import RayCaster
     from cmn_taichi.runtime import init_taichi
 
-    init_taichi("cpu", args.threads)
+    init_taichi("cpu", args.threads)  # before the render modules import taichi (stdout stays JSON)
+    from cmn_taichi.render.panorama import PanoramaCamera, PanoramaRenderer, camera_rays
+    from cmn_taichi.render.raycast import RayCaster
+
     camera = PanoramaCamera(args.size, args.size)
     caster = RayCaster(mesh.triangles())
     renderer = PanoramaRenderer(mesh, camera, caster=caster)

@@ -29,12 +29,37 @@ def add_mesh_argument(parser: argparse.ArgumentParser, required: bool = False) -
         help="a .glb/.gltf/.obj/.ply file, or a bundled house name "
         "(default: the bundled house test_00)",
     )
+    add_up_flag(parser)
+
+
+def add_up_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--up",
         choices=("auto", "x", "y", "z"),
         default="auto",
-        help="the file's up axis (auto: y for glTF, otherwise the smallest extent)",
+        help="the mesh file's up axis (auto: y for glTF, otherwise the clearly smallest extent, "
+        "else z)",
     )
+
+
+def add_threshold_option(parser: argparse.ArgumentParser) -> None:
+    from cmn_taichi.config import CoarseMapConfig
+
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=CoarseMapConfig.occupancy_threshold,
+        help="occupied fraction above which a coarse cell is occupied (default %(default)s)",
+    )
+
+
+def threshold_config(args: argparse.Namespace):
+    """The CoarseMapConfig of ``--threshold``, checked."""
+    from cmn_taichi.config import CoarseMapConfig
+
+    if not 0.0 <= args.threshold < 1.0:
+        raise CmnError(f"--threshold must lie in [0, 1), got {args.threshold}")
+    return CoarseMapConfig(occupancy_threshold=args.threshold)
 
 
 def load_mesh_arg(args: argparse.Namespace):

@@ -7,8 +7,16 @@ import json
 import shutil
 from pathlib import Path
 
-from cmn_taichi.cli.common import add_force_flag, add_json_flag, emit, mpp_list
-from cmn_taichi.config import DEFAULT_MPPS, CoarseMapConfig
+from cmn_taichi.cli.common import (
+    add_force_flag,
+    add_json_flag,
+    add_threshold_option,
+    add_up_flag,
+    emit,
+    mpp_list,
+    threshold_config,
+)
+from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
 from cmn_taichi.runtime import ARCHS
 
@@ -42,9 +50,7 @@ def register(subparsers) -> None:
         default=[],
         help="evaluate on this mesh instead of a split (repeatable)",
     )
-    parser.add_argument(
-        "--up", choices=("auto", "x", "y", "z"), default="auto", help="up axis of the --mesh files"
-    )
+    add_up_flag(parser)
     parser.add_argument(
         "--coarse-map",
         type=Path,
@@ -60,12 +66,7 @@ def register(subparsers) -> None:
         "(default: from the map's .json sidecar if it has one, else the north-west corner of "
         "the house's navigable bounds)",
     )
-    parser.add_argument(
-        "--threshold",
-        type=float,
-        default=CoarseMapConfig.occupancy_threshold,
-        help="occupied fraction above which a coarse cell is occupied (default %(default)s)",
-    )
+    add_threshold_option(parser)
     parser.add_argument("--episodes", type=int, default=50, help="episodes per house and MPP")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tree-depth", type=int, default=2, help="k of the lookahead tree")
@@ -87,8 +88,7 @@ def run(args: argparse.Namespace) -> int:
     methods = _methods(args.methods)
     if args.episodes <= 0 or args.tree_depth <= 0:
         raise CmnError("--episodes and --tree-depth must be positive")
-    if not 0.0 <= args.threshold < 1.0:
-        raise CmnError(f"--threshold must lie in [0, 1), got {args.threshold}")
+    coarse_config = threshold_config(args)
     origin = _parse_origin(args.map_origin)
     if args.coarse_map is not None and (len(args.mesh) != 1 or len(args.mpp) != 1):
         raise CmnError("--coarse-map needs exactly one --mesh and one --mpp (the map's own)")
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
         bar.update(sum(len(methods) - len(t) for t in todo.values()))
         if not any(todo.values()):
             continue
-        world = _world(name, load_mesh(), args, origin)
+        world = _world(name, load_mesh(), args, origin, coarse_config)
         for mpp, mpp_methods in todo.items():
             for method in mpp_methods:
                 batch = _run_batch(world, mpp, method, args, settings)
@@ -187,12 +187,10 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
     return [(name, lambda name=name: split_mesh(name)) for name in house_names(args.split)]
 
 
-def _world(name, mesh, args, origin):
+def _world(name, mesh, args, origin, coarse_config):
     from cmn_taichi.evaluation.worlds import user_coarse_map, world_from_mesh
 
-    world = world_from_mesh(
-        name, mesh, tuple(args.mpp), CoarseMapConfig(occupancy_threshold=args.threshold)
-    )
+    world = world_from_mesh(name, mesh, tuple(args.mpp), coarse_config)
     if args.coarse_map is not None:
         mpp = args.mpp[0]
         world.coarse_maps[mpp] = user_coarse_map(args.coarse_map, world, mpp, origin)

@@ -11,6 +11,7 @@ from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
     add_navigable_options,
+    add_up_flag,
     check_writable,
     emit,
     navigable_config,
@@ -53,12 +54,7 @@ def register(subparsers) -> None:
         default=None,
         help="a house name or mesh file (default: the bundled house test_00)",
     )
-    show.add_argument(
-        "--up",
-        choices=("auto", "x", "y", "z"),
-        default="auto",
-        help="the file's up axis (auto: y for glTF, otherwise the smallest extent)",
-    )
+    add_up_flag(show)
     show.add_argument(
         "--houses-dir",
         type=Path,

@@ -10,13 +10,15 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     add_mesh_argument,
     add_navigable_options,
+    add_threshold_option,
     check_writable,
     emit,
     load_mesh_arg,
     mpp_list,
     navigable_config,
+    threshold_config,
 )
-from cmn_taichi.config import DEFAULT_MPPS, CoarseMapConfig
+from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
 
 
@@ -37,12 +39,7 @@ def register(subparsers) -> None:
         help="coarse-map meters per cell, comma-separated (default "
         f"{','.join(map(str, DEFAULT_MPPS))}); for a map file without a sidecar, its cell size",
     )
-    parser.add_argument(
-        "--threshold",
-        type=float,
-        default=CoarseMapConfig.occupancy_threshold,
-        help="occupied fraction above which a coarse cell is occupied (default %(default)s)",
-    )
+    add_threshold_option(parser)
     parser.add_argument("--out", type=Path, default=None, help="output folder")
     add_navigable_options(parser)
     add_force_flag(parser)
@@ -61,8 +58,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None:
         raise CmnError("give an output folder with --out")
-    if not 0.0 <= args.threshold < 1.0:
-        raise CmnError(f"--threshold must lie in [0, 1), got {args.threshold}")
     mpps = args.mpp or DEFAULT_MPPS
     stems = {"metric": args.out / "metric"}
     stems.update({f"{mpp:g}": args.out / f"coarse_{mpp:g}" for mpp in mpps})
@@ -72,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
     mesh = load_mesh_arg(args)
     space = compute_navigable_space(mesh, navigable_config(args))
-    metric, coarse = house_maps(space, mpps, CoarseMapConfig(occupancy_threshold=args.threshold))
+    metric, coarse = house_maps(space, mpps, threshold_config(args))
     files = [str(p) for p in save_map(metric, stems["metric"])]
     for mpp, occupancy in coarse.items():
         files += [str(p) for p in save_map(occupancy, stems[f"{mpp:g}"])]

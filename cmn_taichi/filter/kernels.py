@@ -22,9 +22,11 @@ def _is_free(coarse_map: ti.template(), r: int, c: int) -> bool:
     return 0 <= r < rows and 0 <= c < cols and coarse_map[r, c] == 0
 
 
-# Every kernel runs parallel over (episode, row) with a serial loop along the row: measured
-# here 3 x faster than a parallel loop over (episode, row, column), whose index arithmetic per
-# element dominates such light per-cell work.
+# The per-cell kernels run parallel over (episode, row, chunk of CHUNK columns) with a serial
+# loop along the chunk: measured here 3 x faster than a parallel loop over every cell, whose
+# index arithmetic dominates such light per-cell work, while a batch of one large map still
+# has more than 512 iterations (Taichi runs smaller parallel loops on one thread).
+CHUNK = 64
 
 
 @ti.kernel
@@ -37,9 +39,10 @@ def noisy_transition(
     p: ti.types.ndarray(dtype=ti.f32, ndim=1),
 ):
     """Eq. 1 for every episode b: move with probability p[b] along (d_row[b], d_col[b])."""
-    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+    cols = belief.shape[2]
+    for b, r, chunk in ti.ndrange(belief.shape[0], belief.shape[1], (cols + CHUNK - 1) // CHUNK):
         dr, dc, move = d_row[b], d_col[b], p[b]
-        for c in range(belief.shape[2]):
+        for c in range(chunk * CHUNK, ti.min(cols, (chunk + 1) * CHUNK)):
             value = 0.0
             if coarse_map[r, c] == 0:
                 stay = 1.0 - move
@@ -54,26 +57,27 @@ def noisy_transition(
 @ti.kernel
 def measurement_likelihood(
     local_occupancy: ti.types.ndarray(dtype=ti.f32, ndim=3),
-    coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
+    padded_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
     out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    n: ti.template(),
 ):
-    """Eq. 2 for every episode b and cell: 1 - |m_hat[b] - crop| / n^2, outside = occupied."""
-    n = local_occupancy.shape[1]
-    half = n // 2
-    rows, cols = coarse_map.shape[0], coarse_map.shape[1]
-    for b, r in ti.ndrange(out.shape[0], out.shape[1]):
-        for c in range(out.shape[2]):
+    """Eq. 2 for every episode b and cell: 1 - |m_hat[b] - crop| / n^2.
+
+    ``padded_map`` is the coarse map with an occupied border of n // 2 cells (the outside of the
+    map counts as occupied), so crops need no bounds checks; n is a compile-time constant, so
+    the n x n loops unroll and each episode's observation stays in registers along a chunk.
+    """
+    cols = out.shape[2]
+    for b, r, chunk in ti.ndrange(out.shape[0], out.shape[1], (cols + CHUNK - 1) // CHUNK):
+        observed = ti.Matrix.zero(ti.f32, n, n)
+        for i, j in ti.static(ti.ndrange(n, n)):
+            observed[i, j] = local_occupancy[b, i, j]
+        for c in range(chunk * CHUNK, ti.min(cols, (chunk + 1) * CHUNK)):
             value = 0.0
-            if coarse_map[r, c] == 0:
+            if padded_map[r + n // 2, c + n // 2] == 0:
                 difference = 0.0
-                for i in range(n):
-                    rr = r + i - half
-                    for j in range(n):
-                        cc = c + j - half
-                        cell = 1.0
-                        if 0 <= rr < rows and 0 <= cc < cols:
-                            cell = ti.cast(coarse_map[rr, cc], ti.f32)
-                        difference += ti.abs(local_occupancy[b, i, j] - cell)
+                for i, j in ti.static(ti.ndrange(n, n)):
+                    difference += ti.abs(observed[i, j] - ti.cast(padded_map[r + i, c + j], ti.f32))
                 value = 1.0 - difference / (n * n)
             out[b, r, c] = value
 
@@ -135,6 +139,7 @@ class BatchBayesFilter:
         shape = (batch, *self.coarse_map.shape)
         self._map = ti.ndarray(ti.u8, self.coarse_map.shape)
         self._map.from_numpy(self.coarse_map)
+        self._padded_maps: dict[int, ti.Ndarray] = {}  # per observation size n
         self._belief = ti.ndarray(ti.f32, shape)
         self._scratch = ti.ndarray(ti.f32, shape)
         self._likelihood = ti.ndarray(ti.f32, shape)
@@ -168,14 +173,22 @@ class BatchBayesFilter:
 
     def correct(self, local_occupancy: np.ndarray) -> None:
         """Eqs. 2 and 3 for every episode; ``local_occupancy`` is (B, n, n) in the map frame."""
-        measurement_likelihood(
-            np.ascontiguousarray(local_occupancy, dtype=np.float32), self._map, self._likelihood
-        )
+        local_occupancy = np.ascontiguousarray(local_occupancy, dtype=np.float32)
+        n = local_occupancy.shape[-1]
+        measurement_likelihood(local_occupancy, self.padded_map(n), self._likelihood, n)
         _weigh(
             self._belief, self._likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans
         )
         _normalise(self._scratch, self._row_sums, self._belief, self._totals)
         self._belief, self._scratch = self._scratch, self._belief
+
+    def padded_map(self, n: int) -> ti.Ndarray:
+        """The coarse map with an occupied border of n // 2 cells, for n x n observations."""
+        if n not in self._padded_maps:
+            padded = np.pad(self.coarse_map, n // 2, constant_values=1)
+            self._padded_maps[n] = ti.ndarray(ti.u8, padded.shape)
+            self._padded_maps[n].from_numpy(padded)
+        return self._padded_maps[n]
 
     def reset_to_likelihood(self, episodes: np.ndarray) -> None:
         """Restart the given episodes' beliefs from their last measurement likelihood alone

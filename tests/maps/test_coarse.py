@@ -45,7 +45,8 @@ def test_threshold_is_strictly_above_and_the_border_is_occupied():
     fine[0:6, 6:12].flat[:18] = 1  # cell (1, 2) of the bordered map: fraction 0.5
     fine[6:12, 0:6].flat[:19] = 1  # cell (2, 1): 19 / 36 > 0.5
     metric = OccupancyMap(fine, GridSpec(0.0, 0.9, 0.05, 18, 18))
-    coarse = coarse_grid_map(metric, 0.3, bounds=(0.0, 0.9, 0.0, 0.9))
+    majority = CoarseMapConfig(occupancy_threshold=0.5)
+    coarse = coarse_grid_map(metric, 0.3, bounds=(0.0, 0.9, 0.0, 0.9), config=majority)
     assert coarse.grid.shape == (5, 5)
     assert (coarse.spec.origin_x, coarse.spec.origin_y) == pytest.approx((-0.3, 1.2))
     assert coarse.grid[1, 2] == 0 and coarse.grid[2, 1] == 1
@@ -56,3 +57,26 @@ def test_threshold_is_strictly_above_and_the_border_is_occupied():
         metric, 0.3, (0.0, 0.9, 0.0, 0.9), CoarseMapConfig(occupancy_threshold=0.4)
     )
     assert loose.grid[1, 2] == 1
+
+
+@pytest.mark.parametrize("mpp", [0.3, 0.4, 0.5])
+@pytest.mark.parametrize("offset_cells", range(10))
+def test_default_threshold_keeps_every_wall_and_door(mpp, offset_cells):
+    """A 0.3 m wall band (0.1 m wall + 0.1 m robot radius each side) across a 6 m room, with a
+    0.7 m navigable door opening, at every placement relative to the coarse cells: the wall
+    stays closed on the coarse map except at the door, which stays open."""
+    from scipy import ndimage
+
+    fine = np.zeros((120, 120), np.uint8)  # 6 m x 6 m at 0.05 m
+    top = 50 + offset_cells  # the band's first row moves through a whole coarse cell
+    fine[top : top + 6, :] = 1
+    fine[top : top + 6, 60 + offset_cells : 74 + offset_cells] = 0  # the door: 14 cells = 0.7 m
+    metric = OccupancyMap(fine, GridSpec(0.0, 6.0, 0.05, 120, 120))
+    coarse = coarse_grid_map(metric, mpp, bounds=(0.0, 6.0, 0.0, 6.0)).grid
+    free = coarse == 0
+    labels, count = ndimage.label(free)
+    assert count == 1, "the door must join the two halves"
+    # without the door the wall must split the room
+    fine[top : top + 6, :] = 1
+    closed = coarse_grid_map(metric, mpp, bounds=(0.0, 6.0, 0.0, 6.0)).grid
+    assert ndimage.label(closed == 0)[1] == 2, "a wall vanished from the coarse map"

@@ -75,7 +75,6 @@ def check_writable(path: Path, force: bool) -> Path:
     path = Path(path)
     if path.exists() and not force:
         raise CmnError(f"{path} exists; pass --force to overwrite it")
-    path.parent.mkdir(parents=True, exist_ok=True)
     return path
 
 

@@ -105,9 +105,9 @@ def run(args: argparse.Namespace) -> int:
         "map_origin": list(origin) if origin else None,
         "up": args.up,
     }
+    houses = _houses(args)  # checks the meshes before anything is written
     records = _open_run(args.out, settings, args.force)
     done = {(r["method"], r["mpp"], r["house"]) for r in records}
-    houses = _houses(args)
     init_taichi(args.arch)
 
     bar = tqdm(

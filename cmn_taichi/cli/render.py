@@ -88,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     panorama = renderer.render(np.array([pose]))
     render_s = time.perf_counter() - start
 
+    out.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(compose_image(panorama.rgb[0], panorama.depth[0])).save(out)
     hit_fraction = float(np.isfinite(panorama.depth).mean())
     data = {

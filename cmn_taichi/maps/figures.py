@@ -42,6 +42,7 @@ def house_figure(
     axes[0][0].set_ylabel("y [m]")
     fig.suptitle(title)
     fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)
 

@@ -77,3 +77,4 @@ def test_bad_options_are_one_error_line(tmp_path, capsys, extra, message):
     assert main(["evaluate", "--out", str(tmp_path / "o"), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+    assert not (tmp_path / "o").exists(), "bad input must not leave an output folder behind"

@@ -146,6 +146,7 @@ def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.grid import GridSpec
     from cmn_taichi.maps.coarse import house_maps
     from cmn_taichi.maps.figures import house_figure
+    from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
     from cmn_taichi.scene.loading import load_mesh
     from cmn_taichi.scene.navigable import compute_navigable_space
@@ -161,6 +162,7 @@ def run_show(args: argparse.Namespace) -> int:
     x0, x1, y0, y1 = metric.spec.extent
     view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
     cut = space.floor_height + _cut_height(house_info(path))
+    init_taichi("cpu")
     view = top_down_view(mesh, view_spec, cut_height=cut)
     house_figure(view, view_spec.extent, metric, coarse, title=path.stem, out=args.out)
 

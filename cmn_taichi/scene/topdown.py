@@ -7,51 +7,51 @@ import numpy as np
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.scene.mesh import TriangleMesh
 
-SECTION_COLOR = np.array([0.18, 0.18, 0.2], dtype=np.float32)  # surfaces above the cut plane
+SECTION_COLOR = np.array([0.18, 0.18, 0.2], dtype=np.float32)  # solids the cut passes through
 BACKGROUND = np.array([1.0, 1.0, 1.0], dtype=np.float32)
-_MAX_LAYERS = 6  # downward faces a ray may pass through (ceilings, undersides)
+_MAX_LAYERS = 6  # faces seen from behind that a downward ray may pass through
 
 
 def top_down_view(mesh: TriangleMesh, spec: GridSpec, cut_height: float) -> np.ndarray:
-    """Orthographic view from above, one pixel per cell of ``spec``.
+    """Orthographic view from above of what lies below a horizontal cut, one pixel per cell.
 
-    Rays look straight down from above the mesh and pass through faces seen from behind (the
-    ceiling's underside). The first face seen from the front is drawn in its colour, shaded by
-    its slope, or in the section colour when it lies above ``cut_height`` (wall tops), as an
-    architect's plan draws what the cut plane passes through.
+    From each pixel's point on the cut plane one ray looks up and one looks down. The upward
+    ray's first face, seen from behind (its normal points up: the top of a wall the plane cuts
+    through), means the point lies inside a solid: the pixel gets the section colour, as an
+    architect's plan draws cut walls. Otherwise the downward ray passes through faces seen from
+    behind and the pixel gets the colour of the first face seen from the front, shaded by its
+    slope. (Where a wall's top touches a ceiling at exactly the same height both faces are
+    nearest, and the pixel may show either.)
+
+    Taichi must be initialised (:func:`cmn_taichi.runtime.init_taichi`).
 
     Returns:
         (rows, cols, 3) uint8 RGB image.
     """
-    import open3d as o3d
+    from cmn_taichi.render.raycast import RayCaster  # after init_taichi (imports taichi)
 
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(
-        o3d.core.Tensor(mesh.vertices.astype(np.float32)),
-        o3d.core.Tensor(mesh.faces.astype(np.uint32)),
-    )
+    caster = RayCaster(mesh.triangles())
+    normals_z = mesh.face_normals()[:, 2]
     rows, cols = np.indices(spec.shape)
     x, y = spec.cell_to_world(rows.ravel(), cols.ravel())
-    rays = np.zeros((x.size, 6), dtype=np.float32)
-    rays[:, 0], rays[:, 1], rays[:, 5] = x, y, -1.0
-    rays[:, 2] = float(mesh.bounds[1, 2]) + 1.0
+    origins = np.stack([x, y, np.full(x.size, cut_height)], axis=1)
+    up = np.tile(np.array([0.0, 0.0, 1.0], dtype=np.float32), (x.size, 1))
+    above = caster.cast(origins, up).triangle
+    inside = (above >= 0) & (normals_z[np.maximum(above, 0)] > 0)
+
     image = np.tile(BACKGROUND, (x.size, 1))
-    pending = np.arange(x.size)
+    image[inside] = SECTION_COLOR
+    pending = np.flatnonzero(~inside)
     for _ in range(_MAX_LAYERS):
-        hits = scene.cast_rays(o3d.core.Tensor(rays[pending]))
-        t = hits["t_hit"].numpy()
-        normal_z = hits["primitive_normals"].numpy()[:, 2]
-        hit = np.isfinite(t)
-        front = hit & (normal_z >= 0)
-        height = rays[pending, 2] - t
-        drawn = pending[front]
-        above_cut = height[front] > cut_height
-        face = hits["primitive_ids"].numpy().astype(np.int64)[front]
-        shade = 0.55 + 0.45 * normal_z[front, None]  # flat floors bright, slopes darker
-        color = mesh.color_at(face, hits["primitive_uvs"].numpy()[front]) * shade
-        image[drawn] = np.where(above_cut[:, None], SECTION_COLOR, color)
+        hits = caster.cast(origins[pending], -up[pending])
+        hit = hits.triangle >= 0
+        normal_z = np.where(hit, normals_z[np.maximum(hits.triangle, 0)], 0.0)
+        drawn = hit & (normal_z >= 0)
+        shade = 0.55 + 0.45 * normal_z[drawn, None]  # flat floors bright, slopes darker
+        face = hits.triangle[drawn].astype(np.int64)
+        image[pending[drawn]] = mesh.color_at(face, hits.barycentric[drawn]) * shade
         behind = hit & (normal_z < 0)
-        rays[pending[behind], 2] = height[behind] - 1e-4
+        origins[pending[behind], 2] -= hits.t[behind] + 1e-4
         pending = pending[behind]
         if pending.size == 0:
             break

@@ -82,7 +82,9 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from cmn_taichi.env import EnvConfig
     from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
+    from cmn_taichi.evaluation.worlds import episode_seed, sample_episodes
     from cmn_taichi.runtime import init_taichi
 
     methods = _methods(args.methods)
@@ -109,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     records = _open_run(args.out, settings, args.force)
     done = {(r["method"], r["mpp"], r["house"]) for r in records}
     init_taichi(args.arch)
+    env_config = EnvConfig(sliding=settings["sliding"])
 
     bar = tqdm(
         total=len(houses) * len(args.mpp) * len(methods),
@@ -125,8 +128,17 @@ def run(args: argparse.Namespace) -> int:
             continue
         world = _world(name, load_mesh(), args, origin, coarse_config)
         for mpp, mpp_methods in todo.items():
+            if not mpp_methods:
+                continue
+            episodes = sample_episodes(
+                world,
+                world.coarse_maps[mpp],
+                args.episodes,
+                episode_seed(args.seed, name, mpp),
+                env_config,
+            )  # one episode set per (house, MPP), faced by every method
             for method in mpp_methods:
-                batch = _run_batch(world, mpp, method, args, settings)
+                batch = _run_batch(world, mpp, episodes, method, args, env_config)
                 records += batch
                 _append(args.out / RECORDS, batch)
                 rate = sum(r["success"] for r in batch) / len(batch)
@@ -197,21 +209,16 @@ def _world(name, mesh, args, origin, coarse_config):
     return world
 
 
-def _run_batch(world, mpp: float, method: str, args, settings: dict) -> list[dict]:
+def _run_batch(world, mpp: float, episodes, method: str, args, env_config) -> list[dict]:
     import numpy as np
 
     from cmn_taichi.agents.base import AgentConfig, make_agent
-    from cmn_taichi.env import EnvConfig
     from cmn_taichi.evaluation.figures import episode_figure
     from cmn_taichi.evaluation.report import mpp_key
     from cmn_taichi.evaluation.runner import run_batch
-    from cmn_taichi.evaluation.worlds import agent_seed, episode_seed, sample_episodes
+    from cmn_taichi.evaluation.worlds import agent_seed
 
-    env_config = EnvConfig(sliding=settings["sliding"])
     coarse_map = world.coarse_maps[mpp]
-    episodes = sample_episodes(
-        world, coarse_map, args.episodes, episode_seed(args.seed, world.name, mpp), env_config
-    )
     agent = make_agent(method, AgentConfig(tree_depth=args.tree_depth))
     rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, method))
     results = run_batch(world, coarse_map, episodes, agent, rng, env_config, args.figures)

@@ -78,7 +78,7 @@ def compute_navigable_space(
     upward = mesh.face_normals()[:, 2] > 0.7
     floor_height = config.floor_height
     if floor_height is None:
-        floor_height = floor_height_of(mesh)
+        floor_height = estimate_floor_height(triangles[upward])
     margin = 2 * config.cell_size
     (x_min, y_min, _), (x_max, y_max, _) = mesh.bounds.astype(np.float64)
     spec = GridSpec.covering(

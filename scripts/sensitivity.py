@@ -28,11 +28,11 @@ def variants():
     from cmn_taichi.scene.houses import HouseStyle
 
     return {
-        "default (walls 0.1 / 0.2 m, doors 0.8-1.0 m)": HouseStyle(),
-        "inner walls 0.15 m": HouseStyle(inner_wall=0.15),
-        "walls 0.15 / 0.3 m": HouseStyle(inner_wall=0.15, outer_wall=0.3),
-        "doors 0.7-0.8 m": HouseStyle(door_width=(0.7, 0.8)),
-        "doors 0.9-1.1 m": HouseStyle(door_width=(0.9, 1.1)),
+        "real homes (the fixed set)": HouseStyle(),
+        "inner walls 0.10 m": HouseStyle(inner_wall=(0.1, 0.1)),
+        "inner walls 0.15 m": HouseStyle(inner_wall=(0.15, 0.15)),
+        "doors 0.80-1.00 m": HouseStyle(door_width=(0.8, 1.0)),
+        "hallways 1.2-1.6 m": HouseStyle(hallway_width=(1.2, 1.6)),
     }
 
 

@@ -6,7 +6,8 @@ materials (keys of :func:`cmn_taichi.scene.textures.furniture_surfaces`), some o
 mounted high (kitchen wall cabinets start at :data:`WALL_WAIST`, above the robot), so that what
 blocks the robot is not only what the camera sees. Pieces go mostly along the walls, never into
 a door's clearance zone, never into each other, and a piece is dropped when it would cut the free
-floor of its room (as seen by a robot of radius :data:`ROBOT_RADIUS`) off from the room's doors.
+floor of its room (as seen by a robot of radius :data:`ROBOT_RADIUS`) off from the room's doors,
+or leave no walkway of :data:`WALKWAY` between two of the room's doors.
 All draws come from the caller's generator, so a seed gives the same furniture.
 """
 
@@ -33,6 +34,9 @@ OBSTACLE_BAND = (0.1, 1.5)
 """Heights above the floor where geometry blocks the robot [m]."""
 WALL_WAIST = 1.55
 """Bottom of kitchen wall cabinets: above the robot's height, so open underneath [m]."""
+WALKWAY = 0.6
+"""Clear width kept between a room's doors [m]: the least circulation space of a furnished
+home (24 in; design guides ask 0.6 m beside beds and between furniture, 0.9 m preferred)."""
 
 _FOOTPRINT_CELL = 0.05  # [m] resolution of the free-floor check
 # Passages must be a little wider than the robot, so that grids at other resolutions and
@@ -572,6 +576,7 @@ class _Furnisher:
         for zone in door_zones:
             self.doorways[self._cells(zone)] = True
         self.disk = _robot_disk(ROBOT_RADIUS + _PASSAGE_MARGIN, _FOOTPRINT_CELL)
+        self.person = _robot_disk(WALKWAY / 2, _FOOTPRINT_CELL)
 
     def _cells(self, rect: Rect) -> tuple[slice, slice]:
         """Grid cells (rows along y, columns along x) a rectangle touches."""
@@ -698,7 +703,21 @@ class _Furnisher:
         reached = reached[reached > 0]
         if len(reached) != 1:
             return False
-        return int(free.sum() - (labels == reached[0]).sum()) <= _MAX_POCKET_CELLS
+        if int(free.sum() - (labels == reached[0]).sum()) > _MAX_POCKET_CELLS:
+            return False
+        return self._doors_stay_linked(blocked)
+
+    def _doors_stay_linked(self, blocked: np.ndarray) -> bool:
+        """Whether a walkway of :data:`WALKWAY` still joins every door of the room."""
+        if len(self.door_zones) < 2:
+            return True
+        walkable = ~ndimage.binary_dilation(blocked, structure=self.person, border_value=1)
+        labels, _ = ndimage.label(walkable)
+        pieces = []
+        for zone in self.door_zones:
+            at_door = labels[self._cells(zone)]
+            pieces.append(set(np.unique(at_door[at_door > 0]).tolist()))
+        return bool(set.intersection(*pieces))
 
 
 def furnish(

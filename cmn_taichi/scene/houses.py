@@ -1,11 +1,13 @@
 """Seeded Gibson-style houses: room layout, walls and doors, textured meshes, files, fixed splits.
 
-A house is one floor of 3 to 10 rooms (living room, kitchen, bedrooms, bathrooms, corridor) in a
-5-20 m footprint, sometimes L-shaped. The footprint is split like a BSP tree into rectangular
-rooms; rooms that share a long enough wall are linked by doors, first along a random spanning
-tree of that adjacency (so every room is reachable) and then a few more for loops. Walls are
-boxes (interior 0.1 m, outer 0.2 m thick, centred on the room boundaries) with door openings and
-lintels; floors and ceilings are one quad per room. Each room is furnished by its kind
+A house is one floor of 3 to 7 rooms (living room, kitchen, bedrooms, bathrooms, corridor) of
+11-17 m^2 each in a 5-20 m footprint, sometimes L-shaped: the size of the single-floor Gibson
+homes that navigation benchmarks use (median 5 rooms, 66 m^2). The footprint is split like a BSP
+tree into rectangular rooms on a 1 cm grid; rooms that share a long enough wall are linked by
+doors, first along a random spanning tree of that adjacency (so every room is reachable) and
+then a few more for loops. Walls are boxes centred on the room boundaries, as thick as a real
+home's (:class:`HouseStyle`), with door openings and lintels; floors and ceilings are one quad
+per room, 2.4-2.8 m apart. Each room is furnished by its kind
 (:mod:`cmn_taichi.scene.furniture`), never in front of a door.
 
 World frame: metres, z up, floor at z = 0. :func:`write_house` rotates to glTF's y up.
@@ -36,32 +38,63 @@ from cmn_taichi.scene import textures
 from cmn_taichi.scene.furniture import ROBOT_RADIUS, Box, Rect, furnish
 from cmn_taichi.scene.textures import Surface
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 
 
 @dataclass(frozen=True)
 class HouseStyle:
-    """The dimensions houses are built to; the defaults build the fixed house set, others serve
-    sensitivity studies (``scripts/sensitivity.py``).
+    """The dimensions houses are built to, each a (smallest, largest) range drawn once per house.
+
+    The defaults are those of real homes and build the fixed house set: finished interior walls
+    of 0.115-0.13 m (US 2x4 studs with drywall, European 11.5 cm partitions with plaster),
+    exterior walls of 0.16-0.30 m (timber frame to masonry), interior doors of 0.70-0.86 m clear
+    width (24-34 in leaves) and hallways of 0.95-1.25 m clear width (building codes ask for at
+    least 0.91 m). Other values serve sensitivity studies (``scripts/sensitivity.py``); equal
+    ends fix a dimension.
 
     Attributes:
         inner_wall: interior wall thickness [m].
         outer_wall: outer wall thickness [m].
-        door_width: (narrowest, widest) door opening [m], on the 0.05 m layout grid.
+        door_width: door opening [m], on the 0.01 m layout grid.
+        hallway_width: clear width of a corridor [m], on the layout grid.
     """
 
-    inner_wall: float = 0.1
-    outer_wall: float = 0.2
-    door_width: tuple[float, float] = (0.8, 1.0)
+    inner_wall: tuple[float, float] = (0.115, 0.13)
+    outer_wall: tuple[float, float] = (0.16, 0.30)
+    door_width: tuple[float, float] = (0.70, 0.86)
+    hallway_width: tuple[float, float] = (0.95, 1.25)
 
     @property
     def door_ticks(self) -> tuple[int, int]:
-        return round(self.door_width[0] / _TICK), round(self.door_width[1] / _TICK)
+        return _ticks(self.door_width[0]), _ticks(self.door_width[1])
 
     @property
     def door_end_margin(self) -> int:
         """Ticks kept at each end of a shared wall: half the thickest wall plus a 0.1 m jamb."""
-        return math.ceil(round((self.outer_wall / 2 + 0.1) / _TICK, 6))
+        return math.ceil(round((self.outer_wall[1] / 2 + 0.1) / _TICK, 6))
+
+    @property
+    def corridor_ticks(self) -> tuple[int, int]:
+        """Corridor width between wall centre lines [ticks]: the clear width plus the thickest
+        interior wall, so that no corridor is narrower than ``hallway_width`` allows."""
+        return _ticks(self.hallway_width[0] + self.inner_wall[1]), _ticks(
+            self.hallway_width[1] + self.inner_wall[1]
+        )
+
+
+@dataclass(frozen=True)
+class _Dimensions:
+    """One house's draw from its :class:`HouseStyle` [m]."""
+
+    inner_wall: float
+    outer_wall: float
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, style: HouseStyle) -> _Dimensions:
+        return cls(
+            inner_wall=round(float(rng.uniform(*style.inner_wall)), 3),
+            outer_wall=round(float(rng.uniform(*style.outer_wall)), 3),
+        )
 
 
 DOOR_HEIGHT = 2.1
@@ -80,12 +113,14 @@ SPLITS: dict[str, list[tuple[str, int]]] = {
 ROOM_KINDS = ("living_room", "kitchen", "bedroom", "bathroom", "corridor")
 
 
-# The layout is drawn on a grid of ticks so that shared walls compare exactly.
-_TICK = 0.05  # [m]
-_MIN_ROOM_SIDE = 40  # [ticks]
-_CORRIDOR_WIDTH = (24, 32)  # [ticks]
-_NARROW_STRIP_MAX_LENGTH = 90  # [ticks] longest wall of a narrow strip room
-_HALLWAY = (44, 2.2)  # a room at most this wide [ticks] and this elongated is a hallway
+# The layout is drawn on a grid of ticks so that shared walls compare exactly; at 1 cm the walls
+# of a house fall anywhere with respect to a coarse map's sample points, as in a real home.
+_TICK = 0.01  # [m]
+_MIN_ROOM_SIDE = 200  # [ticks]
+_NARROW_STRIP_MAX_LENGTH = 450  # [ticks] longest wall of a narrow strip room
+_NARROW_STRIP_MAX_EXTRA = 60  # [ticks] a narrow strip is at most this much over the minimum
+_HALLWAY = (220, 2.2)  # a room at most this wide [ticks] and this elongated is a hallway
+_MIN_CORRIDOR_LENGTH = 500  # [ticks] a corridor is cut only into a cell this long
 _Z_UP_TO_Y_UP = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
@@ -166,8 +201,8 @@ def _split(rect: TickRect, axis: int, at: int) -> tuple[TickRect, TickRect]:
 
 
 def _draw_footprint(rng: np.random.Generator, rooms: int) -> TickRect:
-    """A rectangle of about 12-18 m^2 per room, each side 5-20 m."""
-    area = rooms * rng.uniform(12.0, 18.0)
+    """A rectangle of about 11-17 m^2 per room, each side 5-20 m."""
+    area = rooms * rng.uniform(11.0, 17.0)
     aspect = rng.uniform(1.0, 1.8)
     long_side = float(np.clip(math.sqrt(area * aspect), 5.5, 19.5))
     short_side = float(np.clip(area / long_side, 5.0, 19.5))
@@ -194,14 +229,17 @@ def _cut_corner(rng: np.random.Generator, rect: TickRect) -> list[TickRect]:
     return halves
 
 
-def _add_corridor(rng: np.random.Generator, cells: list[TickRect], corridor: list[bool]) -> None:
+def _add_corridor(
+    rng: np.random.Generator, cells: list[TickRect], corridor: list[bool], style: HouseStyle
+) -> None:
     """Split the largest wide enough cell into room strip | corridor | room strip."""
-    width = int(rng.integers(_CORRIDOR_WIDTH[0], _CORRIDOR_WIDTH[1] + 1))
+    narrowest, widest = style.corridor_ticks
+    width = int(rng.integers(narrowest, widest + 1))
     fits = [
         i
         for i, c in enumerate(cells)
         if min(_side(c, 0), _side(c, 1)) >= 2 * _MIN_ROOM_SIDE + width
-        and max(_side(c, 0), _side(c, 1)) >= 100
+        and max(_side(c, 0), _side(c, 1)) >= _MIN_CORRIDOR_LENGTH
     ]
     if not fits:
         return
@@ -236,7 +274,7 @@ def _split_some_cell(rng: np.random.Generator, cells: list[TickRect], corridor: 
     low, high = rect[axis] + _MIN_ROOM_SIDE, rect[axis + 2] - _MIN_ROOM_SIDE
     if _side(rect, 1 - axis) <= _NARROW_STRIP_MAX_LENGTH and rng.random() < 0.4:
         # A narrow strip at one end: room for a bathroom or a small bedroom.
-        narrow = int(rng.integers(0, min(12, high - low) + 1))
+        narrow = int(rng.integers(0, min(_NARROW_STRIP_MAX_EXTRA, high - low) + 1))
         at = low + narrow if rng.random() < 0.5 else high - narrow
     else:
         at = int(rng.integers(low, high + 1))
@@ -246,14 +284,16 @@ def _split_some_cell(rng: np.random.Generator, cells: list[TickRect], corridor: 
     return True
 
 
-def _draw_cells(rng: np.random.Generator, rooms: int) -> tuple[list[TickRect], list[bool]]:
+def _draw_cells(
+    rng: np.random.Generator, rooms: int, style: HouseStyle
+) -> tuple[list[TickRect], list[bool]]:
     """BSP-like split of a (maybe L-shaped) footprint into about ``rooms`` cells."""
     cells = [_draw_footprint(rng, rooms)]
     if rooms >= 4 and rng.random() < 0.45:
         cells = _cut_corner(rng, cells[0])
     corridor = [False] * len(cells)
     if rooms >= 5 and rng.random() < 0.55:
-        _add_corridor(rng, cells, corridor)
+        _add_corridor(rng, cells, corridor, style)
     while len(cells) < rooms and _split_some_cell(rng, cells, corridor):
         pass
     return cells, corridor
@@ -367,7 +407,7 @@ def _place_doors(
 def _draw_layout(rng: np.random.Generator, style: HouseStyle) -> _Layout:
     """Cells, room kinds and doors; redrawn until every room can be reached."""
     for _ in range(1000):
-        cells, corridor = _draw_cells(rng, int(rng.integers(3, 11)))
+        cells, corridor = _draw_cells(rng, int(rng.integers(3, 8)), style)
         if len(cells) < 3:
             continue
         kinds = _assign_kinds(rng, cells, corridor)
@@ -384,12 +424,19 @@ def _draw_layout(rng: np.random.Generator, style: HouseStyle) -> _Layout:
 
 @dataclass(frozen=True)
 class _Room:
-    """A room: ``cell`` runs to the wall centre lines, ``interior`` to the wall faces [m]."""
+    """A room: ``cell`` runs to the wall centre lines, ``interior`` to the wall faces, ``floor``
+    to the faces of its thinnest wall on each side [m].
+
+    A side that an interior and an outer wall share has its interior at the outer wall's face
+    (furniture stays clear of both) and its floor at the interior wall's (the floor meets every
+    wall; under the thicker one it lies hidden).
+    """
 
     kind: str
     name: str
     cell: Rect
     interior: Rect
+    floor: Rect
 
 
 @dataclass(frozen=True)
@@ -407,6 +454,10 @@ class _Wall:
 
 def _m(ticks: int) -> float:
     return ticks * _TICK
+
+
+def _ticks(metres: float) -> int:
+    return round(metres / _TICK)
 
 
 def _outer_intervals(
@@ -428,24 +479,30 @@ def _outer_intervals(
     return intervals
 
 
-def _rooms(layout: _Layout, style: HouseStyle) -> list[_Room]:
-    """Rooms with names (``bedroom_0``, ...) and interiors shrunk by half the wall thickness."""
+def _rooms(layout: _Layout, dims: _Dimensions) -> list[_Room]:
+    """Rooms with names (``bedroom_0``, ...), interiors and floors shrunk by half the wall
+    thickness."""
     counts: dict[str, int] = {}
     rooms = []
     for i, (cell, kind) in enumerate(zip(layout.cells, layout.kinds, strict=True)):
-        bounds = [_m(v) for v in cell]
+        interior, floor = [_m(v) for v in cell], [_m(v) for v in cell]
         for axis in (0, 1):
             for high_side, sign in ((False, 1.0), (True, -1.0)):
                 outer = _outer_intervals(layout, i, axis, high_side)
-                half = (style.outer_wall if outer else style.inner_wall) / 2
-                bounds[axis + 2 * high_side] += sign * half
+                shared = any(
+                    e.axis == axis and (e.low == i if high_side else e.high == i)
+                    for e in layout.edges
+                )
+                k = axis + 2 * high_side
+                interior[k] += sign * (dims.outer_wall if outer else dims.inner_wall) / 2
+                floor[k] += sign * (dims.inner_wall if shared else dims.outer_wall) / 2
         name = f"{kind}_{counts.get(kind, 0)}"
         counts[kind] = counts.get(kind, 0) + 1
-        rooms.append(_Room(kind, name, tuple(_m(v) for v in cell), tuple(bounds)))
+        rooms.append(_Room(kind, name, tuple(_m(v) for v in cell), tuple(interior), tuple(floor)))
     return rooms
 
 
-def _walls(layout: _Layout, style: HouseStyle) -> list[_Wall]:
+def _walls(layout: _Layout, dims: _Dimensions) -> list[_Wall]:
     """Interior walls (one per shared edge, with its doors) and outer walls.
 
     Outer walls run past a footprint corner by half their thickness, so corners close; where
@@ -460,7 +517,7 @@ def _walls(layout: _Layout, style: HouseStyle) -> list[_Wall]:
                 _m(edge.coord),
                 _m(edge.start),
                 _m(edge.end),
-                style.inner_wall,
+                dims.inner_wall,
                 openings,
             )
         )
@@ -473,7 +530,7 @@ def _walls(layout: _Layout, style: HouseStyle) -> list[_Wall]:
                     outer.append((axis, coord, high_side, start, end))
     starts = {(axis, coord, side, start) for axis, coord, side, start, _ in outer}
     stops = {(axis, coord, side, end) for axis, coord, side, _, end in outer}
-    half = style.outer_wall / 2
+    half = dims.outer_wall / 2
     for axis, coord, side, start, end in outer:
         continued_before = (axis, coord, side, start) in stops
         continued_after = (axis, coord, side, end) in starts
@@ -483,7 +540,7 @@ def _walls(layout: _Layout, style: HouseStyle) -> list[_Wall]:
                 _m(coord),
                 _m(start) - (0.0 if continued_before else half),
                 _m(end) + (0.0 if continued_after else half),
-                style.outer_wall,
+                dims.outer_wall,
             )
         )
     return walls
@@ -505,6 +562,24 @@ def _wall_boxes(wall: _Wall, wall_height: float) -> list[Box]:
         cursor = end
     boxes.append(_wall_box(wall, cursor, wall.end, 0.0, wall_height))
     return boxes
+
+
+def _door_floors(door: _Door, rooms: list[_Room]) -> list[tuple[int, Rect]]:
+    """The floor of a door opening: from the wall's centre line to each room's floor, in that
+    room's floor covering."""
+    edge = door.edge
+    along = (_m(door.start), _m(door.end))
+    across = {
+        edge.low: (rooms[edge.low].floor[edge.axis + 2], _m(edge.coord)),
+        edge.high: (_m(edge.coord), rooms[edge.high].floor[edge.axis]),
+    }
+    floors = []
+    for index, (low, high) in across.items():
+        if edge.axis == 0:
+            floors.append((index, (low, along[0], high, along[1])))
+        else:
+            floors.append((index, (along[0], low, along[1], high)))
+    return floors
 
 
 def _door_zones(room_index: int, room: _Room, layout: _Layout) -> list[Rect]:
@@ -655,10 +730,11 @@ class House:
             per material, named by what it is (``floor_bedroom_0``, ``wall_kitchen_0``,
             ``ceiling``, ``door_trim``, ``exterior``, ``furniture_wood_1``, ...).
         info: JSON-serialisable description: name, seed, generator_version, bounds (outer wall
-            faces, [x_min, y_min, x_max, y_max]), wall_height, floor_height, rooms (kind, name,
-            bounds of the clear floor between the wall faces), doors (center, width, height,
-            rooms [i, j], normal from room i to room j), furniture (kind, room index, bounds,
-            height of its top, z_min of its bottom), num_triangles; lengths in metres.
+            faces, [x_min, y_min, x_max, y_max]), wall_height, wall_thickness (inner, outer),
+            floor_height, rooms (kind, name, bounds of the clear floor between the wall faces),
+            doors (center, width, height, rooms [i, j], normal from room i to room j), furniture
+            (kind, room index, bounds, height of its top, z_min of its bottom), num_triangles;
+            lengths in metres.
     """
 
     name: str
@@ -705,18 +781,23 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
         name: house name; defaults to ``house_<seed>``.
         style: the dimensions to build to.
     """
-    layout_rng, look_rng, furniture_rng = np.random.default_rng(seed).spawn(3)
+    layout_rng, look_rng, furniture_rng, dims_rng = np.random.default_rng(seed).spawn(4)
     layout = _draw_layout(layout_rng, style)
-    rooms = _rooms(layout, style)
-    wall_height = round(float(layout_rng.uniform(2.5, 3.0)) / _TICK) * _TICK
+    dims = _Dimensions.draw(dims_rng, style)
+    rooms = _rooms(layout, dims)
+    wall_height = _m(_ticks(float(layout_rng.uniform(2.4, 2.8))))
     surfaces = _surfaces(look_rng, rooms)
 
     builder = _MeshBuilder()
     for room in rooms:
-        x0, y0, x1, y1 = room.cell
+        x0, y0, x1, y1 = room.floor
         builder.add_face(f"floor_{room.name}", (x0, y0, 0.0, x1, y1, 0.0), 2, 1)
+        x0, y0, x1, y1 = room.cell
         builder.add_face("ceiling", (x0, y0, wall_height, x1, y1, wall_height), 2, -1)
-    for wall in _walls(layout, style):
+    for door in layout.doors:
+        for index, (x0, y0, x1, y1) in _door_floors(door, rooms):
+            builder.add_face(f"floor_{rooms[index].name}", (x0, y0, 0.0, x1, y1, 0.0), 2, 1)
+    for wall in _walls(layout, dims):
         material_of = _wall_face_material(rooms, wall)
         for box in _wall_boxes(wall, wall_height):
             builder.add_box(box, material_of)
@@ -740,7 +821,7 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
 
     name = f"house_{seed}" if name is None else name
     cells = np.array([room.cell for room in rooms])
-    half = style.outer_wall / 2
+    half = dims.outer_wall / 2
     bounds = [
         cells[:, 0].min() - half,
         cells[:, 1].min() - half,
@@ -753,6 +834,7 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
         "generator_version": GENERATOR_VERSION,
         "bounds": [_r(v) for v in bounds],
         "wall_height": _r(wall_height),
+        "wall_thickness": {"inner": dims.inner_wall, "outer": dims.outer_wall},
         "floor_height": 0.0,
         "rooms": [
             {"kind": r.kind, "name": r.name, "bounds": [_r(v) for v in r.interior]} for r in rooms

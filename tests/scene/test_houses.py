@@ -171,14 +171,14 @@ def test_different_seeds_give_different_layouts_and_palettes(houses):
 def test_rooms_and_sizes_are_plausible_for_every_house(houses):
     for name, house in houses.items():
         info = house.info
-        assert 3 <= len(info["rooms"]) <= 10, name
+        assert 3 <= len(info["rooms"]) <= 7, name
         vertices = np.concatenate([g.vertices for g in house.scene.geometry.values()])
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
         np.testing.assert_allclose(lo[:2], info["bounds"][:2], atol=1e-3)
         np.testing.assert_allclose(hi[:2], info["bounds"][2:], atol=1e-3)
         assert np.all((hi[:2] - lo[:2] >= 5.0) & (hi[:2] - lo[:2] <= 20.0)), name
         assert lo[2] == pytest.approx(0.0) and hi[2] == pytest.approx(info["wall_height"])
-        assert 2.5 <= info["wall_height"] <= 3.0
+        assert 2.4 <= info["wall_height"] <= 2.8
         assert info["num_triangles"] == sum(len(g.faces) for g in house.scene.geometry.values())
         for room in info["rooms"]:
             x0, y0, x1, y1 = room["bounds"]
@@ -238,6 +238,43 @@ def test_furniture_stays_in_its_room_off_doorways_and_off_each_other(houses):
                 assert _overlap_area(zone, item["bounds"]) < 1e-6, (name, room, item)
 
 
+def test_a_walkway_of_0_6_m_joins_every_door_of_a_room(houses):
+    """Furniture footprints (of pieces at robot height) rasterised at 1 cm in each room with two
+    or more doors: the floor a 0.6 m wide person can stand on links a spot 0.3 m in front of
+    each door to all the others."""
+    cell, half = 0.01, 0.3
+    for name, house in houses.items():
+        info = house.info
+        zones = list(_door_zones(info))
+        for index, room in enumerate(info["rooms"]):
+            mine = [zone for room_index, zone in zones if room_index == index]
+            if len(mine) < 2:
+                continue
+            x0, y0, x1, y1 = room["bounds"]
+            xs = x0 + cell * (np.arange(round((x1 - x0) / cell)) + 0.5)
+            ys = y0 + cell * (np.arange(round((y1 - y0) / cell)) + 0.5)
+            gx, gy = np.meshgrid(xs, ys)
+            free = np.ones(gx.shape, bool)
+            for item in info["furniture"]:
+                if item["room"] == index and item["z_min"] < 1.5 and item["height"] > 0.1:
+                    bx0, by0, bx1, by1 = item["bounds"]
+                    free &= ~((gx > bx0) & (gx < bx1) & (gy > by0) & (gy < by1))
+            # a person's centre keeps 0.3 m from furniture and walls (to a cell's rounding);
+            # the doors' clear zones join the walkway wherever it reaches them
+            reach = ndimage.distance_transform_edt(np.pad(free, 1, constant_values=False))
+            walkable = reach[1:-1, 1:-1] * cell >= half - cell
+            labels, _ = ndimage.label(walkable | _in_zones(gx, gy, mine))
+            pieces = {int(np.bincount(labels[_in_zones(gx, gy, [zone])]).argmax()) for zone in mine}
+            assert len(pieces) == 1, (name, room["name"])
+
+
+def _in_zones(gx, gy, zones) -> np.ndarray:
+    inside = np.zeros(gx.shape, bool)
+    for zx0, zy0, zx1, zy1 in zones:
+        inside |= (gx > zx0) & (gx < zx1) & (gy > zy0) & (gy < zy1)
+    return inside
+
+
 def test_furniture_does_not_intersect_walls(houses):
     for name in SAMPLE:
         house = houses[name]
@@ -265,7 +302,7 @@ def test_doors_are_openings_under_a_lintel(houses):
         for door in house.info["doors"]:
             # Off the exact centre, which lies on the diagonals of the lintel's faces.
             (cx, cy), height = np.add(door["center"], [0.013, 0.017]), door["height"]
-            assert 2.0 <= height < wall_height and 0.8 <= door["width"] <= 1.0
+            assert 2.0 <= height < wall_height
             column = np.array([[cx, cy, 0.5], [cx, cy, height - 0.05], [cx, cy, height + 0.05]])
             np.testing.assert_array_equal(_winding(walls, column) > 0, [False, False, True])
 
@@ -350,12 +387,73 @@ def test_written_glb_is_y_up_and_keeps_its_textures(houses, tmp_path):
     assert all(f"floor_{room['name']}" in textured for room in house.info["rooms"])
 
 
+def test_dimensions_are_those_of_real_homes(houses):
+    """Walls, doors and corridors within the ranges HouseStyle documents, measured on the mesh:
+    each door's opening between its jambs, each corridor's clear width between its walls."""
+    for name, house in houses.items():
+        info = house.info
+        inner, outer = info["wall_thickness"]["inner"], info["wall_thickness"]["outer"]
+        assert 0.115 <= inner <= 0.13 and 0.16 <= outer <= 0.30, name
+        for door in info["doors"]:
+            assert 0.70 - 1e-9 <= door["width"] <= 0.86 + 1e-9, (name, door)
+        for room in info["rooms"]:
+            if room["kind"] == "corridor":
+                x0, y0, x1, y1 = room["bounds"]
+                assert min(x1 - x0, y1 - y0) >= 0.95 - 1e-6, (name, room)
+        floor = sum(
+            (r["bounds"][2] - r["bounds"][0]) * (r["bounds"][3] - r["bounds"][1])
+            for r in info["rooms"]
+        )
+        assert 30.0 <= floor <= 130.0, name
+    floors = [
+        sum(
+            (r["bounds"][2] - r["bounds"][0]) * (r["bounds"][3] - r["bounds"][1])
+            for r in h.info["rooms"]
+        )
+        for h in houses.values()
+    ]
+    # the single-floor Gibson homes of the navigation benchmarks: median 66 m^2, 5 rooms
+    assert 50.0 <= float(np.median(floors)) <= 80.0
+    assert 4 <= np.median([len(h.info["rooms"]) for h in houses.values()]) <= 6
+
+
+def test_each_door_is_as_wide_as_its_info_says_on_the_mesh(houses):
+    """Open3D rays from each door's centre along its wall, 0.5 m above the floor: the opening
+    between the jambs is the door's width."""
+    import open3d as o3d
+
+    for name, house in houses.items():
+        triangles = _triangles(house, lambda _: True).astype(np.float32)
+        scene = o3d.t.geometry.RaycastingScene()
+        scene.add_triangles(
+            o3d.core.Tensor(triangles.reshape(-1, 3)),
+            o3d.core.Tensor(np.arange(len(triangles) * 3, dtype=np.uint32).reshape(-1, 3)),
+        )
+        rays = []
+        for door in house.info["doors"]:
+            cx, cy = door["center"]
+            dx, dy = (0.0, 1.0) if door["normal"][0] == 1.0 else (1.0, 0.0)
+            rays += [[cx, cy, 0.5, dx, dy, 0.0], [cx, cy, 0.5, -dx, -dy, 0.0]]
+        hits = scene.cast_rays(o3d.core.Tensor(np.array(rays, dtype=np.float32)))
+        openings = hits["t_hit"].numpy().reshape(-1, 2).sum(axis=1)
+        widths = [door["width"] for door in house.info["doors"]]
+        np.testing.assert_allclose(openings, widths, atol=2e-3, err_msg=name)
+
+
 def test_a_style_rebuilds_the_same_layout_to_other_dimensions():
     from cmn_taichi.scene.houses import HouseStyle
 
-    base = generate_house(3004, "base").info
-    thick = generate_house(3004, "thick", HouseStyle(inner_wall=0.16, outer_wall=0.3)).info
+    # equal ends fix a dimension; the corridors keep their centre lines when the clear width
+    # is shifted by the change of the thickest interior wall
+    base = generate_house(3004, "base", HouseStyle(inner_wall=(0.1, 0.1), outer_wall=(0.2, 0.2)))
+    thick = generate_house(
+        3004,
+        "thick",
+        HouseStyle(inner_wall=(0.16, 0.16), outer_wall=(0.3, 0.3), hallway_width=(0.89, 1.19)),
+    )
     narrow = generate_house(3004, "narrow", HouseStyle(door_width=(0.7, 0.75))).info
+    base, thick = base.info, thick.info
+    assert thick["wall_thickness"] == {"inner": 0.16, "outer": 0.3}
     assert len(base["rooms"]) == len(thick["rooms"])
     for a, b in zip(base["rooms"], thick["rooms"], strict=True):
         x0, y0, x1, y1 = a["bounds"]
@@ -368,4 +466,3 @@ def test_a_style_rebuilds_the_same_layout_to_other_dimensions():
     outer = np.array(thick["bounds"]) - np.array(base["bounds"])
     np.testing.assert_allclose(outer, [-0.05, -0.05, 0.05, 0.05], atol=1e-6)
     assert all(0.7 - 1e-9 <= d["width"] <= 0.75 + 1e-9 for d in narrow["doors"])
-    assert all(0.8 - 1e-9 <= d["width"] <= 1.0 + 1e-9 for d in base["doors"])

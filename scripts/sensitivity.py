@@ -44,6 +44,7 @@ def evaluate_house(name: str, style, episodes: int, seed: int) -> dict:
     from cmn_taichi.config import EnvConfig
     from cmn_taichi.evaluation.runner import run_episodes
     from cmn_taichi.evaluation.seeds import agent_seed, episode_seed
+    from cmn_taichi.maps.rescale import topdown_shape
     from cmn_taichi.scene.houses import generate_house, house_seed
     from cmn_taichi.scene.loading import mesh_from_scene
     from cmn_taichi.sim.episodes import EpisodeSampler
@@ -54,6 +55,7 @@ def evaluate_house(name: str, style, episodes: int, seed: int) -> dict:
     world = World(name, mesh_from_scene(house.scene, up="z", source=name))
     config = EnvConfig()
     out = {"area": float(world.space.navigable.sum() * world.space.spec.cell_size**2)}
+    shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
     for mpp in MPPS:
         coarse = world.coarse_map(mpp)
         rng = np.random.default_rng(episode_seed(seed, name, mpp))
@@ -62,7 +64,7 @@ def evaluate_house(name: str, style, episodes: int, seed: int) -> dict:
             env = CoarseMapNavVectorEnv(
                 episodes,
                 world,
-                coarse_map=robot_map(method, coarse, config),
+                coarse_map=robot_map(method, coarse, config, shape),
                 autoreset_mode=AutoresetMode.DISABLED,
             )
             agent = make_agent(method, env=config)

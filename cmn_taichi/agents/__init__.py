@@ -50,11 +50,18 @@ def make_agent(method: str, config: AgentConfig = AgentConfig(), env: EnvConfig 
     raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
 
 
-def robot_map(method: str, coarse_map: OccupancyMap, env: EnvConfig = EnvConfig()) -> OccupancyMap:
+def robot_map(
+    method: str,
+    coarse_map: OccupancyMap,
+    env: EnvConfig = EnvConfig(),
+    topdown_shape: tuple[int, int] | None = None,
+) -> OccupancyMap:
     """The map ``method`` is handed: the authors' RMN is given the coarse map rescaled to cells
-    of one forward step (the privileged MPP); every other method the coarse map itself."""
+    of one forward step (the privileged MPP), in the shape of the house's top-down map at that
+    size where known (:func:`cmn_taichi.maps.rescale.topdown_shape` of the navigable bounds the
+    coarse map was made from); every other method the coarse map itself."""
     if method == "rmn":
         from cmn_taichi.maps.rescale import rescale_bilinear
 
-        return rescale_bilinear(coarse_map, env.forward_step)
+        return rescale_bilinear(coarse_map, env.forward_step, topdown_shape)
     return coarse_map

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import Protocol
 
-import cv2
 import numpy as np
 
 from cmn_taichi.config import AgentConfig
@@ -96,13 +95,7 @@ class GridLocalizer:
 
     def correct(self, local_occupancy: np.ndarray) -> None:
         if self.map is not self.coarse_map:
-            size = self._rescaled_observation_size(local_occupancy.shape[-1])
-            local_occupancy = np.stack(
-                [
-                    cv2.resize(crop, (size, size), interpolation=cv2.INTER_NEAREST)
-                    for crop in local_occupancy
-                ]
-            )
+            local_occupancy = self._upsampled(np.asarray(local_occupancy))
         self.filter.correct(local_occupancy)
         self._belief = None
 
@@ -120,6 +113,14 @@ class GridLocalizer:
         if self._belief is None:  # one copy from the Taichi side per filter update
             self._belief = self.filter.belief()
         return self._belief
+
+    def _upsampled(self, local_occupancy: np.ndarray) -> np.ndarray:
+        """(B, n, n) observed coarse cells -> (B, m, m) rescaled ones, each taking the observed
+        cell under its centre (symmetric about the robot's cell, unlike OpenCV's nearest)."""
+        n = local_occupancy.shape[-1]
+        size = self._rescaled_observation_size(n)
+        index = np.floor((np.arange(size) + 0.5) * n / size).astype(np.int64)
+        return local_occupancy[:, index[:, None], index[None, :]]
 
     def _rescaled_observation_size(self, n: int) -> int:
         """n coarse cells span n * MPP metres: that many rescaled cells, made odd."""

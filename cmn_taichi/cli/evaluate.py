@@ -324,13 +324,18 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     from cmn_taichi.evaluation.report import mpp_key
     from cmn_taichi.evaluation.runner import run_episodes
     from cmn_taichi.evaluation.seeds import agent_seed
+    from cmn_taichi.maps.rescale import topdown_shape
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
     config = _env_config(args)
+    # the authors' RMN takes its shape from the house's top-down map, for maps made here
+    shape = None
+    if args.coarse_map is None:
+        shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,
-        coarse_map=robot_map(method, world.coarse_map(mpp), config),
+        coarse_map=robot_map(method, world.coarse_map(mpp), config, shape),
         config=config,
         autoreset_mode=AutoresetMode.DISABLED,
     )

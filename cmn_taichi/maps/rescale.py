@@ -1,6 +1,6 @@
 """Coarse maps rescaled to the true size of the house with the privileged MPP (the RMN baseline,
-paper V-C): square cells of one forward step over the extent of the coarse map, each taking the
-coarse map's value at its centre (nearest, or bilinear as the authors resize)."""
+paper V-C): square cells of one forward step, resized bilinearly as the authors did (the
+``rmn`` baseline) or each taking the coarse cell under its centre (``rmn-matched``)."""
 
 from __future__ import annotations
 
@@ -13,30 +13,53 @@ from cmn_taichi.maps.coarse import OccupancyMap
 RMN_OCCUPIED_AT = 0.8  # the authors' threshold on the bilinearly resized map
 
 
+def topdown_shape(bounds: tuple[float, float, float, float], cell_size: float) -> tuple[int, int]:
+    """(rows, cols) of Habitat's top-down map of ``bounds`` (x_min, x_max, y_min, y_max) at
+    ``cell_size``: each extent over the cell size, truncated, as ``get_topdown_view`` sizes it."""
+    x_min, x_max, y_min, y_max = bounds
+    return max(1, int((y_max - y_min) / cell_size + 1e-9)), max(
+        1, int((x_max - x_min) / cell_size + 1e-9)
+    )
+
+
 def rescale_bilinear(
-    coarse_map: OccupancyMap, cell_size: float, occupied_at: float = RMN_OCCUPIED_AT
+    coarse_map: OccupancyMap,
+    cell_size: float,
+    shape: tuple[int, int] | None = None,
+    occupied_at: float = RMN_OCCUPIED_AT,
 ) -> OccupancyMap:
-    """The authors' RMN map: the coarse map's interior interpolated bilinearly at the centres of
-    cells of ``cell_size`` metres, occupied where the value is at least ``occupied_at``, inside a
-    one-cell occupied border. (The authors resize with scikit-image, whose edge handling differs
-    within the outermost half coarse cell.)"""
+    """The authors' RMN map: the coarse map's interior (the map as Habitat made it) resized
+    bilinearly to ``shape`` as scikit-image's ``resize`` does, occupied where the value is at
+    least ``occupied_at``, inside a one-cell occupied border, its cells taken as ``cell_size``
+    metres from the interior's north-west corner, as the authors index them.
+
+    ``shape`` is that of the house's top-down map at ``cell_size`` (the privileged MPP,
+    :func:`topdown_shape` of the navigable bounds); by default the interior's own extent over
+    ``cell_size``. Where it is not the interior's shape times MPP / ``cell_size`` exactly, the
+    content is stretched by up to a cell over the map, as in the authors' maps; where it is (an
+    exact 2 x at MPP 0.3), each output centre lies a quarter cell from a wall cell's centre and a
+    one-cell wall resizes to 0.75 and is lost.
+    """
     spec = coarse_map.spec
-    interior = GridSpec(
-        spec.origin_x + spec.cell_size, spec.origin_y - spec.cell_size, spec.cell_size,
-        spec.rows - 2, spec.cols - 2,
-    )  # fmt: skip
-    fine, rows, cols = _fine_grid(interior, cell_size)
+    interior = coarse_map.grid[1:-1, 1:-1].astype(np.float64)
+    rows_in, cols_in = interior.shape
+    if shape is None:
+        extent = (rows_in * spec.cell_size, cols_in * spec.cell_size)
+        shape = (
+            max(1, int(extent[0] / cell_size + 1e-9)),
+            max(1, int(extent[1] / cell_size + 1e-9)),
+        )
+    rows, cols = shape
+    # scikit-image maps output centre j to input coordinate (j + 0.5) * in / out - 0.5 and
+    # reflects past the edges (its mode "reflect", SciPy's "mirror")
+    r = (np.arange(rows) + 0.5) * rows_in / rows - 0.5
+    c = (np.arange(cols) + 0.5) * cols_in / cols - 0.5
     values = ndimage.map_coordinates(
-        coarse_map.grid[1:-1, 1:-1].astype(np.float64), [rows, cols], order=1, mode="nearest"
+        interior, np.meshgrid(r, c, indexing="ij"), order=1, mode="mirror"
     )
     grid = np.pad((values >= occupied_at - 1e-9).astype(np.uint8), 1, constant_values=1)
-    bordered = GridSpec(
-        fine.origin_x - cell_size,
-        fine.origin_y + cell_size,
-        cell_size,
-        fine.rows + 2,
-        fine.cols + 2,
-    )
+    origin_x, origin_y = spec.origin_x + spec.cell_size, spec.origin_y - spec.cell_size
+    bordered = GridSpec(origin_x - cell_size, origin_y + cell_size, cell_size, rows + 2, cols + 2)
     return OccupancyMap(grid, bordered)
 
 

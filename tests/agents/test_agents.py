@@ -67,6 +67,109 @@ def test_rmn_matched_rescales_to_cells_of_one_step(taichi_cpu):
         assert localizer._rescaled_observation_size(3) == size
 
 
+def test_rmn_matched_upsamples_each_observed_cell_to_the_rescaled_cells_under_it(taichi_cpu):
+    from cmn_taichi.filter.bayes import corrected_belief, measurement_likelihood, uniform_belief
+
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    localizer = GridLocalizer(rescale_to=0.15, noisy=False)
+    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    observed = np.array([[1, 0, 0], [0, 0, 1], [0, 1, 1]], np.uint8)
+    localizer.correct(observed[None])
+    # 3 cells of 0.3 m are 6 of 0.15 m, made odd: 7; the centre of rescaled cell i lies at
+    # (i + 0.5) * 3 / 7 coarse cells: 0.21, 0.64, 1.07, 1.5, 1.93, 2.36, 2.79
+    index = [0, 0, 1, 1, 1, 2, 2]
+    upsampled = observed[np.ix_(index, index)]
+    rescaled = rescale_nearest(occupancy, 0.15).grid
+    expected = corrected_belief(
+        uniform_belief(rescaled), measurement_likelihood(upsampled, rescaled)
+    )
+    np.testing.assert_allclose(localizer.belief()[0], expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("method", ["cmn", "rmn", "rmn-matched"])
+def test_a_forward_step_moves_the_belief_with_the_method_s_p(taichi_cpu, method):
+    """After a move the belief is eq. 1 (the NumPy reference) of the one before: with p = 1 for
+    RMN (deterministic, the whole belief shifts by one cell), and with CMN's p drawn from U[0, 1]
+    by the agent's generator (here its first draw)."""
+    from cmn_taichi.filter.bayes import predictive_belief
+
+    p = np.random.default_rng(0).uniform(0.0, 1.0) if method == "cmn" else 1.0
+    agent = make_agent(method)
+    localizer = agent.localizer
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    if method == "rmn":
+        occupancy = rescale_bilinear(occupancy, 0.15)
+    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    before = localizer.belief()[0].astype(np.float64)
+    localizer.predict(np.array([EAST]), np.array([True]))
+    expected = predictive_belief(before, localizer.map.grid, EAST, p)
+    np.testing.assert_allclose(localizer.belief()[0], expected, atol=1e-7)
+    assert not np.allclose(expected, before)
+
+
+def test_cmn_weighs_observation_and_prediction_as_the_authors(taichi_cpu):
+    """w_obs = 2, w_trans = 1 (the authors' code): two corrections in a row by default equal
+    eq. 3 with those weights written out (the NumPy reference)."""
+    from cmn_taichi.filter.bayes import corrected_belief, measurement_likelihood, uniform_belief
+
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    localizer = make_agent("cmn").localizer
+    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    belief = uniform_belief(MAP)
+    for observed in ([[1, 1, 1], [1, 0, 0], [1, 0, 1]], [[1, 1, 1], [0, 0, 0], [1, 1, 1]]):
+        observed = np.array(observed, np.uint8)
+        localizer.correct(observed[None])
+        likelihood = measurement_likelihood(observed, MAP)
+        belief = corrected_belief(belief, likelihood, w_obs=2.0, w_trans=1.0)
+    np.testing.assert_allclose(localizer.belief()[0], belief, atol=1e-6)
+
+
+class _EstimateAt:
+    """A localizer whose estimate is given: to drive the navigator's rules directly."""
+
+    def __init__(self, estimates):
+        self.estimates, self.restarted = estimates, []
+
+    def reset(self, coarse_map, batch, rng):
+        self.map = coarse_map
+
+    def cells(self, coarse_cells):
+        return np.asarray(coarse_cells)
+
+    def predict(self, headings, moved):
+        pass
+
+    def correct(self, local_occupancy):
+        pass
+
+    def estimate(self, episode):
+        return self.estimates[episode]
+
+    def restart(self, episodes):
+        self.restarted.append(sorted(np.asarray(episodes).tolist()))
+
+    def belief(self):
+        return np.zeros((len(self.estimates), *self.map.grid.shape))
+
+
+def test_an_estimate_at_the_goal_restarts_only_that_belief():
+    from cmn_taichi.agents.navigator import Navigator
+    from cmn_taichi.planning.tree_planner import ACTIONS, MOVE_FORWARD
+
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    goal = (1, 5)
+    localizer = _EstimateAt([goal, (1, 1)])  # episode 0 believes it is at the goal
+    navigator = Navigator(lambda observations: observations["grid"], localizer)
+    navigator.reset(occupancy, np.array([goal, goal]), np.random.default_rng(0))
+    observations = {"heading": np.array([EAST, EAST]), "grid": np.zeros((2, 3, 3), np.uint8)}
+    actions = navigator.act(observations, np.array([True, True]))
+    assert localizer.restarted == [[0]]
+    assert actions[0] in ACTIONS and actions[1] == MOVE_FORWARD  # east along the corridor
+    localizer.estimates = [(1, 2), (1, 3)]
+    navigator.act(observations, np.array([True, True]))
+    assert localizer.restarted[-1] == []
+
+
 def test_the_authors_rmn_map_is_bilinear_and_occupied_from_0_8():
     # a 0.3 m map, 4 x 4 inside its border; halved cells: each coarse cell becomes 2 x 2
     grid = np.ones((6, 6), np.uint8)
@@ -78,17 +181,21 @@ def test_the_authors_rmn_map_is_bilinear_and_occupied_from_0_8():
     assert rescaled.spec.origin_x + 0.15 == pytest.approx(0.0)
     assert rescaled.spec.origin_y - 0.15 == pytest.approx(1.2)
     inside = rescaled.grid[1:-1, 1:-1]
-    # bilinear weights at half-cell offsets are 1/4 and 3/4 (OpenCV's, pixel centres aligned):
+    # bilinear weights at half-cell offsets are 1/4 and 3/4 (scikit-image's, pixel centres aligned):
     # an output cell is occupied where at least 0.8 of its neighbourhood is, so the block of
     # three occupied coarse cells keeps only the cells nearest its occupied corner
     interior = grid[1:-1, 1:-1].astype(float)
+
+    def at(i: int, j: int) -> float:  # scikit-image reflects past the edges: -1 -> 1, 4 -> 2
+        mirror = [1, 0, 1, 2, 3, 2]
+        return interior[mirror[i + 1], mirror[j + 1]]
+
     expected = np.zeros((8, 8), np.uint8)
     for r in range(8):
         for c in range(8):
             y, x = (r + 0.5) / 2 - 0.5, (c + 0.5) / 2 - 0.5  # input coordinates of the centre
             y0, x0 = int(np.floor(y)), int(np.floor(x))
             wy, wx = y - y0, x - x0
-            at = lambda i, j: interior[min(max(i, 0), 3), min(max(j, 0), 3)]  # noqa: E731
             value = (
                 (1 - wy) * (1 - wx) * at(y0, x0)
                 + (1 - wy) * wx * at(y0, x0 + 1)
@@ -99,6 +206,26 @@ def test_the_authors_rmn_map_is_bilinear_and_occupied_from_0_8():
     np.testing.assert_array_equal(inside, expected)
     assert inside.sum() < 4 * 3  # biased to free: fewer than the 12 cells of three coarse ones
     assert rescaled.grid[0].all() and rescaled.grid[:, -1].all()
+
+
+def test_the_authors_rmn_map_is_scikit_image_s_resize_to_the_topdown_shape():
+    skimage = pytest.importorskip("skimage.transform")
+    from cmn_taichi.maps.rescale import topdown_shape
+
+    rng = np.random.default_rng(3)
+    grid = np.ones((13, 15), np.uint8)
+    grid[1:-1, 1:-1] = rng.random((11, 13)) < 0.35
+    occupancy = OccupancyMap(grid, GridSpec(-0.4, 4.8, 0.4, *grid.shape))
+    # Habitat sizes a top-down map by truncating each extent over the cell size: 4.35 m / 0.15
+    bounds = (0.0, 5.1, 0.2, 4.55)
+    assert topdown_shape(bounds, 0.15) == (29, 34)
+    rescaled = rescale_bilinear(occupancy, 0.15, topdown_shape(bounds, 0.15))
+    resized = skimage.resize(grid[1:-1, 1:-1].astype(np.float64), (29, 34), order=1)
+    np.testing.assert_array_equal(rescaled.grid[1:-1, 1:-1], (resized >= 0.8).astype(np.uint8))
+    assert rescaled.grid.shape == (31, 36) and rescaled.spec.cell_size == pytest.approx(0.15)
+    # cells of 0.15 m from the interior's north-west corner, as the authors index them
+    assert rescaled.spec.origin_x + 0.15 == pytest.approx(0.0)
+    assert rescaled.spec.origin_y - 0.15 == pytest.approx(4.4)
 
 
 def test_unknown_method():

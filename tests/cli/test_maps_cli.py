@@ -6,9 +6,9 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import flatten, room_scene
 
 from cmn_taichi.cli import main
-from tests.helpers import flatten, room_scene
 
 
 @pytest.fixture()

@@ -57,6 +57,31 @@ def test_measurement_likelihood_worked_example():
     assert lik5[1, 2] == pytest.approx(1.0)
 
 
+def test_north_and_south_moves_worked_by_hand():
+    # a 3 x 3 room inside its walls; all mass in the middle column
+    room = np.ones((5, 5), np.uint8)
+    room[1:4, 1:4] = 0
+    belief = np.zeros(room.shape)
+    belief[1, 2], belief[2, 2], belief[3, 2] = 0.2, 0.3, 0.5
+    north = bayes.predictive_belief(belief, room, NORTH, p=0.5)
+    # row 1 faces the north wall and keeps its mass; half of rows 2 and 3 move one row up
+    np.testing.assert_allclose(north[1:4, 2], [0.2 + 0.15, 0.15 + 0.25, 0.25])
+    south = bayes.predictive_belief(belief, room, SOUTH, p=0.5)
+    np.testing.assert_allclose(south[1:4, 2], [0.1, 0.1 + 0.15, 0.5 + 0.15])
+    assert north.sum() == pytest.approx(1.0) and south.sum() == pytest.approx(1.0)
+
+
+def test_exact_match_scores_worked_by_hand():
+    # the authors' grid score: 1.01 where the crop equals the observation, 0.01 elsewhere
+    local = CORRIDOR[0:3, 1:4].astype(float)  # the crop at (1, 2)
+    lik = bayes.measurement_likelihood(local, CORRIDOR, exact=True)
+    np.testing.assert_allclose(lik[1, 1:4], [0.01, 1.01, 0.01])
+    assert lik[CORRIDOR == 1].sum() == 0.0
+    # with w_obs = 1 and a uniform prior the belief is 1.01 : 0.01 : 0.01
+    belief = bayes.corrected_belief(bayes.uniform_belief(CORRIDOR), lik, w_obs=1.0, w_trans=1.0)
+    np.testing.assert_allclose(belief[1, 1:4], np.array([0.01, 1.01, 0.01]) / 1.03)
+
+
 def test_correction_weights_and_normalises():
     predictive = np.zeros(CORRIDOR.shape)
     predictive[1, 1:4] = [0.5, 0.3, 0.2]

@@ -11,7 +11,6 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,7 +28,6 @@ from cmn_taichi.scene.houses import (
     write_house,
 )
 
-ROOT = Path(__file__).resolve().parents[2]
 ROBOT_RADIUS = 0.1  # [m]
 OBSTACLE_BAND = (0.1, 1.5)  # [m]
 # Houses the slower geometric oracles run on: small and large, L-shaped and not.
@@ -143,7 +141,7 @@ def test_same_seed_gives_identical_files_in_another_process(tmp_path):
     )
     env = dict(os.environ, PYTHONHASHSEED="12345")
     subprocess.run(
-        [sys.executable, "-c", script, str(tmp_path / "there")], cwd=ROOT, env=env, check=True
+        [sys.executable, "-c", script, str(tmp_path / "there")], cwd=tmp_path, env=env, check=True
     )
     for path in here:
         assert path.read_bytes() == (tmp_path / "there" / path.name).read_bytes()

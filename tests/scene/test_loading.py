@@ -4,11 +4,11 @@ import numpy as np
 import open3d as o3d
 import pytest
 import trimesh
+from helpers import flatten, room_scene, rotate_to_up
 from PIL import Image
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.scene.loading import load_mesh
-from tests.helpers import flatten, room_scene, rotate_to_up
 
 
 def _unique_rows(a: np.ndarray) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import box, room_scene
 from scipy import ndimage
 
 from cmn_taichi.config import NavigableConfig
@@ -9,7 +10,6 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.scene.loading import mesh_from_scene
 from cmn_taichi.scene.navigable import compute_navigable_space, dilate_disk, rasterize_slab
-from tests.helpers import box, room_scene
 
 CELL = 0.05
 

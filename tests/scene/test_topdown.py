@@ -2,11 +2,11 @@
 
 import numpy as np
 import trimesh
+from helpers import box
 
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.scene.loading import mesh_from_scene
 from cmn_taichi.scene.topdown import BACKGROUND, SECTION_COLOR, top_down_view
-from tests.helpers import box
 
 
 def _coloured(mesh: trimesh.Trimesh, rgb) -> trimesh.Trimesh:

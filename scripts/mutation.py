@@ -1,0 +1,284 @@
+"""Mutation testing: put small, realistic bugs into the core one at a time and check that the
+test suite notices each.
+
+    python scripts/mutation.py [--only NAME,...] [--json]
+
+Each mutant replaces one snippet of one source file (the snippet must occur exactly once, so a
+mutant whose code has moved on is reported ``stale`` instead of silently passing) in a copy of
+the repository, and runs the tests that cover that code with ``pytest -x``. A mutant is
+``killed`` when a test fails, ``survived`` when all pass. Every bug of issue 13 is in the set.
+It takes several minutes; CI does not run it, and changes to the core should.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+COPIED = ("cmn_taichi", "tests", "meshes", "pyproject.toml", "setup.cfg", "README.md")
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    file: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+SIM = ("tests/sim", "tests/agents", "tests/evaluation")
+FILTER = ("tests/filter", "tests/agents")
+MAPS = ("tests/maps", "tests/sim")
+
+MUTANTS = (
+    # --- the bugs of issue 13
+    Mutant(
+        "crop turned the wrong way for heading west",
+        "cmn_taichi/filter/headings.py",
+        "return _rotate(local, heading, lambda h: NORTH - h)",
+        "return _rotate(local, heading, lambda h: 1 if h == WEST else NORTH - h)",
+        SIM,
+    ),
+    Mutant(
+        "coarse map's occupied border not forced",
+        "cmn_taichi/maps/coarse.py",
+        "grid[:b, :] = grid[-b:, :] = grid[:, :b] = grid[:, -b:] = 1",
+        "pass",
+        MAPS,
+    ),
+    Mutant(
+        "outside the map observed as free",
+        "cmn_taichi/sim/sensors.py",
+        "self._padded = np.pad(coarse_map.grid, size // 2, constant_values=1)",
+        "self._padded = np.pad(coarse_map.grid, size // 2, constant_values=0)",
+        SIM,
+    ),
+    Mutant(
+        "belief never restarts when the estimate reaches the goal cell",
+        "cmn_taichi/agents/navigator.py",
+        "self.localizer.restart(np.array(lost, dtype=np.int64))",
+        "self.localizer.restart(np.array([], dtype=np.int64))",
+        SIM,
+    ),
+    Mutant(
+        "rmn-matched: observation not upsampled",
+        "cmn_taichi/agents/localizer.py",
+        "local_occupancy = self._upsampled(np.asarray(local_occupancy))",
+        "local_occupancy = np.asarray(local_occupancy)",
+        FILTER,
+    ),
+    Mutant(
+        "RMN draws p ~ U[0, 1] instead of p = 1",
+        "cmn_taichi/agents/localizer.py",
+        "if self.noisy else np.ones(self.batch)",
+        "if True else np.ones(self.batch)",
+        FILTER,
+    ),
+    Mutant(
+        "episodes: coarse-map reachability check dropped",
+        "cmn_taichi/sim/episodes.py",
+        "return bool(labels[0] > 0 and labels[0] == labels[1])",
+        "return True",
+        SIM,
+    ),
+    Mutant(
+        "episode seeds ignore the MPP",
+        "cmn_taichi/evaluation/seeds.py",
+        "zlib.crc32(house.encode()), int(round(mpp * 1000))])",
+        "zlib.crc32(house.encode())])",
+        ("tests/evaluation", "tests/cli/test_evaluate_cli.py"),
+    ),
+    Mutant(
+        "w_obs and w_trans defaults swapped",
+        "cmn_taichi/config.py",
+        "w_obs: float = 2.0  # weight of the measurement log-likelihood in eq. 3\n"
+        "    w_trans: float = 1.0",
+        "w_obs: float = 1.0  # weight of the measurement log-likelihood in eq. 3\n"
+        "    w_trans: float = 2.0",
+        FILTER,
+    ),
+    Mutant(
+        "CMN with p = 1",
+        "cmn_taichi/agents/localizer.py",
+        "p = self.rng.uniform(0.0, 1.0, self.batch) if self.noisy",
+        "p = np.ones(self.batch) if self.noisy",
+        FILTER,
+    ),
+    Mutant(
+        "north and south swapped in the step table",
+        "cmn_taichi/filter/headings.py",
+        "STEP = np.array([(0, 1), (-1, 0), (0, -1), (1, 0)], dtype=np.int64)",
+        "STEP = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)], dtype=np.int64)",
+        FILTER,
+    ),
+    # --- the authors' RMN and protocol
+    Mutant(
+        "RMN threshold 0.5 instead of 0.8",
+        "cmn_taichi/maps/rescale.py",
+        "RMN_OCCUPIED_AT = 0.8",
+        "RMN_OCCUPIED_AT = 0.5",
+        ("tests/maps", "tests/agents"),
+    ),
+    Mutant(
+        "exact-match score 1.0 / 0.0",
+        "cmn_taichi/filter/bayes.py",
+        "EXACT_MATCH, MISMATCH = 1.01, 0.01",
+        "EXACT_MATCH, MISMATCH = 1.0, 0.0",
+        FILTER,
+    ),
+    Mutant(
+        "SPL without max(l, p)",
+        "cmn_taichi/sim/measures.py",
+        "shortest / np.maximum(np.maximum(shortest, taken), 1e-12)",
+        "shortest / np.maximum(taken, 1e-12)",
+        SIM,
+    ),
+    Mutant(
+        "point sampling at the cell's corner, not its centre",
+        "cmn_taichi/maps/coarse.py",
+        "origin_x=float(ax - (b + 0.5) * meters_per_cell),",
+        "origin_x=float(ax - b * meters_per_cell),",
+        MAPS,
+    ),
+    Mutant(
+        "area rule: at least, not more than, the threshold",
+        "cmn_taichi/maps/coarse.py",
+        "grid = (fraction > config.occupancy_threshold).astype(np.uint8)",
+        "grid = (fraction >= config.occupancy_threshold - 0.2).astype(np.uint8)",
+        MAPS,
+    ),
+    Mutant(
+        "forward step blocked instead of sliding",
+        "cmn_taichi/sim/motion.py",
+        "if not self.config.sliding or blocked.size == 0:",
+        "if True:",
+        SIM,
+    ),
+    # --- filter, planning, metrics
+    Mutant(
+        "exact match accepts any crop",
+        "cmn_taichi/filter/bayes.py",
+        "EXACT_TOLERANCE = 1e-6",
+        "EXACT_TOLERANCE = 1.0",
+        FILTER,
+    ),
+    Mutant(
+        "egocentric prediction turned into the map frame the wrong way",
+        "cmn_taichi/filter/headings.py",
+        "return _rotate(local, heading, lambda h: h - NORTH)",
+        "return _rotate(local, heading, lambda h: NORTH - h)",
+        FILTER,
+    ),
+    Mutant(
+        "tree planner prefers the last of tied leaves",
+        "cmn_taichi/planning/tree_planner.py",
+        "better = score > best + 1e-9",
+        "better = score >= best - 1e-9",
+        ("tests/planning", "tests/agents"),
+    ),
+    Mutant(
+        "geodesic distance without knight moves",
+        "cmn_taichi/scene/geodesic.py",
+        "    (1, 2, ((0, 1), (1, 1))),\n",
+        "",
+        ("tests/scene/test_geodesic.py", "tests/sim"),
+    ),
+    Mutant(
+        "success strictly inside the goal radius, checked before the step",
+        "cmn_taichi/sim/simulator.py",
+        "success = self.distance_to_goal()[indices] <= self.config.goal_radius",
+        "success = self.distance_to_goal()[indices] < self.config.goal_radius - 0.1",
+        SIM,
+    ),
+    Mutant(
+        "world to cell rounds instead of flooring",
+        "cmn_taichi/grid.py",
+        "col = np.floor((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)",
+        "col = np.round((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)",
+        ("tests/test_grid.py", "tests/maps"),
+    ),
+    Mutant(
+        "ROS maps: negate ignored",
+        "cmn_taichi/maps/ros.py",
+        "occupancy = pixels / 255.0 if negate else (255.0 - pixels) / 255.0",
+        "occupancy = (255.0 - pixels) / 255.0",
+        ("tests/maps",),
+    ),
+)
+
+
+def run_mutant(mutant: Mutant, workdir: Path) -> tuple[str, str | None]:
+    """``killed``, ``survived`` or ``stale`` (its snippet is not in the file exactly once), and
+    the first test that failed."""
+    target = workdir / mutant.file
+    text = target.read_text()
+    if text.count(mutant.old) != 1:
+        return "stale", None
+    target.write_text(text.replace(mutant.old, mutant.new))
+    try:
+        # the copy's cmn_taichi, not an installed one
+        env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON", PYTHONPATH=str(workdir))
+        env.pop("PYTHONSAFEPATH", None)
+        result = subprocess.run(
+            [sys.executable, "-m", "pytest", "-x", "-rfE", "-p", "no:cacheprovider", *mutant.tests],
+            cwd=workdir,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+    finally:
+        target.write_text(text)
+    if result.returncode == 0:
+        return "survived", None
+    failed = re.search(r"^(?:FAILED|ERROR) (\S+)", result.stdout, flags=re.M)
+    return "killed", failed.group(1) if failed else "(collection or crash)"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", help="comma-separated substrings of mutant names to run")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args()
+    mutants = MUTANTS
+    if args.only:
+        wanted = [w.strip().lower() for w in args.only.split(",")]
+        mutants = tuple(m for m in MUTANTS if any(w in m.name.lower() for w in wanted))
+
+    from tqdm import tqdm
+
+    records = []
+    with tempfile.TemporaryDirectory() as tmp:
+        workdir = Path(tmp)
+        for name in COPIED:
+            path = ROOT / name
+            if path.is_dir():
+                shutil.copytree(path, workdir / name, ignore=shutil.ignore_patterns("__pycache__"))
+            else:
+                shutil.copy2(path, workdir / name)
+        for mutant in tqdm(mutants, desc="mutants", disable=args.json):
+            status, test = run_mutant(mutant, workdir)
+            records.append(
+                {"name": mutant.name, "file": mutant.file, "status": status, "caught_by": test}
+            )
+            if not args.json:
+                tqdm.write(f"{status:8s}  {mutant.name}  ({mutant.file})  {test or ''}")
+    counts = {s: sum(r["status"] == s for r in records) for s in ("killed", "survived", "stale")}
+    if args.json:
+        print(json.dumps({**counts, "mutants": records}, indent=2))
+    else:
+        print(f"killed {counts['killed']}, survived {counts['survived']}, stale {counts['stale']}")
+    sys.exit(1 if counts["survived"] or counts["stale"] else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -252,13 +252,17 @@ def test_batches_on_a_bundled_house_repeat_and_beat_random(taichi_cpu):
 
     def run(method, seed):
         results = run_episodes(env, episodes, make_agent(method), np.random.default_rng(seed))
-        return [(r.success, r.steps, r.path_length) for r in results]
+        return [(r.success, r.steps, r.path_length, r.spl) for r in results]
 
     cmn = run("cmn", 1)
     assert cmn == run("cmn", 1)  # the same seed gives the same episodes, step for step
     rnd = run("rnd", 1)
-    assert sum(s for s, _, _ in cmn) >= 6
-    assert sum(s for s, _, _ in cmn) > sum(s for s, _, _ in rnd) + 3
+    # what CMN achieves: 8 of 8 and a mean SPL of 0.73-0.90 in all 18 runs of episode seeds
+    # 0-2 x agent seeds 1-6 (this one: 0.87); a crop turned the wrong way for one heading
+    # gave 6 of 8 and SPL 0.46
+    assert sum(r[0] for r in cmn) == 8
+    assert np.mean([r[3] for r in cmn]) >= 0.7
+    assert sum(r[0] for r in rnd) <= 2
 
 
 def test_rmn_matched_places_every_goal_on_a_free_rescaled_cell(taichi_cpu):

@@ -10,6 +10,7 @@ import numpy as np
 
 from cmn_taichi.config import COARSE_METHODS, CoarseMapConfig, NavigableConfig, RobotConfig
 from cmn_taichi.errors import CmnError
+from cmn_taichi.scene.loading import UNITS
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
@@ -36,12 +37,19 @@ def add_mesh_argument(parser: argparse.ArgumentParser, required: bool = False) -
 
 
 def add_up_flag(parser: argparse.ArgumentParser) -> None:
+    """The mesh file's ``--up`` axis and length ``--units``."""
     parser.add_argument(
         "--up",
         choices=("auto", "x", "y", "z"),
         default="auto",
-        help="the mesh file's up axis (auto: y for glTF, otherwise the clearly smallest extent, "
-        "else z)",
+        help="the mesh file's up axis (default auto: the axis a storey high that carries the "
+        "floors and ceilings, whatever the format)",
+    )
+    parser.add_argument(
+        "--units",
+        choices=tuple(UNITS),
+        default="m",
+        help="the mesh file's length unit (default m)",
     )
 
 
@@ -124,7 +132,22 @@ def load_world_arg(
     """The world of the house that ``add_mesh_argument`` options name."""
     from cmn_taichi.sim.world import load_world
 
-    return load_world(args.mesh, up=args.up, navigable_config=navigable, coarse_config=coarse)
+    return load_world(
+        args.mesh, up=args.up, units=args.units, navigable_config=navigable, coarse_config=coarse
+    )
+
+
+def mesh_frame(mesh) -> tuple[dict, str]:
+    """How a mesh was read: its up axis and why, and any recentring offset (JSON and text)."""
+    offset = [float(v) for v in mesh.offset]
+    data = {"up_axis": mesh.up_axis, "up_reason": mesh.up_reason, "offset": offset}
+    text = f"up axis {mesh.up_axis} ({mesh.up_reason})"
+    if any(offset):
+        text += (
+            f", recentred: positions here are the file's minus ({offset[0]:.2f}, "
+            f"{offset[1]:.2f}, {offset[2]:.2f}) m"
+        )
+    return data, text
 
 
 def check_writable(path: Path, force: bool) -> Path:

@@ -17,6 +17,7 @@ from cmn_taichi.cli.common import (
     coarse_config,
     emit,
     inflate_arg,
+    mesh_frame,
     mpp_list,
     parse_xy,
 )
@@ -137,8 +138,8 @@ def run(args: argparse.Namespace) -> int:
     houses = _houses(args)  # checks the meshes before anything is written
     records = _open_run(args.out, settings, args.force)
     init_taichi(args.arch)
-    records += _run_missing(args, houses, methods, records)
-    _report(args, records, [name for name, _ in houses], methods, settings)
+    new, frames = _run_missing(args, houses, methods, records)
+    _report(args, records + new, [name for name, _ in houses], methods, settings, frames)
     return 0
 
 
@@ -173,20 +174,25 @@ def _settings(args: argparse.Namespace) -> dict:
         "coarse_map": str(args.coarse_map) if args.coarse_map else None,
         "map_origin": list(origin) if origin else None,
         "up": args.up,
+        "units": args.units,
         "metric_maps": [str(p) for p in args.metric_map],
         "inflate": args.inflate if args.metric_map else None,
     }
 
 
-def _run_missing(args: argparse.Namespace, houses, methods: list[str], records) -> list[dict]:
+def _run_missing(
+    args: argparse.Namespace, houses, methods: list[str], records
+) -> tuple[list[dict], dict]:
     """Run every (house, MPP, method) batch that ``records`` lacks, with a progress bar, and
-    append each to the records file as it finishes."""
+    append each to the records file as it finishes; the new records, and how each mesh loaded
+    in this run was read (up axis and why)."""
     from tqdm import tqdm
 
     from cmn_taichi.evaluation.report import mpp_key
 
     done = {(r["method"], r["mpp"], r["house"]) for r in records}
     new: list[dict] = []
+    frames: dict = {}
     bar = tqdm(
         total=len(houses) * len(args.mpp) * len(methods),
         desc="evaluate",
@@ -201,6 +207,10 @@ def _run_missing(args: argparse.Namespace, houses, methods: list[str], records) 
         if not any(todo.values()):
             continue
         world = _world(load(), args)
+        if world.mesh is not None:
+            frames[name], text = mesh_frame(world.mesh)
+            if args.mesh and not args.json:
+                bar.write(f"{name}: {text}")
         for mpp, mpp_methods in todo.items():
             if not mpp_methods:
                 continue
@@ -213,11 +223,14 @@ def _run_missing(args: argparse.Namespace, houses, methods: list[str], records) 
                 bar.set_postfix_str(f"{name} MPP {mpp:g} {method}: SR {100 * rate:.0f}%")
                 bar.update(1)
     bar.close()
-    return new
+    return new, frames
 
 
-def _report(args, records: list[dict], names: list[str], methods: list[str], settings) -> None:
-    """Write results.json and table.md over the chosen houses, MPPs and methods, and print."""
+def _report(
+    args, records: list[dict], names: list[str], methods: list[str], settings, frames: dict
+) -> None:
+    """Write results.json and table.md over the chosen houses, MPPs and methods, and print
+    (with, under ``meshes``, how the meshes loaded in this run were read)."""
     from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
 
     mpps = [mpp_key(m) for m in args.mpp]
@@ -229,7 +242,11 @@ def _report(args, records: list[dict], names: list[str], methods: list[str], set
     summary = {"results": results, "houses": names, "settings": settings}
     (args.out / RESULTS).write_text(json.dumps(summary, indent=2) + "\n")
     (args.out / TABLE).write_text(table)
-    emit(args, {**summary, "out": str(args.out)}, [table.rstrip(), f"wrote {args.out}"])
+    emit(
+        args,
+        {**summary, "meshes": frames, "out": str(args.out)},
+        [table.rstrip(), f"wrote {args.out}"],
+    )
 
 
 def _methods(text: str) -> list[str]:
@@ -263,7 +280,7 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         return [(world.name, lambda world=world: world) for world in worlds]
     refs = files or house_names(args.split)
     return [
-        (Path(ref).stem, lambda ref=ref: load_world(ref, args.up, coarse_config=coarse))
+        (Path(ref).stem, lambda ref=ref: load_world(ref, args.up, args.units, coarse_config=coarse))
         for ref in refs
     ]
 

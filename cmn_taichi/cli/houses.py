@@ -14,6 +14,7 @@ from cmn_taichi.cli.common import (
     add_up_flag,
     check_writable,
     emit,
+    mesh_frame,
     navigable_config,
 )
 from cmn_taichi.config import DEFAULT_MPPS
@@ -154,7 +155,7 @@ def run_show(args: argparse.Namespace) -> int:
         raise CmnError(f"--out must be a .png file, got {args.out}")
     check_writable(args.out, args.force)
     path = resolve_house(args.house, args.houses_dir)
-    world = load_world(path, up=args.up, navigable_config=navigable_config(args))
+    world = load_world(path, up=args.up, units=args.units, navigable_config=navigable_config(args))
     mesh, space, metric = world.mesh, world.space, world.metric
     coarse = {mpp: world.coarse_map(mpp) for mpp in DEFAULT_MPPS}
     x0, x1, y0, y1 = metric.spec.extent
@@ -168,7 +169,7 @@ def run_show(args: argparse.Namespace) -> int:
         "house": str(path),
         "figure": str(args.out),
         "triangles": mesh.num_faces,
-        "up_axis": mesh.up_axis,
+        **mesh_frame(mesh)[0],
         "floor_height": space.floor_height,
         "largest_component_fraction": space.largest_component_fraction,
         "metric_shape": list(metric.grid.shape),
@@ -181,8 +182,8 @@ def run_show(args: argparse.Namespace) -> int:
         args,
         report,
         [
-            f"{path.stem}: {mesh.num_faces} triangles, metric map {metric.grid.shape[0]} x "
-            f"{metric.grid.shape[1]}, coarse maps {shapes}",
+            f"{path.stem}: {mesh.num_faces} triangles, {mesh_frame(mesh)[1]}",
+            f"metric map {metric.grid.shape[0]} x {metric.grid.shape[1]}, coarse maps {shapes}",
             f"wrote {args.out}",
         ],
     )

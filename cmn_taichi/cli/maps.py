@@ -17,6 +17,7 @@ from cmn_taichi.cli.common import (
     emit,
     inflate_arg,
     load_world_arg,
+    mesh_frame,
     mpp_list,
     navigable_config,
     parse_xy,
@@ -91,9 +92,10 @@ def run(args: argparse.Namespace) -> int:
         files += [str(p) for p in save_map(occupancy, stems[f"{mpp:g}"])]
 
     source = str(args.mesh) if world.mesh is None else world.mesh.source
+    frame, frame_text = ({"up_axis": None}, "") if world.mesh is None else mesh_frame(world.mesh)
     report = {
         "mesh": source,
-        "up_axis": None if world.mesh is None else world.mesh.up_axis,
+        **frame,
         "floor_height": space.floor_height,
         "largest_component_fraction": space.largest_component_fraction,
         "metric": _summary(metric),
@@ -103,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     where = (
         f"obstacles grown by {args.inflate:g} m"
         if world.mesh is None
-        else f"up axis {world.mesh.up_axis}, floor at z = {space.floor_height:.2f} m"
+        else f"{frame_text}, floor at z = {space.floor_height:.2f} m"
     )
     lines = [
         f"{source}: {where}, largest navigable component "

@@ -14,6 +14,7 @@ from cmn_taichi.cli.common import (
     check_writable,
     emit,
     load_world_arg,
+    mesh_frame,
 )
 from cmn_taichi.config import PanoramaCamera
 from cmn_taichi.errors import CmnError
@@ -105,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     hit_fraction = float(np.isfinite(panorama.depth).mean())
     data = {
         "mesh": mesh.source,
+        **mesh_frame(mesh)[0],
         "triangles": mesh.num_faces,
         "pose": {"x": pose[0], "y": pose[1], "heading_deg": math.degrees(pose[2])},
         "floor_height_m": floor,
@@ -129,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
         f"first render {1e3 * first_s:.0f} ms (with kernel compile), "
         f"BVH build {1e3 * renderer.caster.build_time_s:.0f} ms over {mesh.num_faces} triangles, "
         f"mesh load {1e3 * load_s:.0f} ms",
+        f"{mesh.source}: {mesh_frame(mesh)[1]}",
     ]
     emit(args, data, lines)
     return 0

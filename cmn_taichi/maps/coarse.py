@@ -75,9 +75,18 @@ def coarse_grid_map(
         meters_per_cell: coarse cell side [m].
         bounds: world (x_min, x_max, y_min, y_max) of navigable space [m], which the map covers;
             a ``config.border_cells`` wide occupied border surrounds it.
+
+    Raises:
+        CmnError: the cells are not finite and positive, are finer than the metric map's, or
+            leave no cell free.
     """
-    if meters_per_cell <= 0:
-        raise CmnError(f"meters per cell must be positive, got {meters_per_cell}")
+    if not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
+        raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
+    if meters_per_cell < metric.spec.cell_size - 1e-9:
+        raise CmnError(
+            f"a coarse map of {meters_per_cell:g} m cells would be finer than its metric map "
+            f"({metric.spec.cell_size:g} m cells)"
+        )
     if config.method == "point":
         spec = point_sampled_spec(bounds, meters_per_cell, config)
         grid = _sampled_occupancy(metric, spec)
@@ -88,6 +97,11 @@ def coarse_grid_map(
     b = config.border_cells
     if b > 0:
         grid[:b, :] = grid[-b:, :] = grid[:, :b] = grid[:, -b:] = 1
+    if grid.all():
+        raise CmnError(
+            f"the coarse map at {meters_per_cell:g} m per cell has no free cell (navigable space "
+            f"is {bounds[1] - bounds[0]:.2f} x {bounds[3] - bounds[2]:.2f} m)"
+        )
     return OccupancyMap(grid, spec)
 
 

@@ -1,9 +1,14 @@
 """One loader for house meshes: .glb/.gltf/.obj/.ply into a flat, z-up :class:`TriangleMesh`.
 
 Scene graphs are flattened with their transforms; colour is kept as vertex colours, textures
-sampled at UVs, or material base colours. Real scans come in either up axis (Habitat's .glb files
-are y-up, as glTF requires; Gibson's .obj files are z-up), so the loader takes ``up`` and reports
-what it assumed in ``TriangleMesh.up_axis``.
+sampled at UVs, or material base colours. Real scans come in either up axis whatever their format
+(glTF's specification says y up, yet Habitat takes gravity along -z for the .glb scenes of
+Gibson and Matterport3D), so with ``up="auto"`` the loader decides by the geometry: floors and
+ceilings are the large flat surfaces of a house, and a storey is 2-4 m high. It reports what it
+took, and why, in ``TriangleMesh.up_axis`` and ``up_reason``. Lengths are in metres (``units``
+scales files in millimetres or centimetres); a house of implausible size is refused with the
+likely cause, and one placed far from the origin (surveyed coordinates) is recentred before its
+coordinates become float32, its offset kept in ``TriangleMesh.offset``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,17 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.scene.mesh import Material, TriangleMesh
 
 SUPPORTED_SUFFIXES = (".glb", ".gltf", ".obj", ".ply")
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+"""Length units a mesh file may be in, and their size in metres."""
+
+STOREY = (1.8, 4.0)
+"""The height of one storey, floor to ceiling or wall top [m]: the up axis's plausible extent."""
+MAX_FOOTPRINT = 500.0
+"""A house's largest plausible side [m]; more, and the file is likely not in metres."""
+RECENTRE_BEYOND = 1000.0
+"""Coordinates farther than this from the origin [m] are recentred before becoming float32
+(which resolves 6 cm at 1,000 km)."""
+_FLAT = 0.95  # |normal . axis| above which a triangle faces along an axis
 
 # Rotations that take a file's up axis to +z (right-handed, det = +1).
 _TO_Z_UP = {
@@ -26,20 +42,24 @@ _TO_Z_UP = {
 }
 
 
-def load_mesh(path: str | Path, up: str = "auto") -> TriangleMesh:
-    """Read a mesh file into a z-up :class:`TriangleMesh`.
+def load_mesh(path: str | Path, up: str = "auto", units: str = "m") -> TriangleMesh:
+    """Read a mesh file into a z-up :class:`TriangleMesh` in metres.
 
     Args:
         path: a .glb, .gltf, .obj or .ply file.
-        up: the file's up axis: "x", "y", "z", or "auto" (y for glTF, as its specification
-            requires; otherwise the clearly smallest extent, else z as in Gibson's .obj files).
+        up: the file's up axis: "x", "y", "z", or "auto" (decided by the geometry, see
+            :func:`choose_up_axis`).
+        units: the file's length unit, a key of :data:`UNITS`.
 
     Raises:
-        CmnError: the file is missing, unsupported, unreadable or holds no triangles.
+        CmnError: the file is missing, unsupported, unreadable, holds no triangles, or is of a
+            size no house is.
     """
     import trimesh
 
     path = Path(path)
+    if path.is_dir():
+        raise CmnError(f"{path} is a folder, not a mesh file")
     if not path.is_file():
         raise CmnError(f"mesh file not found: {path}")
     if path.suffix.lower() not in SUPPORTED_SUFFIXES:
@@ -49,18 +69,19 @@ def load_mesh(path: str | Path, up: str = "auto") -> TriangleMesh:
         )
     if up not in ("auto", "x", "y", "z"):
         raise CmnError(f"unknown up axis {up!r}; use x, y, z or auto")
+    if units not in UNITS:
+        raise CmnError(f"unknown units {units!r}; use {', '.join(UNITS)}")
     logging.getLogger("trimesh").setLevel(logging.ERROR)
     try:
         scene = trimesh.load(path, force="scene")
     except Exception as exc:  # trimesh raises many kinds of errors on corrupt files
         raise CmnError(f"cannot read mesh {path}: {_one_line(exc)}") from None
-    return mesh_from_scene(
-        scene, up=up, source=str(path), gltf=path.suffix.lower() in (".glb", ".gltf")
-    )
+    return mesh_from_scene(scene, up=up, source=str(path), units=units)
 
 
-def mesh_from_scene(scene, up: str = "auto", source: str = "", gltf: bool = False) -> TriangleMesh:
-    """Flatten a ``trimesh.Scene`` (its graph transforms applied) into a z-up TriangleMesh."""
+def mesh_from_scene(scene, up: str = "auto", source: str = "", units: str = "m") -> TriangleMesh:
+    """Flatten a ``trimesh.Scene`` (its graph transforms applied) into a z-up TriangleMesh in
+    metres, recentred where it lies far from the origin."""
     parts = []
     for node in scene.graph.nodes_geometry:
         transform, geometry_name = scene.graph[node]
@@ -87,31 +108,83 @@ def mesh_from_scene(scene, up: str = "auto", source: str = "", gltf: bool = Fals
         face_materials.append(np.full(len(part["faces"]), material_index[key], dtype=np.int32))
         offset += len(part["vertices"])
 
-    xyz = np.concatenate(vertices)
+    name = source or "<scene>"
+    xyz = np.concatenate(vertices) * UNITS[units]
+    all_faces = np.concatenate(faces).astype(np.int64)
     if not np.all(np.isfinite(xyz)):
-        raise CmnError(f"mesh {source or '<scene>'} has non-finite vertex coordinates")
-    up_axis = _choose_up_axis(xyz, gltf) if up == "auto" else up
+        raise CmnError(f"mesh {name} has non-finite vertex coordinates")
+    if up == "auto":
+        up_axis, up_reason = choose_up_axis(xyz[all_faces])
+    else:
+        up_axis, up_reason = up, "given"
     xyz = xyz @ _TO_Z_UP[up_axis].T
+    _check_size(xyz, name, units)
+    offset = np.zeros(3)
+    if np.abs(xyz).max() > RECENTRE_BEYOND:
+        low, high = xyz.min(axis=0), xyz.max(axis=0)
+        offset = np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
+        xyz = xyz - offset
     return TriangleMesh(
         vertices=xyz.astype(np.float32),
-        faces=np.concatenate(faces).astype(np.int32),
+        faces=all_faces.astype(np.int32),
         vertex_colors=np.concatenate(colors).astype(np.float32),
         uv=np.concatenate(uvs).astype(np.float32),
         face_materials=np.concatenate(face_materials),
         materials=materials,
         source=source,
         up_axis=up_axis,
+        up_reason=up_reason,
+        offset=offset,
     )
 
 
-def _choose_up_axis(xyz: np.ndarray, gltf: bool) -> str:
-    if gltf:
-        return "y"
+def choose_up_axis(triangles: np.ndarray) -> tuple[str, str]:
+    """The up axis of a house from its (F, 3, 3) triangles, and why.
+
+    A storey is 2-4 m high (:data:`STOREY`) while a house, or even a room, is wider: up is the
+    axis that spans a storey, the least extent where several do. Floors and ceilings are large
+    and flat, so the axis must carry a fair share of the flat triangle area (a third of the most
+    along any axis); where no axis qualifies (several storeys, an odd scan), up is the axis along
+    which the most flat area faces. (Flat area alone is not enough: the walls of a house, both
+    faces of each, often hold more area than its floor and ceiling.)
+    """
+    edges = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    double_area = np.linalg.norm(edges, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        normals = np.abs(edges / double_area[:, None])
+    flat = np.array([double_area[normals[:, a] > _FLAT].sum() / 2 for a in range(3)])
+    share = 100 * flat / max(flat.sum(), 1e-12)
+    corners = triangles.reshape(-1, 3)
+    extent = corners.max(axis=0) - corners.min(axis=0)
+    storey = [
+        a for a in range(3) if STOREY[0] <= extent[a] <= STOREY[1] and flat[a] >= flat.max() / 3
+    ]
+    if storey:
+        a = min(storey, key=lambda k: extent[k])
+        which = "the only extent" if len(storey) == 1 else "the least extent"
+        return "xyz"[a], (
+            f"auto: {which} a storey high ({extent[a]:.2f} m), {share[a]:.0f}% of the flat "
+            "triangle area facing along it"
+        )
+    a = int(np.argmax(flat))
+    return "xyz"[a], (
+        f"auto: no extent a storey high; {share[a]:.0f}% of the flat triangle area faces along it"
+    )
+
+
+def _check_size(xyz: np.ndarray, name: str, units: str) -> None:
+    """Refuse a mesh of a size no house is, naming the likely cause."""
     extent = xyz.max(axis=0) - xyz.min(axis=0)
-    order = np.argsort(extent)
-    if extent[order[0]] <= 0.6 * extent[order[1]]:
-        return "xyz"[order[0]]
-    return "z"
+    side = float(extent[:2].max())
+    if side > MAX_FOOTPRINT:
+        guess = next(
+            (u for u in ("mm", "cm") if side * UNITS[u] / UNITS[units] <= MAX_FOOTPRINT), None
+        )
+        hint = f"; if it is in {guess}, pass --units {guess}" if guess else ""
+        raise CmnError(
+            f"mesh {name} is {extent[0]:.0f} x {extent[1]:.0f} x {extent[2]:.1f} m, larger than "
+            f"any house ({MAX_FOOTPRINT:.0f} m){hint}"
+        )
 
 
 def _part_from_trimesh(geometry, transform: np.ndarray) -> dict:

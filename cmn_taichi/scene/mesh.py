@@ -41,6 +41,9 @@ class TriangleMesh:
         materials: at least one material.
         source: where the mesh came from (a path, or a generator seed).
         up_axis: the source file's up axis that the loader assumed ("x", "y" or "z").
+        up_reason: why ("given", or what the geometry showed).
+        offset: (3,) where this frame's origin lies in the file's frame, rotated z up and in
+            metres [m]; non-zero for a mesh recentred from far away.
     """
 
     vertices: np.ndarray
@@ -51,6 +54,8 @@ class TriangleMesh:
     materials: list[Material] = field(default_factory=list)
     source: str = ""
     up_axis: str = "z"
+    up_reason: str = "given"
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def num_faces(self) -> int:

@@ -81,7 +81,12 @@ def compute_navigable_space(
     upward = mesh.face_normals()[:, 2] > 0.7
     floor_height = config.floor_height
     if floor_height is None:
-        floor_height = estimate_floor_height(triangles[upward])
+        try:
+            floor_height = estimate_floor_height(
+                triangles[upward], float(triangles[:, :, 2].max()), config.robot.height
+            )
+        except CmnError as exc:
+            raise CmnError(f"mesh {mesh.source or '<mesh>'}: {exc}") from None
     margin = 2 * config.cell_size
     (x_min, y_min, _), (x_max, y_max, _) = mesh.bounds.astype(np.float64)
     spec = GridSpec.covering(
@@ -133,20 +138,37 @@ def largest_part(free: np.ndarray) -> np.ndarray:
 
 def floor_height_of(mesh: TriangleMesh) -> float:
     """The floor's height [m] of a z-up house mesh (see :func:`estimate_floor_height`)."""
+    triangles = mesh.triangles().astype(np.float64)
     return estimate_floor_height(
-        mesh.triangles().astype(np.float64)[mesh.face_normals()[:, 2] > 0.7]
+        triangles[mesh.face_normals()[:, 2] > 0.7],
+        float(triangles[:, :, 2].max()),
+        NavigableConfig().robot.height,
     )
 
 
-def estimate_floor_height(upward_triangles: np.ndarray, bin_size: float = 0.02) -> float:
-    """The floor's height [m]: the lowest height that holds at least a third of the upward-facing
-    area of the fullest height (tables, beds and wall tops lie above the floor)."""
-    if len(upward_triangles) == 0:
-        raise CmnError("mesh has no upward-facing faces, so no floor")
-    edge1 = upward_triangles[:, 1] - upward_triangles[:, 0]
-    edge2 = upward_triangles[:, 2] - upward_triangles[:, 0]
-    area = 0.5 * np.linalg.norm(np.cross(edge1, edge2), axis=1)
-    z = upward_triangles[:, :, 2].mean(axis=1)
+def estimate_floor_height(
+    upward_triangles: np.ndarray, top: float, headroom: float, bin_size: float = 0.02
+) -> float:
+    """The floor's height [m]: of the heights with at least ``headroom`` of the house (whose
+    highest point is ``top``) above them, the lowest that holds at least a third of the
+    upward-facing area of the fullest one (tables, beds and wall tops lie above the floor; a
+    roof seen from outside, or the tops of walls without a floor, have nothing above them).
+
+    Raises:
+        CmnError: no upward-facing surface has that headroom.
+    """
+    if len(upward_triangles):
+        edge1 = upward_triangles[:, 1] - upward_triangles[:, 0]
+        edge2 = upward_triangles[:, 2] - upward_triangles[:, 0]
+        area = 0.5 * np.linalg.norm(np.cross(edge1, edge2), axis=1)
+        z = upward_triangles[:, :, 2].mean(axis=1)
+        keep = (z <= top - headroom) & (area > 0)
+        area, z = area[keep], z[keep]
+    if len(upward_triangles) == 0 or len(z) == 0:
+        raise CmnError(
+            f"no floor: no upward-facing surface has {headroom:g} m of the house above it (a "
+            "box seen from outside, walls without a floor, or the wrong --up?)"
+        )
     _, inverse = np.unique(np.floor(z / bin_size).astype(np.int64), return_inverse=True)
     area_per_bin = np.bincount(inverse, weights=area)
     lowest = int(np.flatnonzero(area_per_bin >= area_per_bin.max() / 3.0)[0])

@@ -131,6 +131,7 @@ class World:
 def load_world(
     ref: str | Path | None = None,
     up: str = "auto",
+    units: str = "m",
     navigable_config: NavigableConfig = NavigableConfig(),
     coarse_config: CoarseMapConfig = CoarseMapConfig(),
     search_dirs: Sequence[Path] = (),
@@ -143,6 +144,7 @@ def load_world(
             fixed generated set (``train_00`` .. ``test_08``), built in memory from its seed;
             None for the default bundled house.
         up: the mesh file's up axis (see :func:`cmn_taichi.scene.loading.load_mesh`).
+        units: the mesh file's length unit (m, cm or mm).
 
     Raises:
         CmnError: no such file or house, or the file cannot be read.
@@ -158,7 +160,7 @@ def load_world(
         if Path(ref).suffix or str(ref) not in house_names("all"):
             raise
         return World(str(ref), generated_mesh(str(ref)), navigable_config, coarse_config)
-    return World(path.stem, load_mesh(path, up=up), navigable_config, coarse_config)
+    return World(path.stem, load_mesh(path, up=up, units=units), navigable_config, coarse_config)
 
 
 def generated_mesh(name: str) -> TriangleMesh:

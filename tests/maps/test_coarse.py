@@ -136,3 +136,20 @@ def test_an_anchor_inside_navigable_space_is_refused():
         coarse_grid_map(metric, 0.3, (0.0, 1.0, 0.0, 1.0), CoarseMapConfig(anchor=(0.5, 1.0)))
     with pytest.raises(CmnError, match="unknown coarse-map method"):
         CoarseMapConfig(method="majority")
+
+
+@pytest.mark.parametrize("method", ["point", "area"])
+def test_a_map_with_no_free_cell_or_finer_than_its_metric_map_is_refused(method):
+    fine = np.zeros((60, 60), np.uint8)  # 3 x 3 m, free but for its north-west corner
+    fine[:20, :20] = 1
+    metric = OccupancyMap(fine, GridSpec(0.0, 3.0, 0.05, 60, 60))
+    bounds = (0.0, 3.0, 0.0, 3.0)
+    config = CoarseMapConfig(method=method)
+    assert coarse_grid_map(metric, 0.5, bounds, config).grid.min() == 0
+    with pytest.raises(CmnError, match="no free cell"):  # one cell, inside its border
+        coarse_grid_map(metric, 100.0, bounds, config)
+    with pytest.raises(CmnError, match="finer than its metric map"):
+        coarse_grid_map(metric, 0.02, bounds, config)
+    for bad in (0.0, -0.3, float("nan"), float("inf")):
+        with pytest.raises(CmnError, match="positive number"):
+            coarse_grid_map(metric, bad, bounds, config)

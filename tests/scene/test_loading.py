@@ -32,20 +32,117 @@ def test_trimesh_files_in_every_up_axis_come_back_z_up(tmp_path, suffix, up):
     )
 
 
-@pytest.mark.parametrize(("suffix", "expected"), [(".glb", "y"), (".obj", "z"), (".ply", "z")])
-def test_auto_up_is_y_for_gltf_and_the_flat_axis_otherwise(tmp_path, suffix, expected):
-    room = flatten(room_scene(width=6.0, depth=5.0))
+def _open3d_room(width: float, depth: float, height: float = 2.5) -> o3d.geometry.TriangleMesh:
+    """A z-up room of Open3D boxes: a floor slab and four 0.12 m walls, no ceiling."""
+    parts = [((width, depth, 0.02), (0.0, 0.0, -0.02))]
+    parts += [
+        ((width, 0.12, height), (0.0, -0.12, 0.0)),
+        ((width, 0.12, height), (0.0, depth, 0.0)),
+    ]
+    parts += [
+        ((0.12, depth, height), (-0.12, 0.0, 0.0)),
+        ((0.12, depth, height), (width, 0.0, 0.0)),
+    ]
+    room = o3d.geometry.TriangleMesh()
+    for (w, d, h), corner in parts:
+        room += o3d.geometry.TriangleMesh.create_box(w, d, h).translate(corner)
+    return room
+
+
+_UP_ROTATION = {  # z-up -> this up axis, as rotate_to_up
+    "z": np.eye(3),
+    "y": np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=float),
+    "x": np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], dtype=float),
+}
+
+
+@pytest.mark.parametrize("suffix", [".glb", ".obj", ".ply"])
+@pytest.mark.parametrize("up", ["y", "z", "x"])
+@pytest.mark.parametrize(("width", "depth", "table"), [(6.0, 4.0, False), (4.0, 3.0, True)])
+def test_auto_up_reads_the_geometry_of_trimesh_rooms(tmp_path, suffix, up, width, depth, table):
+    # a room without a ceiling: its walls face along a horizontal axis with more area than
+    # its floor, so only the storey height tells the axes apart (6 x 4 x 2.5 m: the issue's room)
+    room = flatten(room_scene(width=width, depth=depth, table=table))
     path = tmp_path / f"room{suffix}"
-    rotate_to_up(room, expected).export(path)
-    mesh = load_mesh(path)  # up="auto"
-    assert mesh.up_axis == expected
+    rotate_to_up(room, up).export(path)
+    mesh = load_mesh(path)
+    assert mesh.up_axis == up and mesh.up_reason.startswith("auto: ")
     np.testing.assert_allclose(mesh.bounds, room.bounds, atol=1e-5)
 
 
-def test_auto_up_finds_a_y_up_obj_by_its_flat_extent(tmp_path):
-    room = flatten(room_scene(width=6.0, depth=5.0))
-    rotate_to_up(room, "y").export(tmp_path / "room.obj")
-    assert load_mesh(tmp_path / "room.obj").up_axis == "y"
+@pytest.mark.parametrize("suffix", [".glb", ".obj", ".ply"])
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_auto_up_reads_the_geometry_of_open3d_rooms(tmp_path, suffix, up):
+    room = _open3d_room(5.0, 3.5)
+    room.rotate(_UP_ROTATION[up], center=(0.0, 0.0, 0.0))
+    path = tmp_path / f"room{suffix}"
+    assert o3d.io.write_triangle_mesh(str(path), room)
+    mesh = load_mesh(path)
+    assert mesh.up_axis == up, mesh.up_reason
+    np.testing.assert_allclose(mesh.bounds[:, 2], [-0.02, 2.5], atol=1e-5)
+
+
+def test_a_z_up_glb_house_is_read_z_up(tmp_path):
+    """Habitat takes gravity along -z for the .glb scenes of Gibson and Matterport3D: a house
+    written z-up in a .glb is read z-up, whatever glTF's specification says."""
+    from cmn_taichi.scene.houses import generate_house
+
+    house = generate_house(3001, "z_up")
+    path = tmp_path / "z_up.glb"
+    house.scene.export(path)  # the world frame as it is: z up
+    mesh = load_mesh(path)
+    assert mesh.up_axis == "z", mesh.up_reason
+    x0, y0, x1, y1 = house.info["bounds"]
+    np.testing.assert_allclose(mesh.bounds[:, :2], [[x0, y0], [x1, y1]], atol=1e-4)
+
+
+def test_a_house_in_millimetres_is_refused_with_its_likely_unit_or_scaled(tmp_path):
+    room = flatten(room_scene(width=6.0, depth=4.0))
+    millimetres = room.copy()
+    millimetres.vertices = room.vertices * 1000.0
+    millimetres.export(tmp_path / "mm.ply")
+    with pytest.raises(CmnError, match="--units mm"):
+        load_mesh(tmp_path / "mm.ply")
+    mesh = load_mesh(tmp_path / "mm.ply", units="mm")
+    np.testing.assert_allclose(mesh.bounds, room.bounds, atol=1e-4)
+    with pytest.raises(CmnError, match="unknown units"):
+        load_mesh(tmp_path / "mm.ply", units="inch")
+
+
+def test_a_house_at_surveyed_coordinates_is_recentred_and_keeps_its_geometry(tmp_path):
+    from cmn_taichi.scene.navigable import compute_navigable_space
+
+    room = flatten(room_scene(width=6.0, depth=4.0))
+    shift = np.array([512_345.678, 4_101_234.567, 0.0])  # UTM-like
+    far = room.copy()
+    far.vertices = room.vertices + shift
+    far.export(tmp_path / "far.obj")  # text, all digits (trimesh writes .ply in float32)
+    room.export(tmp_path / "near.obj")
+    near_mesh, far_mesh = load_mesh(tmp_path / "near.obj"), load_mesh(tmp_path / "far.obj")
+    centre = (room.bounds[0] + room.bounds[1]) / 2
+    np.testing.assert_allclose(far_mesh.offset[:2], shift[:2] + centre[:2], atol=1e-3)
+    # float32 at 4,100 km resolves 0.5 m; recentred, the room is intact to a millimetre
+    np.testing.assert_allclose(
+        far_mesh.bounds + far_mesh.offset - shift, near_mesh.bounds, atol=1e-3
+    )
+    near_space, far_space = compute_navigable_space(near_mesh), compute_navigable_space(far_mesh)
+    assert abs(int(near_space.navigable.sum()) - int(far_space.navigable.sum())) <= 4
+
+
+def test_a_box_seen_from_outside_and_walls_without_a_floor_have_no_floor(tmp_path):
+    from cmn_taichi.scene.navigable import compute_navigable_space
+
+    box = o3d.geometry.TriangleMesh.create_box(6.0, 4.0, 2.5)  # outward normals: a roof on top
+    assert o3d.io.write_triangle_mesh(str(tmp_path / "box.ply"), box)
+    with pytest.raises(CmnError, match="no floor"):
+        compute_navigable_space(load_mesh(tmp_path / "box.ply", up="z"))
+    walls = trimesh.Scene()
+    for name, geometry in room_scene(table=False).geometry.items():
+        if name != "floor":
+            walls.add_geometry(geometry, geom_name=name)
+    flatten(walls).export(tmp_path / "walls.obj")
+    with pytest.raises(CmnError, match="no floor"):
+        compute_navigable_space(load_mesh(tmp_path / "walls.obj", up="z"))
 
 
 @pytest.mark.parametrize("suffix", [".glb", ".obj", ".ply"])

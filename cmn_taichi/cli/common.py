@@ -167,12 +167,13 @@ def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
 
 
 def mpp_list(text: str) -> tuple[float, ...]:
-    """argparse type: comma-separated positive meters-per-cell values, e.g. ``0.3,0.4,0.5``."""
+    """argparse type: comma-separated positive meters-per-cell values, e.g. ``0.3,0.4,0.5``,
+    each once, in the order given."""
     try:
-        values = tuple(float(v) for v in text.split(",") if v.strip())
+        values = tuple(dict.fromkeys(float(v) for v in text.split(",") if v.strip()))
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a list of numbers: {text!r}") from None
-    if not values or any(v <= 0 for v in values):
+    if not values or not all(np.isfinite(v) and v > 0 for v in values):
         raise argparse.ArgumentTypeError(f"meters per cell must be positive numbers: {text!r}")
     return values
 

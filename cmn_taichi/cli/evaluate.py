@@ -135,11 +135,12 @@ def run(args: argparse.Namespace) -> int:
 
     methods = _methods(args.methods)
     settings = _settings(args)
-    houses = _houses(args)  # checks the meshes before anything is written
-    records = _open_run(args.out, settings, args.force)
+    houses = _houses(args)  # checks the input files before anything is written
+    settings["inputs"] = _input_digests(args, [name for name, _ in houses])
+    folder = _RunFolder(args.out, settings, args.force)
     init_taichi(args.arch)
-    new, frames = _run_missing(args, houses, methods, records)
-    _report(args, records + new, [name for name, _ in houses], methods, settings, frames)
+    new, frames = _run_missing(args, houses, methods, folder)
+    _report(args, folder.records + new, [name for name, _ in houses], methods, settings, frames)
     return 0
 
 
@@ -181,7 +182,7 @@ def _settings(args: argparse.Namespace) -> dict:
 
 
 def _run_missing(
-    args: argparse.Namespace, houses, methods: list[str], records
+    args: argparse.Namespace, houses, methods: list[str], folder: _RunFolder
 ) -> tuple[list[dict], dict]:
     """Run every (house, MPP, method) batch that ``records`` lacks, with a progress bar, and
     append each to the records file as it finishes; the new records, and how each mesh loaded
@@ -190,7 +191,7 @@ def _run_missing(
 
     from cmn_taichi.evaluation.report import mpp_key
 
-    done = {(r["method"], r["mpp"], r["house"]) for r in records}
+    done = {(r["method"], r["mpp"], r["house"]) for r in folder.records}
     new: list[dict] = []
     frames: dict = {}
     bar = tqdm(
@@ -199,30 +200,30 @@ def _run_missing(
         unit="batch",
         disable=args.json,
     )
-    for name, load in houses:
-        todo = {
-            mpp: [m for m in methods if (m, mpp_key(mpp), name) not in done] for mpp in args.mpp
-        }
-        bar.update(sum(len(methods) - len(t) for t in todo.values()))
-        if not any(todo.values()):
-            continue
-        world = _world(load(), args)
-        if world.mesh is not None:
-            frames[name], text = mesh_frame(world.mesh)
-            if args.mesh and not args.json:
-                bar.write(f"{name}: {text}")
-        for mpp, mpp_methods in todo.items():
-            if not mpp_methods:
+    with bar:  # closed, its line ended, before an error is printed
+        for name, load in houses:
+            todo = {
+                mpp: [m for m in methods if (m, mpp_key(mpp), name) not in done] for mpp in args.mpp
+            }
+            bar.update(sum(len(methods) - len(t) for t in todo.values()))
+            if not any(todo.values()):
                 continue
-            episodes = _episode_set(world, mpp, args)  # faced by every method
-            for method in mpp_methods:
-                batch = _run_method(world, mpp, episodes, method, args)
-                new += batch
-                _append(args.out / RECORDS, batch)
-                rate = sum(r["success"] for r in batch) / len(batch)
-                bar.set_postfix_str(f"{name} MPP {mpp:g} {method}: SR {100 * rate:.0f}%")
-                bar.update(1)
-    bar.close()
+            world = _world(load(), args)
+            if world.mesh is not None:
+                frames[name], text = mesh_frame(world.mesh)
+                if args.mesh and not args.json:
+                    bar.write(f"{name}: {text}")
+            for mpp, mpp_methods in todo.items():
+                if not mpp_methods:
+                    continue
+                episodes = _episode_set(world, mpp, args)  # faced by every method
+                for method in mpp_methods:
+                    batch = _run_method(world, mpp, episodes, method, args)
+                    new += batch
+                    folder.append(batch)
+                    rate = sum(r["success"] for r in batch) / len(batch)
+                    bar.set_postfix_str(f"{name} MPP {mpp:g} {method}: SR {100 * rate:.0f}%")
+                    bar.update(1)
     return new, frames
 
 
@@ -252,7 +253,7 @@ def _report(
 def _methods(text: str) -> list[str]:
     from cmn_taichi.agents import METHODS
 
-    methods = [m.strip().lower() for m in text.split(",") if m.strip()]
+    methods = list(dict.fromkeys(m.strip().lower() for m in text.split(",") if m.strip()))
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
         raise CmnError(
@@ -388,31 +389,129 @@ def _figures(args, env, method, mpp, results, trajectories, beliefs) -> None:
         )
 
 
-def _open_run(out: Path, settings: dict, force: bool) -> list[dict]:
-    """The records of an earlier run in ``out`` with the same settings (to resume), or none.
+class _RunFolder:
+    """The output folder of a run: the records of an earlier run there with the same settings
+    and inputs (to resume), or none.
 
-    A folder holding a run with other settings is left alone unless ``force``.
+    A folder holding a run with other settings or inputs is refused unless ``force``, and even
+    then left as it is until the new run writes its first batch (:meth:`append`), so that a run
+    that fails to start loses nothing; so is ``run.json``, so that a failed start leaves no run
+    behind to refuse the corrected command.
     """
-    run_file = out / RUN
-    if run_file.is_file():
+
+    def __init__(self, out: Path, settings: dict, force: bool):
+        self.out, self.settings, self.started = out, settings, False
+        self.replace = False
+        self.records: list[dict] = []
+        run_file = out / RUN
+        if out.exists() and not out.is_dir():
+            raise CmnError(f"--out {out} is a file, not a folder")
+        if run_file.is_file():
+            try:
+                previous = json.loads(run_file.read_text())
+            except (OSError, json.JSONDecodeError):
+                previous = None
+            if previous != settings:
+                if not force:
+                    what = _what_differs(previous, settings)
+                    raise CmnError(
+                        f"{out} holds a run with other {what}; pass --force to replace it, or "
+                        "choose another --out"
+                    )
+                self.replace = True
+            else:
+                self.started = True
+                self.records = _read_records(out / RECORDS, settings["episodes"])
+        elif out.exists() and any(out.iterdir()) and not force:
+            raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
+
+    def append(self, batch: list[dict]) -> None:
+        """Add a finished batch to the records, starting the run's files on the first."""
+        if not self.started:
+            self.out.mkdir(parents=True, exist_ok=True)
+            if self.replace:
+                for name in (RECORDS, RESULTS, TABLE):
+                    (self.out / name).unlink(missing_ok=True)
+                shutil.rmtree(self.out / FIGURES, ignore_errors=True)
+            _write_atomically(self.out / RUN, json.dumps(self.settings, indent=2) + "\n")
+            self.started = True
+        _append(self.out / RECORDS, batch)
+
+
+def _what_differs(previous: dict | None, settings: dict) -> str:
+    if not isinstance(previous, dict):
+        return "settings (its run.json is unreadable)"
+    if {k: v for k, v in previous.items() if k != "inputs"} == {
+        k: v for k, v in settings.items() if k != "inputs"
+    }:
+        return "inputs (a mesh, map or the code's defaults changed)"
+    return "settings"
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(text)
+    partial.replace(path)
+
+
+def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
+    """What the run's results depend on besides its options: a content hash of every input
+    file (mesh, metric map, coarse map, with the files they name), the generator version and
+    seed of each generated house, and the code's version and defaults."""
+    import dataclasses
+    import hashlib
+
+    from cmn_taichi import __version__, config
+    from cmn_taichi.scene.catalog import resolve_house
+    from cmn_taichi.scene.houses import GENERATOR_VERSION, house_seed
+
+    def digest(*paths: Path) -> str:
+        h = hashlib.sha256()
+        for path in paths:
+            if path.is_file():
+                h.update(path.read_bytes())
+        return h.hexdigest()
+
+    inputs: dict = {}
+    for path in [*args.mesh, *args.metric_map]:
+        inputs[path.stem] = digest(path, *_companions(path))
+    for name in names:
+        if name in inputs:
+            continue
         try:
-            previous = json.loads(run_file.read_text())
-        except (OSError, json.JSONDecodeError):
-            previous = None
-        if previous != settings:
-            if not force:
-                raise CmnError(
-                    f"{out} holds a run with other settings; pass --force to replace "
-                    "it, or choose another --out"
-                )
-            for name in (RECORDS, RESULTS, TABLE):
-                (out / name).unlink(missing_ok=True)
-            shutil.rmtree(out / FIGURES, ignore_errors=True)
-    elif out.exists() and any(out.iterdir()) and not force:
-        raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
-    out.mkdir(parents=True, exist_ok=True)
-    run_file.write_text(json.dumps(settings, indent=2) + "\n")
-    return _read_records(out / RECORDS, settings["episodes"])
+            inputs[name] = digest(resolve_house(name))  # a bundled house
+        except CmnError:
+            inputs[name] = f"generated v{GENERATOR_VERSION} seed {house_seed(name)}"
+    if args.coarse_map is not None:
+        inputs["coarse_map"] = digest(args.coarse_map, *_companions(args.coarse_map))
+    defaults = [
+        dataclasses.asdict(cls())
+        for cls in (
+            config.RobotConfig,
+            config.NavigableConfig,
+            config.EnvConfig,
+            config.AgentConfig,
+            config.PanoramaCamera,
+        )
+    ]
+    code = json.dumps([__version__, GENERATOR_VERSION, defaults], sort_keys=True, default=str)
+    inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
+    return inputs
+
+
+def _companions(path: Path) -> list[Path]:
+    """The files a map or mesh file brings along: a map's .json sidecar, a ROS map's image."""
+    from cmn_taichi.maps.io import map_sidecar
+
+    if path.suffix.lower() == ".yaml":
+        try:
+            import yaml
+
+            image = yaml.safe_load(path.read_text()).get("image")
+            return [path.parent / str(image)] if image else []
+        except Exception:  # the map loader reports a bad yaml in its own words
+            return []
+    return [map_sidecar(path)]
 
 
 def _read_records(path: Path, episodes: int) -> list[dict]:

@@ -102,3 +102,49 @@ def test_every_method_and_the_protocol_options(tmp_path, house, capsys, taichi_c
         r = json.loads(line)
         assert r["shortest_path_length"] == r["geodesic_distance"]
     assert "| RMN, matched (ours) |" in (tmp_path / "a" / "table.md").read_text()
+
+
+def test_a_changed_mesh_of_the_same_name_is_another_run(tmp_path, house, capsys, taichi_cpu):
+    import shutil
+
+    mesh = tmp_path / "home.glb"
+    shutil.copy(house, mesh)
+    out = tmp_path / "run"
+    assert main(["evaluate", "--mesh", str(mesh), *SMALL, "--out", str(out)]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert set(run["inputs"]) == {"home", "code"} and len(run["inputs"]["home"]) == 64
+    records = (out / "episodes.jsonl").read_text()
+    shutil.copy(resolve_house("train_00"), mesh)  # another house under the same name
+    capsys.readouterr()
+    assert main(["evaluate", "--mesh", str(mesh), *SMALL, "--out", str(out)]) == 2
+    assert "other inputs" in capsys.readouterr().err
+    assert (out / "episodes.jsonl").read_text() == records  # refused, nothing touched
+
+
+def test_repeated_methods_and_mpps_run_once(tmp_path, house, capsys, taichi_cpu):
+    out = tmp_path / "run"
+    args = ["--episodes", "2", "--mpp", "0.5,0.5", "--methods", "rnd,RND, rnd", "--seed", "1"]
+    assert main(["evaluate", "--mesh", house, *args, "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert list(report["results"]["CG"]) == ["rnd"]
+    assert report["results"]["CG"]["rnd"]["0.5"]["episodes"] == 2
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 2
+
+
+def test_a_failed_start_leaves_nothing_and_force_keeps_old_results_until_new_ones(
+    tmp_path, house, capsys, taichi_cpu
+):
+    broken = tmp_path / "broken.glb"
+    broken.write_bytes(b"glTF not really")
+    out = tmp_path / "run"
+    assert main(["evaluate", "--mesh", str(broken), *SMALL, "--out", str(out)]) == 2
+    assert not out.exists() or not any(out.iterdir())
+    # the corrected command is not refused
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    # --force with an input that fails: the old run stays whole
+    other = tmp_path / "test_01.glb"
+    other.write_bytes(b"")
+    capsys.readouterr()
+    assert main(["evaluate", "--mesh", str(other), *SMALL, "--out", str(out), "--force"]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before

@@ -10,13 +10,17 @@ from collections.abc import Iterator
 ARCHS = ("cpu", "cuda", "vulkan", "metal", "opengl", "gpu")
 
 
-def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool = False) -> None:
+def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool = False) -> str:
     """Initialise Taichi on ``arch`` (one of :data:`ARCHS`).
 
     Args:
         arch: backend name; ``gpu`` lets Taichi pick any available GPU backend.
         num_threads: CPU threads for the ``cpu`` backend (default: all cores).
         debug: Taichi's debug mode (bounds checks), slow.
+
+    Returns:
+        The backend that runs: Taichi falls back to the CPU where the one asked for is missing,
+        and then a warning on stderr says so.
     """
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     with stdout_to_stderr():
@@ -31,6 +35,15 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
         kwargs["cpu_max_num_threads"] = num_threads
     with stdout_to_stderr():
         ti.init(**kwargs)
+    from taichi.lang import impl
+
+    running = impl.current_cfg().arch.name  # x64, arm64, cuda, vulkan, metal, opengl
+    running = "cpu" if running in ("x64", "arm64") else running
+    if arch not in (running, "gpu") or (arch == "gpu" and running == "cpu"):
+        print(
+            f"warning: Taichi has no {arch} backend here; running on the {running}", file=sys.stderr
+        )
+    return running
 
 
 def ensure_taichi(arch: str = "cpu") -> None:

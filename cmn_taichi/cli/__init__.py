@@ -15,8 +15,9 @@ from cmn_taichi.errors import CmnError
 
 def build_parser() -> argparse.ArgumentParser:
     from cmn_taichi.cli import evaluate, houses, maps, render
+    from cmn_taichi.cli.common import OneLineParser
 
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m cmn_taichi",
         description="Coarse Map Navigator: robot navigation in unseen houses using coarse maps.",
     )
@@ -28,12 +29,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from cmn_taichi.cli.common import join_negative_values
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    except SystemExit as exc:  # --help, --version, or a usage error already printed
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except CmnError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # what the checks before writing could not foresee: a full disk
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)

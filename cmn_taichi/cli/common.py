@@ -12,6 +12,80 @@ from cmn_taichi.config import COARSE_METHODS, CoarseMapConfig, NavigableConfig, 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.scene.loading import UNITS
 
+# --------------------------------------------------------------------------------------------
+# Option values, checked at parse time: every numeric option takes one of these types
+
+
+def number(low: float | None = None, high: float | None = None, low_open: bool = False):
+    """argparse type: a finite number in [low, high] (``low_open``: above ``low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not np.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if low is not None and (value <= low if low_open else value < low):
+            raise argparse.ArgumentTypeError(
+                f"must be {'above' if low_open else 'at least'} {low:g}, got {text}"
+            )
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high:g}, got {text}")
+        return value
+
+    return parse
+
+
+def integer(low: int | None = None, high: int | None = None, why: str = ""):
+    """argparse type: a whole number in [low, high]; ``why`` explains the upper bound."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        if low is not None and value < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {value}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(
+                f"must be at most {high}{f' ({why})' if why else ''}, got {value}"
+            )
+        return value
+
+    return parse
+
+
+length = number(0.0, low_open=True)
+"""A positive finite length [m]."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one ``error:`` line (and exit status 2); its
+    subcommands' parsers are of the same class."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+COMMA_LIST_OPTIONS = ("--pose", "--anchor", "--origin", "--map-origin", "--start", "--goal")
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--pose -3,3,-45`` as ``--pose=-3,3,-45``: argparse takes a value that starts with a
+    minus sign and is not a plain number for an option, so comma lists of numbers would need
+    the ``=`` form."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in COMMA_LIST_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
@@ -65,7 +139,7 @@ def add_coarse_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--threshold",
-        type=float,
+        type=number(0.0, 1.0),
         default=None,
         help="area method: occupied fraction above which a coarse cell is occupied "
         f"(default {CoarseMapConfig.occupancy_threshold})",
@@ -97,7 +171,7 @@ def coarse_config(args: argparse.Namespace) -> CoarseMapConfig:
 def add_metric_map_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--inflate",
-        type=float,
+        type=number(0.0),
         default=RobotConfig.radius,
         help="metric maps: grow their obstacles by this much [m], as a robot's SLAM map marks "
         "obstacles where they are (default the robot's radius, %(default)s); 0 takes free "
@@ -150,12 +224,41 @@ def mesh_frame(mesh) -> tuple[dict, str]:
     return data, text
 
 
-def check_writable(path: Path, force: bool) -> Path:
-    """Refuse to overwrite an existing file unless ``--force`` was given."""
+def check_writable(path: Path, force: bool, suffixes: tuple[str, ...] = ()) -> Path:
+    """An output file that can be written: of one of ``suffixes`` (if given), in a folder that
+    is or can be made, not a folder itself, and not overwritten unless ``--force`` was given."""
     path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CmnError(f"--out {path} must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise CmnError(f"--out {path} is a folder; give a file name")
     if path.exists() and not force:
         raise CmnError(f"{path} exists; pass --force to overwrite it")
+    _check_folder_can_hold(path.parent)
     return path
+
+
+def check_output_folder(path: Path) -> Path:
+    """An output folder that is, or can be made, and written into."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CmnError(f"--out {path} is a file, not a folder")
+    _check_folder_can_hold(path)
+    return path
+
+
+def _check_folder_can_hold(folder: Path) -> None:
+    """``folder`` exists and is writable, or its nearest existing ancestor is a writable folder
+    (so that it can be made)."""
+    import os
+
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CmnError(f"cannot write under {folder}: {existing} is a file")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise CmnError(f"cannot write under {folder}: {existing} is not writable")
 
 
 def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
@@ -181,13 +284,13 @@ def mpp_list(text: str) -> tuple[float, ...]:
 def add_navigable_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--cell-size",
-        type=float,
+        type=length,
         default=NavigableConfig.cell_size,
         help="metric-map cell size [m] (default %(default)s)",
     )
     parser.add_argument(
         "--floor-height",
-        type=float,
+        type=number(),
         default=None,
         help="floor height [m] (default: the height with the most upward-facing area)",
     )

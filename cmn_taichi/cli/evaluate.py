@@ -14,9 +14,11 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     add_metric_map_options,
     add_up_flag,
+    check_output_folder,
     coarse_config,
     emit,
     inflate_arg,
+    integer,
     mesh_frame,
     mpp_list,
     parse_xy,
@@ -30,9 +32,12 @@ from cmn_taichi.config import (
     EvaluationConfig,
 )
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
 TASKS = ("CG",)  # Tasks CI and HD need the perception model
+MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
+
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
     "episodes.jsonl",
     "run.json",
@@ -95,16 +100,21 @@ def register(subparsers) -> None:
     add_coarse_options(parser)
     parser.add_argument(
         "--episodes",
-        type=int,
+        type=integer(1),
         default=EvaluationConfig.episodes,
         help="episodes per house and MPP (default %(default)s)",
     )
-    parser.add_argument("--seed", type=int, default=EvaluationConfig.seed)
+    parser.add_argument(
+        "--seed",
+        type=integer(0),
+        default=EvaluationConfig.seed,
+        help="seed of the episodes and of every method's draws (default %(default)s)",
+    )
     parser.add_argument(
         "--tree-depth",
-        type=int,
+        type=integer(1, MAX_TREE_DEPTH, f"3^k leaves per step, {3**MAX_TREE_DEPTH:,} at k = 8"),
         default=AgentConfig.tree_depth,
-        help="k of the lookahead tree (default %(default)s)",
+        help=f"k of the lookahead tree, 1 to {MAX_TREE_DEPTH} (default %(default)s)",
     )
     parser.add_argument(
         "--likelihood",
@@ -138,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     houses = _houses(args)  # checks the input files before anything is written
     settings["inputs"] = _input_digests(args, [name for name, _ in houses])
     folder = _RunFolder(args.out, settings, args.force)
-    init_taichi(args.arch)
+    init_taichi(args.arch)  # warns where it falls back to the CPU
     new, frames = _run_missing(args, houses, methods, folder)
     _report(args, folder.records + new, [name for name, _ in houses], methods, settings, frames)
     return 0
@@ -146,8 +156,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _settings(args: argparse.Namespace) -> dict:
     """What a run is, checked: a folder holding a run with other settings is not resumed."""
-    if args.episodes <= 0 or args.tree_depth <= 0:
-        raise CmnError("--episodes and --tree-depth must be positive")
     coarse = coarse_config(args)
     origin = parse_xy(args.map_origin, "--map-origin")
     if args.mesh and args.metric_map:
@@ -241,8 +249,8 @@ def _report(
     results = summarise(chosen)
     table = markdown_table(results, args.task, methods, mpps)
     summary = {"results": results, "houses": names, "settings": settings}
-    (args.out / RESULTS).write_text(json.dumps(summary, indent=2) + "\n")
-    (args.out / TABLE).write_text(table)
+    write_atomically(args.out / RESULTS, json.dumps(summary, indent=2) + "\n")
+    write_atomically(args.out / TABLE, table)
     emit(
         args,
         {**summary, "meshes": frames, "out": str(args.out)},
@@ -404,8 +412,7 @@ class _RunFolder:
         self.replace = False
         self.records: list[dict] = []
         run_file = out / RUN
-        if out.exists() and not out.is_dir():
-            raise CmnError(f"--out {out} is a file, not a folder")
+        check_output_folder(out)
         if run_file.is_file():
             try:
                 previous = json.loads(run_file.read_text())
@@ -433,7 +440,7 @@ class _RunFolder:
                 for name in (RECORDS, RESULTS, TABLE):
                     (self.out / name).unlink(missing_ok=True)
                 shutil.rmtree(self.out / FIGURES, ignore_errors=True)
-            _write_atomically(self.out / RUN, json.dumps(self.settings, indent=2) + "\n")
+            write_atomically(self.out / RUN, json.dumps(self.settings, indent=2) + "\n")
             self.started = True
         _append(self.out / RECORDS, batch)
 
@@ -446,12 +453,6 @@ def _what_differs(previous: dict | None, settings: dict) -> str:
     }:
         return "inputs (a mesh, map or the code's defaults changed)"
     return "settings"
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(text)
-    partial.replace(path)
 
 
 def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:

@@ -12,6 +12,7 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     add_navigable_options,
     add_up_flag,
+    check_output_folder,
     check_writable,
     emit,
     mesh_frame,
@@ -76,6 +77,7 @@ def run_generate(args: argparse.Namespace) -> int:
     from cmn_taichi.scene.houses import generate_house, house_names, house_seed, write_house
 
     names = house_names(args.split)
+    check_output_folder(args.out)
     todo = []
     for name in names:
         state = _written_state(args.out, name, house_seed(name))
@@ -110,10 +112,18 @@ def run_generate(args: argparse.Namespace) -> int:
 
 def _written_state(folder: Path, name: str, seed: int) -> str:
     """What ``folder`` holds of house ``name``: "absent"; "done" (both files, same seed);
-    "partial" (ours, from an interrupted run: redone); or "foreign" (not ours: kept)."""
+    "partial" (ours, from an interrupted run: redone); or "foreign" (not ours: kept).
+
+    The .glb is written before its sidecar, so a run interrupted between the two leaves a .glb
+    alone: it is ours when its bytes are those the seed gives (generation is deterministic)."""
     glb, sidecar = folder / f"{name}.glb", folder / f"{name}.json"
     if not glb.exists() and not sidecar.exists():
         return "absent"
+    if glb.is_file() and not sidecar.exists():
+        from cmn_taichi.scene.houses import generate_house, glb_bytes
+
+        ours = glb.read_bytes() == glb_bytes(generate_house(seed, name))
+        return "partial" if ours else "foreign"
     try:
         ours = json.loads(sidecar.read_text()).get("seed") == seed
     except (OSError, json.JSONDecodeError, AttributeError):
@@ -151,9 +161,7 @@ def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.scene.topdown import top_down_view
     from cmn_taichi.sim.world import load_world
 
-    if args.out.suffix.lower() != ".png":
-        raise CmnError(f"--out must be a .png file, got {args.out}")
-    check_writable(args.out, args.force)
+    check_writable(args.out, args.force, (".png",))
     path = resolve_house(args.house, args.houses_dir)
     world = load_world(path, up=args.up, units=args.units, navigable_config=navigable_config(args))
     mesh, space, metric = world.mesh, world.space, world.metric

@@ -12,6 +12,7 @@ from cmn_taichi.cli.common import (
     add_mesh_argument,
     add_metric_map_options,
     add_navigable_options,
+    check_output_folder,
     check_writable,
     coarse_config,
     emit,
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is None:
         raise CmnError("give an output folder with --out")
+    check_output_folder(args.out)
     mpps = args.mpp or DEFAULT_MPPS
     stems = {"metric": args.out / "metric"}
     stems.update({f"{mpp:g}": args.out / f"coarse_{mpp:g}" for mpp in mpps})

@@ -13,11 +13,14 @@ from cmn_taichi.cli.common import (
     add_mesh_argument,
     check_writable,
     emit,
+    integer,
     load_world_arg,
     mesh_frame,
+    number,
 )
 from cmn_taichi.config import PanoramaCamera
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import atomic_path
 from cmn_taichi.runtime import ARCHS
 
 
@@ -38,24 +41,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", required=True, type=Path, help="the PNG to write")
     parser.add_argument(
         "--camera-height",
-        type=float,
+        type=number(0.0, 5.0, low_open=True),
         default=PanoramaCamera.camera_height,
         help="above the floor [m] (default %(default)s)",
     )
     parser.add_argument(
         "--size",
-        type=int,
+        type=integer(8, 4096),
         default=PanoramaCamera.width,
         help="pixels per view side (default %(default)s)",
     )
     parser.add_argument(
         "--fov",
-        type=float,
+        type=number(1.0, 179.0),
         default=PanoramaCamera.fov_deg,
         help="horizontal field of view [deg] (default %(default)s)",
     )
     parser.add_argument("--arch", choices=ARCHS, default="cpu", help="Taichi backend")
-    parser.add_argument("--threads", type=int, default=None, help="CPU threads (default all)")
+    parser.add_argument(
+        "--threads", type=integer(1, 1024), default=None, help="CPU threads (default all)"
+    )
     add_json_flag(parser)
     add_force_flag(parser)
     parser.set_defaults(func=run)
@@ -77,7 +82,7 @@ def parse_pose(text: str) -> tuple[float, float, float]:
 
 def run(args: argparse.Namespace) -> int:
     pose = parse_pose(args.pose)
-    out = check_writable(args.out, args.force)
+    out = check_writable(args.out, args.force, (".png", ".jpg", ".jpeg"))
     start = time.perf_counter()
     world = load_world_arg(args)
     mesh = world.mesh
@@ -88,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
 
     from cmn_taichi.runtime import init_taichi
 
-    init_taichi(args.arch, args.threads)  # before the render modules import taichi
+    arch = init_taichi(args.arch, args.threads)  # before the render modules import taichi
     from cmn_taichi.render.panorama import compose_image
 
     camera = PanoramaCamera(args.size, args.size, args.fov, args.camera_height)
@@ -102,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
     render_s = time.perf_counter() - start
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(compose_image(panorama.rgb[0], panorama.depth[0])).save(out)
+    with atomic_path(out) as partial:
+        Image.fromarray(compose_image(panorama.rgb[0], panorama.depth[0])).save(partial)
     hit_fraction = float(np.isfinite(panorama.depth).mean())
     data = {
         "mesh": mesh.source,
@@ -115,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
             "fov_deg": args.fov,
             "camera_height_m": args.camera_height,
         },
-        "arch": args.arch,
+        "arch": arch,
         "out": str(out),
         "load_s": load_s,
         "bvh_build_s": renderer.caster.build_time_s,

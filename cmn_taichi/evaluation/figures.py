@@ -52,5 +52,8 @@ def episode_figure(
     left.legend(loc="lower right", fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
+    from cmn_taichi.files import atomic_path
+
+    with atomic_path(out) as partial:
+        fig.savefig(partial, dpi=100)
     plt.close(fig)

@@ -43,7 +43,10 @@ def house_figure(
     fig.suptitle(title)
     fig.tight_layout()
     Path(out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    from cmn_taichi.files import atomic_path
+
+    with atomic_path(out) as partial:
+        fig.savefig(partial, dpi=110)
     plt.close(fig)
 
 

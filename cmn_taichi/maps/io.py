@@ -33,13 +33,18 @@ def map_sidecar(path: Path) -> Path:
 def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     """Write ``stem.npy``, ``stem.png``, ``stem.json`` and the ROS ``stem.yaml`` with
     ``stem.pgm``; returns the paths written."""
+    from cmn_taichi.files import atomic_path, write_atomically
     from cmn_taichi.maps.ros import write_ros_map
 
     paths = map_paths(stem)
     paths[0].parent.mkdir(parents=True, exist_ok=True)
-    np.save(paths[0], occupancy.grid.astype(np.uint8))
-    cv2.imwrite(str(paths[1]), np.where(occupancy.grid > 0, 0, 255).astype(np.uint8))
-    paths[2].write_text(json.dumps({"grid": occupancy.spec.to_dict()}, indent=2) + "\n")
+    with atomic_path(paths[0]) as partial:
+        np.save(partial, occupancy.grid.astype(np.uint8))
+    with atomic_path(paths[1]) as partial:
+        image = np.where(occupancy.grid > 0, 0, 255).astype(np.uint8)
+        if not cv2.imwrite(str(partial), image):
+            raise OSError(f"cannot write {paths[1]}")
+    write_atomically(paths[2], json.dumps({"grid": occupancy.spec.to_dict()}, indent=2) + "\n")
     return paths[:3] + write_ros_map(occupancy, stem)
 
 
@@ -53,12 +58,13 @@ def load_map(
 
     A map written by :func:`save_map` carries its placement in a JSON sidecar. A map made
     elsewhere (e.g. a float .npy of 0/1, or a scanned drawing) has none: ``meters_per_cell`` is
-    then required and ``origin`` (world x, y of the top-left corner) defaults to (0, 0). Given
-    values override the sidecar's.
+    then required and ``origin`` (world x, y of the top-left corner) defaults to (0, 0). A given
+    ``origin`` overrides the sidecar's; a given ``meters_per_cell`` must agree with it (a map is
+    never silently rescaled).
 
     Raises:
-        CmnError: unreadable file, unknown format, missing cell size, an empty map or one with
-            no free cell.
+        CmnError: unreadable file, unknown format, missing or disagreeing cell size, a sidecar
+            that does not fit its grid, an empty map or one with no free cell.
     """
     path = Path(path)
     if not path.is_file():
@@ -66,8 +72,15 @@ def load_map(
     grid, stored = _read(path)
     if meters_per_cell is None and stored is None:
         raise CmnError(f"map {path} has no sidecar .json; give its meters per cell (--mpp)")
-    if meters_per_cell is not None and meters_per_cell <= 0:
-        raise CmnError(f"meters per cell must be positive, got {meters_per_cell}")
+    if meters_per_cell is not None and not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
+        raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
+    if stored is not None:
+        _check_stored(stored, grid.shape, path)
+        if meters_per_cell is not None and not np.isclose(meters_per_cell, stored.cell_size):
+            raise CmnError(
+                f"map {path} has {stored.cell_size:g} m cells (its sidecar says), not "
+                f"{meters_per_cell:g}; give --mpp {stored.cell_size:g}, or rescale the map yourself"
+            )
     cell = meters_per_cell if meters_per_cell is not None else stored.cell_size
     if origin is None:
         origin = (stored.origin_x, stored.origin_y) if stored is not None else (0.0, 0.0)
@@ -97,6 +110,18 @@ def _read(path: Path) -> tuple[np.ndarray, GridSpec | None]:
         return grid, GridSpec.from_dict(json.loads(sidecar.read_text())["grid"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CmnError(f"cannot read map sidecar {sidecar}: {exc}") from None
+
+
+def _check_stored(stored: GridSpec, shape: tuple[int, ...], path: Path) -> None:
+    """A sidecar (or ROS yaml) must place a grid of this shape with finite, positive cells."""
+    values = (stored.origin_x, stored.origin_y, stored.cell_size)
+    if not all(np.isfinite(v) for v in values) or stored.cell_size <= 0:
+        raise CmnError(f"map {path}: its placement is not finite with positive cells: {values}")
+    if (stored.rows, stored.cols) != tuple(shape):
+        raise CmnError(
+            f"map {path} is {shape[0]} x {shape[1]} cells but its sidecar says "
+            f"{stored.rows} x {stored.cols}"
+        )
 
 
 def _checked(occupancy: OccupancyMap, path: Path) -> OccupancyMap:

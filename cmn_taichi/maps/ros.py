@@ -63,19 +63,23 @@ def write_ros_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     """Write ``stem.yaml`` and ``stem.pgm`` (occupied black, free white); returns the paths."""
     from PIL import Image
 
+    from cmn_taichi.files import atomic_path, write_atomically
+
     stem = Path(stem)
     yaml_path = stem.parent / f"{stem.name}.yaml"
     image_path = stem.parent / f"{stem.name}.pgm"
     spec = occupancy.spec
     pixels = np.where(occupancy.grid > 0, OCCUPIED_PIXEL, FREE_PIXEL).astype(np.uint8)
-    Image.fromarray(pixels, mode="L").save(image_path)
+    with atomic_path(image_path) as partial:
+        Image.fromarray(pixels, mode="L").save(partial)
     lower_left_y = spec.origin_y - spec.rows * spec.cell_size
-    yaml_path.write_text(
+    write_atomically(
+        yaml_path,
         f"image: {image_path.name}\n"
         f"resolution: {spec.cell_size!r}\n"
         f"origin: [{spec.origin_x!r}, {lower_left_y!r}, 0.0]\n"
         "negate: 0\n"
         f"occupied_thresh: {OCCUPIED_THRESH}\n"
-        f"free_thresh: {FREE_THRESH}\n"
+        f"free_thresh: {FREE_THRESH}\n",
     )
     return [yaml_path, image_path]

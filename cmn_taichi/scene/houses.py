@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,7 @@ import trimesh
 from PIL import Image
 
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import write_atomically
 from cmn_taichi.scene import textures
 from cmn_taichi.scene.furniture import ROBOT_RADIUS, Box, Rect, furnish
 from cmn_taichi.scene.textures import Surface
@@ -856,6 +856,11 @@ def _y_up(scene: trimesh.Scene) -> trimesh.Scene:
     return rotated
 
 
+def glb_bytes(house: House) -> bytes:
+    """The house's .glb file: y up, textures embedded."""
+    return _y_up(house.scene).export(file_type="glb")
+
+
 def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
     """Write ``<name>.glb`` (y up, textures embedded) and ``<name>.json`` (the info, z up).
 
@@ -867,12 +872,6 @@ def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
     glb_path, json_path = out_dir / f"{house.name}.glb", out_dir / f"{house.name}.json"
     # Each file appears whole or not at all, the sidecar last, so that an interrupted run
     # leaves nothing that looks finished (``houses generate`` resumes from what is there).
-    _write_atomically(glb_path, _y_up(house.scene).export(file_type="glb"))
-    _write_atomically(json_path, (json.dumps(house.info, indent=2, sort_keys=True) + "\n").encode())
+    write_atomically(glb_path, glb_bytes(house))
+    write_atomically(json_path, json.dumps(house.info, indent=2, sort_keys=True) + "\n")
     return glb_path, json_path
-
-
-def _write_atomically(path: Path, data: bytes) -> None:
-    partial = path.with_name(path.name + ".partial")
-    partial.write_bytes(data)
-    os.replace(partial, path)

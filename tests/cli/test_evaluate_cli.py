@@ -67,7 +67,7 @@ def test_a_users_coarse_map_without_metadata(tmp_path, house, capsys, taichi_cpu
     ("extra", "message"),
     [
         (["--methods", "cmn,slam"], "unknown method"),
-        (["--episodes", "0"], "positive"),
+        (["--episodes", "0"], "at least 1"),
         (["--map-origin", "1,2"], "give the map too"),
         (["--coarse-map", "x.npy"], "exactly one --mesh"),
         (["--mesh", "missing.glb"], "not found"),

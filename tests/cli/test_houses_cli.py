@@ -57,7 +57,6 @@ def test_show_writes_a_figure_of_the_default_house(tmp_path, capsys):
 
 
 def test_wrong_split_is_refused(capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["houses", "generate", "--split", "everything", "--out", "x"])
-    assert exit_info.value.code == 2
-    assert "invalid choice" in capsys.readouterr().err
+    assert main(["houses", "generate", "--split", "everything", "--out", "x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "invalid choice" in err[0]

@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except CmnError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)  # one line
         return 2
     except OSError as exc:  # what the checks before writing could not foresee: a full disk
         where = f"{exc.filename}: " if exc.filename else ""

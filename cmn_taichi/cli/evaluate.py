@@ -216,7 +216,7 @@ def _run_missing(
             bar.update(sum(len(methods) - len(t) for t in todo.values()))
             if not any(todo.values()):
                 continue
-            world = _world(load(), args)
+            world = load()
             if world.mesh is not None:
                 frames[name], text = mesh_frame(world.mesh)
                 if args.mesh and not args.json:
@@ -284,13 +284,16 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         raise CmnError(f"{'mesh' if args.mesh else 'map'} file not found: {missing[0]}")
     if len({p.stem for p in files}) != len(files):
         raise CmnError("two house files share a name; rename one")
-    if args.metric_map:  # small 2-D worlds, built now: a bad map is refused before any output
-        worlds = [_metric_world(p, inflate, coarse) for p in files]
+    if files:  # the user's files, read now: a bad mesh or map is refused before any output
+        if args.metric_map:
+            worlds = [_metric_world(p, inflate, coarse) for p in files]
+        else:
+            worlds = [load_world(p, args.up, args.units, coarse_config=coarse) for p in files]
+        worlds = [_world(world, args) for world in worlds]
         return [(world.name, lambda world=world: world) for world in worlds]
-    refs = files or house_names(args.split)
     return [
-        (Path(ref).stem, lambda ref=ref: load_world(ref, args.up, args.units, coarse_config=coarse))
-        for ref in refs
+        (name, lambda name=name: load_world(name, coarse_config=coarse))
+        for name in house_names(args.split)
     ]
 
 

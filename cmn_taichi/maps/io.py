@@ -135,7 +135,7 @@ def _checked(occupancy: OccupancyMap, path: Path) -> OccupancyMap:
 def _grid_from_npy(path: Path) -> np.ndarray:
     try:
         array = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError) as exc:  # EOFError: an empty or cut-short file
         raise CmnError(f"cannot read map {path}: {exc}") from None
     if array.ndim != 2 or array.dtype.kind not in "buif":
         raise CmnError(f"map {path} must be a 2-D numeric array, got {array.dtype} {array.shape}")
@@ -146,6 +146,7 @@ def _grid_from_npy(path: Path) -> np.ndarray:
 
 
 def _grid_from_image(path: Path) -> np.ndarray:
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # we say it in one line
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if image is None:
         raise CmnError(f"cannot read map image {path}")

@@ -42,7 +42,8 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
         occupied_at = float(meta.get("occupied_thresh", OCCUPIED_THRESH))
         free_below = float(meta.get("free_thresh", FREE_THRESH))
     except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
-        raise CmnError(f"cannot read ROS map {yaml_path}: {type(exc).__name__} {exc}") from None
+        first = (str(exc).strip().splitlines() or [""])[0]
+        raise CmnError(f"cannot read ROS map {yaml_path}: {type(exc).__name__} {first}") from None
     if resolution <= 0 or not np.isfinite(resolution):
         raise CmnError(f"ROS map {yaml_path}: resolution must be positive, got {resolution}")
     if abs(yaw) > 1e-9:

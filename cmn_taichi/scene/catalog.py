@@ -41,6 +41,8 @@ def resolve_house(ref: str | Path | None, search_dirs: Sequence[Path] = ()) -> P
     """
     ref = DEFAULT_HOUSE if ref is None else ref
     path = Path(ref)
+    if path.is_dir():
+        raise CmnError(f"{path} is a folder, not a mesh file")
     if path.suffix and path.is_file():
         return path
     if path.suffix:

@@ -1,0 +1,339 @@
+"""The real CLI, in subprocesses, over a table of bad inputs: each gets a non-zero exit, exactly
+one ``error:`` line on stderr (Taichi's banner and ``warning:`` lines aside), no traceback, and
+leaves the folder it ran in as it was.
+
+Every case runs in a folder of its own holding the inputs it needs (``FILES``); all cases run
+at once, a few at a time, in one fixture, and each is then checked as its own test.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HOUSE = str(Path(__file__).resolve().parents[2] / "meshes" / "test_01.glb")
+QUICK = ["--episodes", "1", "--mpp", "0.5", "--methods", "rnd"]
+
+# (id, arguments after `python -m cmn_taichi`, the words the error line must hold)
+CASES = [
+    # --- mesh files
+    ("missing mesh", ["maps", "missing.glb", "--out", "m"], "not found"),
+    ("a folder as mesh", ["maps", "folder", "--out", "m"], "is a folder"),
+    ("empty glb", ["maps", "empty.glb", "--out", "m"], "cannot read mesh"),
+    ("20-byte glb", ["maps", "short.glb", "--out", "m"], "cannot read mesh"),
+    ("garbage obj", ["maps", "garbage.obj", "--out", "m"], "mesh"),
+    ("garbage ply", ["maps", "garbage.ply", "--out", "m"], "mesh"),
+    ("unsupported format", ["maps", "room.stl", "--out", "m"], "unsupported mesh format"),
+    ("gltf without its bin", ["maps", "nobin.gltf", "--out", "m"], "mesh"),
+    ("house in millimetres", ["maps", "mm.ply", "--out", "m"], "--units mm"),
+    ("box seen from outside", ["maps", "box.ply", "--up", "z", "--out", "m"], "no floor"),
+    ("walls without a floor", ["maps", "walls.obj", "--up", "z", "--out", "m"], "no floor"),
+    ("unknown house name", ["houses", "show", "nosuch", "--out", "x.png"], "no house named"),
+    (
+        "render a missing mesh",
+        ["render", "missing.glb", "--pose", "1,1,0", "--out", "r.png"],
+        "not found",
+    ),
+    (
+        "evaluate a missing mesh",
+        ["evaluate", "--mesh", "missing.glb", *QUICK, "--out", "e"],
+        "not found",
+    ),
+    (
+        "evaluate a corrupt mesh",
+        ["evaluate", "--mesh", "empty.glb", *QUICK, "--out", "e"],
+        "cannot read mesh",
+    ),
+    # --- coarse-map options
+    ("mpp 100: no free cell", ["maps", HOUSE, "--mpp", "100", "--out", "m"], "no free cell"),
+    ("mpp finer than the metric map", ["maps", HOUSE, "--mpp", "0.01", "--out", "m"], "finer"),
+    ("mpp nan", ["maps", HOUSE, "--mpp", "nan", "--out", "m"], "positive"),
+    ("mpp inf", ["maps", HOUSE, "--mpp", "inf", "--out", "m"], "positive"),
+    ("mpp negative", ["maps", HOUSE, "--mpp", "-0.3", "--out", "m"], "positive"),
+    ("mpp zero", ["maps", HOUSE, "--mpp", "0", "--out", "m"], "positive"),
+    ("mpp not a number", ["maps", HOUSE, "--mpp", "abc", "--out", "m"], "not a list"),
+    ("cell size nan", ["maps", HOUSE, "--cell-size", "nan", "--out", "m"], "finite"),
+    ("cell size zero", ["maps", HOUSE, "--cell-size", "0", "--out", "m"], "above 0"),
+    ("cell size negative", ["maps", HOUSE, "--cell-size", "-1", "--out", "m"], "above 0"),
+    ("floor height nan", ["maps", HOUSE, "--floor-height", "nan", "--out", "m"], "finite"),
+    ("unknown up axis", ["maps", HOUSE, "--up", "w", "--out", "m"], "invalid choice"),
+    ("unknown units", ["maps", HOUSE, "--units", "inch", "--out", "m"], "invalid choice"),
+    (
+        "threshold above 1",
+        ["maps", HOUSE, "--coarse-method", "area", "--threshold", "2", "--out", "m"],
+        "at most 1",
+    ),
+    (
+        "threshold with point maps",
+        ["maps", HOUSE, "--threshold", "0.3", "--out", "m"],
+        "--coarse-method area",
+    ),
+    ("anchor not a point", ["maps", HOUSE, "--anchor", "abc", "--out", "m"], "--anchor"),
+    ("anchor nan", ["maps", HOUSE, "--anchor", "nan,nan", "--out", "m"], "finite"),
+    ("anchor inside the house", ["maps", HOUSE, "--anchor", "5,3", "--out", "m"], "north-west"),
+    # --- output paths
+    ("maps into a file", ["maps", HOUSE, "--out", "afile"], "is a file"),
+    ("maps under a file", ["maps", HOUSE, "--out", "afile/sub"], "afile is a file"),
+    ("maps without --out", ["maps", HOUSE], "--out"),
+    ("figure that is not png", ["houses", "show", "test_00", "--out", "x.txt"], ".png"),
+    (
+        "figure under a file",
+        ["houses", "show", "test_00", "--out", "afile/x.png"],
+        "afile is a file",
+    ),
+    (
+        "figure over an existing file",
+        ["houses", "show", "test_00", "--out", "exists.png"],
+        "--force",
+    ),
+    (
+        "generate into a file",
+        ["houses", "generate", "--split", "val", "--out", "afile"],
+        "is a file",
+    ),
+    (
+        "generate over a foreign house",
+        ["houses", "generate", "--split", "val", "--out", "foreign"],
+        "--force",
+    ),
+    ("render without an image suffix", ["render", "--pose", "1,1,0", "--out", "noext"], ".png"),
+    ("render into a folder", ["render", "--pose", "1,1,0", "--out", "folder.png"], "folder"),
+    (
+        "render under a file",
+        ["render", "--pose", "1,1,0", "--out", "afile/r.png"],
+        "afile is a file",
+    ),
+    ("evaluate into a file", ["evaluate", "--mesh", HOUSE, *QUICK, "--out", "afile"], "is a file"),
+    (
+        "evaluate into a foreign folder",
+        ["evaluate", "--mesh", HOUSE, *QUICK, "--out", "folder"],
+        "not empty",
+    ),
+    # --- map files
+    ("npy without a sidecar or mpp", ["maps", "bare.npy"], "--mpp"),
+    ("not an npy", ["maps", "fake.npy", "--mpp", "0.3"], "map"),
+    ("zero-byte npy", ["maps", "zero.npy", "--mpp", "0.3"], "cannot read map"),
+    ("object npy", ["maps", "objects.npy", "--mpp", "0.3"], "map"),
+    ("3-d npy", ["maps", "cube.npy", "--mpp", "0.3"], "map"),
+    ("empty npy", ["maps", "empty.npy", "--mpp", "0.3"], "map"),
+    ("all-occupied npy", ["maps", "full.npy", "--mpp", "0.3"], "no free cell"),
+    ("unreadable png", ["maps", "garbage.png", "--mpp", "0.3"], "map"),
+    ("sidecar with negative cells", ["maps", "negcell.npy"], "positive cells"),
+    ("sidecar of another shape", ["maps", "wrongshape.npy"], "sidecar says"),
+    ("sidecar disagreeing with --mpp", ["maps", "placed.npy", "--mpp", "0.5"], "--mpp 0.4"),
+    ("ros yaml without its image", ["maps", "noimage.yaml"], "map"),
+    ("ros yaml that is not yaml", ["maps", "garbage.yaml"], "map"),
+    (
+        "metric map inflated negative",
+        ["maps", "placed.npy", "--metric", "--inflate", "-1", "--out", "m"],
+        "at least 0",
+    ),
+    # --- render options
+    ("pose not numbers", ["render", "--pose", "abc", "--out", "r.png"], "--pose"),
+    ("pose of two values", ["render", "--pose", "1,2", "--out", "r.png"], "--pose"),
+    (
+        "threads zero",
+        ["render", "--pose", "1,1,0", "--threads", "0", "--out", "r.png"],
+        "at least 1",
+    ),
+    (
+        "threads negative",
+        ["render", "--pose", "1,1,0", "--threads", "-1", "--out", "r.png"],
+        "at least 1",
+    ),
+    (
+        "size too small",
+        ["render", "--pose", "1,1,0", "--size", "3", "--out", "r.png"],
+        "at least 8",
+    ),
+    ("fov nan", ["render", "--pose", "1,1,0", "--fov", "nan", "--out", "r.png"], "finite"),
+    (
+        "camera height nan",
+        ["render", "--pose", "1,1,0", "--camera-height", "nan", "--out", "r.png"],
+        "finite",
+    ),
+    (
+        "unknown arch",
+        ["render", "--pose", "1,1,0", "--arch", "tpu", "--out", "r.png"],
+        "invalid choice",
+    ),
+    # --- evaluate options
+    ("unknown method", ["evaluate", "--methods", "cmn,slam", "--out", "e"], "unknown method"),
+    ("episodes zero", ["evaluate", "--episodes", "0", "--out", "e"], "at least 1"),
+    ("episodes negative", ["evaluate", "--episodes", "-3", "--out", "e"], "at least 1"),
+    ("seed negative", ["evaluate", "--seed", "-5", "--out", "e"], "at least 0"),
+    ("tree depth 14", ["evaluate", "--tree-depth", "14", "--out", "e"], "leaves per step"),
+    ("tree depth zero", ["evaluate", "--tree-depth", "0", "--out", "e"], "at least 1"),
+    ("evaluate mpp nan", ["evaluate", "--mpp", "nan", "--out", "e"], "positive"),
+    ("evaluate mpp list with a word", ["evaluate", "--mpp", "0.4,abc", "--out", "e"], "not a list"),
+    ("unknown task", ["evaluate", "--task", "XX", "--out", "e"], "invalid choice"),
+    ("unknown likelihood", ["evaluate", "--likelihood", "fuzzy", "--out", "e"], "invalid choice"),
+    (
+        "map origin without a map",
+        ["evaluate", "--map-origin", "1,2", "--out", "e"],
+        "give the map too",
+    ),
+    (
+        "map origin nan",
+        [
+            "evaluate",
+            "--mesh",
+            HOUSE,
+            "--mpp",
+            "0.4",
+            "--coarse-map",
+            "placed.npy",
+            "--map-origin",
+            "nan,nan",
+            "--out",
+            "e",
+        ],
+        "finite",
+    ),
+    (
+        "coarse map at another mpp",
+        ["evaluate", "--mesh", HOUSE, *QUICK, "--coarse-map", "placed.npy", "--out", "e"],
+        "--mpp 0.4",
+    ),
+    ("evaluate without --out", ["evaluate"], "--out"),
+    # --- commands
+    ("no command", [], "required"),
+    ("unknown command", ["navigate-to-mars"], "invalid choice"),
+]
+
+
+def _make_files(folder: Path) -> None:
+    """The inputs the cases name, written by other tools than ours where they are meshes."""
+    import open3d as o3d
+    import trimesh
+
+    (folder / "folder").mkdir()
+    (folder / "folder" / "something.txt").write_text("not an evaluation\n")
+    (folder / "folder.png").mkdir()
+    (folder / "afile").write_text("a file\n")
+    (folder / "exists.png").write_bytes(b"\x89PNG not really")
+    (folder / "empty.glb").write_bytes(b"")
+    (folder / "short.glb").write_bytes(b"glTF\x02\x00\x00\x00" + bytes(12))
+    (folder / "garbage.obj").write_text("this is not\nan obj file at all\n")
+    (folder / "garbage.ply").write_bytes(b"ply\nformat nonsense\n")
+    (folder / "room.stl").write_text("solid nothing\nendsolid\n")
+    room = trimesh.creation.box([6.0, 4.0, 2.5])
+    gltf = {"asset": {"version": "2.0"}, "buffers": [{"uri": "missing.bin", "byteLength": 96}]}
+    (folder / "nobin.gltf").write_text(json.dumps(gltf))
+    millimetres = room.copy()
+    millimetres.vertices *= 1000.0
+    millimetres.export(folder / "mm.ply")
+    box = o3d.geometry.TriangleMesh.create_box(6.0, 4.0, 2.5)
+    o3d.io.write_triangle_mesh(str(folder / "box.ply"), box)
+    walls = [
+        trimesh.creation.box([6.2, 0.1, 2.5], trimesh.transformations.translation_matrix(c))
+        for c in ([3.0, -0.05, 1.25], [3.0, 4.05, 1.25])
+    ] + [
+        trimesh.creation.box([0.1, 4.0, 2.5], trimesh.transformations.translation_matrix(c))
+        for c in ([-0.05, 2.0, 1.25], [6.05, 2.0, 1.25])
+    ]
+    trimesh.util.concatenate(walls).export(folder / "walls.obj")
+    (folder / "foreign").mkdir()
+    (folder / "foreign" / "val_00.glb").write_bytes(b"someone else's house")
+    (folder / "foreign" / "val_00.json").write_text('{"seed": 1}\n')
+    free = np.zeros((12, 12), np.uint8)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = 1
+    np.save(folder / "bare.npy", free)
+    (folder / "fake.npy").write_text("not numpy\n")
+    (folder / "zero.npy").write_bytes(b"")
+    np.save(folder / "objects.npy", np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
+    np.save(folder / "cube.npy", np.zeros((3, 3, 3)))
+    np.save(folder / "empty.npy", np.zeros((0, 0)))
+    np.save(folder / "full.npy", np.ones((8, 8)))
+    (folder / "garbage.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(30))
+    for stem, grid in (
+        ("negcell", (-1.0, 12, 12)),
+        ("wrongshape", (0.4, 5, 7)),
+        ("placed", (0.4, 12, 12)),
+    ):
+        np.save(folder / f"{stem}.npy", free)
+        cell, rows, cols = grid
+        sidecar = {
+            "grid": {
+                "origin_x": 0.0,
+                "origin_y": 4.8,
+                "cell_size": cell,
+                "rows": rows,
+                "cols": cols,
+            }
+        }
+        (folder / f"{stem}.json").write_text(json.dumps(sidecar))
+    (folder / "noimage.yaml").write_text("image: gone.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (folder / "garbage.yaml").write_text("{{{ not: yaml: at all\n")
+
+
+def _snapshot(folder: Path) -> dict[str, str]:
+    return {
+        str(p.relative_to(folder)): (
+            "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+        )
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def _run(folder: Path, args: list[str]) -> dict:
+    before = _snapshot(folder)
+    env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
+    result = subprocess.run(
+        [sys.executable, "-m", "cmn_taichi", *args],
+        cwd=folder,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return {
+        "code": result.returncode,
+        "stderr": result.stderr,
+        "unchanged": _snapshot(folder) == before,
+    }
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory) -> dict[str, dict]:
+    root = tmp_path_factory.mktemp("bad_input")
+    template = root / "template"
+    template.mkdir()
+    _make_files(template)
+    import shutil
+
+    folders = {}
+    for case_id, _, _ in CASES:
+        folder = root / hashlib.sha1(case_id.encode()).hexdigest()[:10]
+        shutil.copytree(template, folder)
+        folders[case_id] = folder
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        futures = {cid: pool.submit(_run, folders[cid], args) for cid, args, _ in CASES}
+        return {cid: future.result() for cid, future in futures.items()}
+
+
+def test_the_table_is_long_enough():
+    assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)
+
+
+@pytest.mark.parametrize(("case_id", "args", "words"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_gets_one_error_line(outcomes, case_id, args, words):
+    outcome = outcomes[case_id]
+    lines = [
+        line
+        for line in outcome["stderr"].splitlines()
+        if line.strip() and not line.startswith(("[Taichi]", "warning:"))
+    ]
+    assert outcome["code"] != 0, outcome["stderr"]
+    assert "Traceback" not in outcome["stderr"], outcome["stderr"]
+    assert len(lines) == 1 and lines[0].startswith("error: "), outcome["stderr"]
+    assert words in lines[0], lines[0]
+    assert outcome["unchanged"], "the folder it ran in changed"

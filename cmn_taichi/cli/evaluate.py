@@ -56,21 +56,38 @@ def register(subparsers) -> None:
         "and a Markdown table (table.md) to --out. An interrupted run resumes where it stopped; "
         "the same seed gives the same numbers.",
     )
-    parser.add_argument("--task", choices=TASKS, default="CG", help="the task (default CG)")
+    parser.add_argument(
+        "--task",
+        choices=TASKS,
+        default="CG",
+        help="the task: CG, the coarse map given and the true local crop observed (default CG; "
+        "CI and HD need the perception model, not yet here)",
+    )
     parser.add_argument(
         "--methods",
         default="cmn,rmn,rnd",
         help="comma-separated, from: "
-        + "; ".join(f"{name}: {text}" for name, text in METHOD_HELP.items()),
+        + "; ".join(f"{name}: {text}" for name, text in METHOD_HELP.items())
+        + " (default %(default)s)",
     )
-    parser.add_argument("--mpp", type=mpp_list, default=DEFAULT_MPPS, help="coarse-map MPPs")
-    parser.add_argument("--split", choices=("train", "val", "test", "all"), default="test")
+    parser.add_argument(
+        "--mpp",
+        type=mpp_list,
+        default=DEFAULT_MPPS,
+        help="coarse-map MPPs, comma-separated (default 0.3,0.4,0.5)",
+    )
+    parser.add_argument(
+        "--split",
+        choices=("train", "val", "test", "all"),
+        default="test",
+        help="the houses, unless --mesh or --metric-map is given (default %(default)s)",
+    )
     parser.add_argument(
         "--mesh",
         type=Path,
         action="append",
         default=[],
-        help="evaluate on this mesh instead of a split (repeatable)",
+        help="evaluate on this mesh instead of a split (repeatable; default: the split)",
     )
     add_up_flag(parser)
     parser.add_argument(
@@ -79,14 +96,15 @@ def register(subparsers) -> None:
         action="append",
         default=[],
         help="evaluate on this metric map instead (a ROS map_server .yaml, or a .npy/.png with "
-        "its .json sidecar): a 2-D world without a mesh (repeatable)",
+        "its .json sidecar): a 2-D world without a mesh (repeatable; default: none)",
     )
     add_metric_map_options(parser)
     parser.add_argument(
         "--coarse-map",
         type=Path,
         default=None,
-        help="your own coarse map (.npy/.png) of the one --mesh, at the one --mpp",
+        help="your own coarse map (.npy/.png) of the one --mesh, at the one --mpp (default: "
+        "the map made from the house)",
     )
     parser.add_argument(
         "--map-origin",
@@ -133,7 +151,9 @@ def register(subparsers) -> None:
         "either way)",
     )
     parser.add_argument("--figures", action="store_true", help="a PNG per episode (Fig. 5)")
-    parser.add_argument("--arch", choices=ARCHS, default="cpu", help="Taichi backend")
+    parser.add_argument(
+        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
     add_json_flag(parser)

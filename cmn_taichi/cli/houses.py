@@ -34,14 +34,18 @@ def register(subparsers) -> None:
         description="Write the houses of a split (33 train, 3 val, 9 test; fixed seeds). Houses "
         "already in --out with the same seed are kept, so an interrupted run resumes.",
     )
-    generate.add_argument("--split", choices=SPLIT_CHOICES, default="all")
+    generate.add_argument(
+        "--split", choices=SPLIT_CHOICES, default="all", help="which houses (default %(default)s)"
+    )
     generate.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(generate)
     add_json_flag(generate)
     generate.set_defaults(func=run_generate)
 
     listing = commands.add_parser("list", help="list the houses of a split and their seeds")
-    listing.add_argument("--split", choices=SPLIT_CHOICES, default="all")
+    listing.add_argument(
+        "--split", choices=SPLIT_CHOICES, default="all", help="which houses (default %(default)s)"
+    )
     add_json_flag(listing)
     listing.set_defaults(func=run_list)
 
@@ -62,7 +66,8 @@ def register(subparsers) -> None:
         type=Path,
         action="append",
         default=[],
-        help="folder to look for HOUSE.glb in before the bundled houses",
+        help="folder to look for HOUSE.glb in before the bundled houses (repeatable; default: "
+        "none)",
     )
     show.add_argument("--out", type=Path, required=True, help="output PNG")
     add_navigable_options(show)

@@ -59,7 +59,9 @@ def register(subparsers) -> None:
         help="--metric with a .npy or .png map: world position of its top-left corner [m] "
         "(default: its .json sidecar's, else 0,0; its cell size is --cell-size)",
     )
-    parser.add_argument("--out", type=Path, default=None, help="output folder")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: none, inspect a map file)"
+    )
     add_navigable_options(parser)
     add_force_flag(parser)
     add_json_flag(parser)
@@ -68,8 +70,15 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from cmn_taichi.maps.io import MAP_SUFFIXES
+    from cmn_taichi.scene.loading import SUPPORTED_SUFFIXES
 
-    is_map = args.mesh is not None and Path(args.mesh).suffix.lower() in MAP_SUFFIXES
+    suffix = Path(args.mesh).suffix.lower() if args.mesh is not None else ""
+    if suffix and suffix not in (*MAP_SUFFIXES, *SUPPORTED_SUFFIXES):
+        raise CmnError(
+            f"cannot read {args.mesh}: maps reads meshes ({', '.join(SUPPORTED_SUFFIXES)}) and "
+            f"maps ({', '.join(MAP_SUFFIXES)})"
+        )
+    is_map = suffix in MAP_SUFFIXES
     if args.metric and not is_map:
         raise CmnError(f"--metric takes a map file ({', '.join(MAP_SUFFIXES)}), not {args.mesh}")
     if is_map and not args.metric:

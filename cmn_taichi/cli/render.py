@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -57,7 +58,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=PanoramaCamera.fov_deg,
         help="horizontal field of view [deg] (default %(default)s)",
     )
-    parser.add_argument("--arch", choices=ARCHS, default="cpu", help="Taichi backend")
+    parser.add_argument(
+        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
+    )
     parser.add_argument(
         "--threads", type=integer(1, 1024), default=None, help="CPU threads (default all)"
     )
@@ -87,6 +90,12 @@ def run(args: argparse.Namespace) -> int:
     world = load_world_arg(args)
     mesh = world.mesh
     load_s = time.perf_counter() - start
+    if not world.space.is_navigable(pose[0], pose[1]):
+        print(
+            f"warning: the pose ({pose[0]:g}, {pose[1]:g}) is off the house's navigable space "
+            "(outside it, or in an obstacle)",
+            file=sys.stderr,
+        )
 
     import numpy as np
     from PIL import Image

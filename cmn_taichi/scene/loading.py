@@ -71,11 +71,18 @@ def load_mesh(path: str | Path, up: str = "auto", units: str = "m") -> TriangleM
         raise CmnError(f"unknown up axis {up!r}; use x, y, z or auto")
     if units not in UNITS:
         raise CmnError(f"unknown units {units!r}; use {', '.join(UNITS)}")
+    if path.stat().st_size == 0:
+        raise CmnError(f"cannot read mesh {path}: the file is empty")
+    if path.suffix.lower() == ".gltf":
+        _check_gltf_buffers(path)
     logging.getLogger("trimesh").setLevel(logging.ERROR)
     try:
         scene = trimesh.load(path, force="scene")
     except Exception as exc:  # trimesh raises many kinds of errors on corrupt files
-        raise CmnError(f"cannot read mesh {path}: {_one_line(exc)}") from None
+        raise CmnError(
+            f"cannot read mesh {path}: not a valid {path.suffix[1:].upper()} file "
+            f"({_one_line(exc)})"
+        ) from None
     return mesh_from_scene(scene, up=up, source=str(path), units=units)
 
 
@@ -185,6 +192,20 @@ def _check_size(xyz: np.ndarray, name: str, units: str) -> None:
             f"mesh {name} is {extent[0]:.0f} x {extent[1]:.0f} x {extent[2]:.1f} m, larger than "
             f"any house ({MAX_FOOTPRINT:.0f} m){hint}"
         )
+
+
+def _check_gltf_buffers(path: Path) -> None:
+    """A .gltf names its binary buffers (and images) by file name: they must lie beside it."""
+    import json
+
+    try:
+        gltf = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CmnError(f"cannot read mesh {path}: not a valid glTF file ({exc})") from None
+    for item in [*gltf.get("buffers", []), *gltf.get("images", [])]:
+        uri = item.get("uri", "") if isinstance(item, dict) else ""
+        if uri and not uri.startswith("data:") and not (path.parent / uri).is_file():
+            raise CmnError(f"cannot read mesh {path}: it needs {uri} beside it, which is missing")
 
 
 def _part_from_trimesh(geometry, transform: np.ndarray) -> dict:

@@ -68,9 +68,11 @@ class EpisodeSampler:
         Raises:
             CmnError: no valid pair within ``config.max_sampling_tries`` draws.
         """
+        apart = 0  # draws whose start and goal the coarse map does not join
         for _ in range(self.config.max_sampling_tries):
             start, goal = self._navigable_point(rng), self._navigable_point(rng)
             if not self._joined_on_map(start, goal):
+                apart += 1
                 continue
             field = self.world.geodesic.distance_field(*goal)
             geodesic = float(
@@ -88,9 +90,21 @@ class EpisodeSampler:
                     continue
                 length = actions * self.config.forward_step
             return Episode(Pose(*start, int(rng.integers(4))), goal, length, geodesic)
+        tries = self.config.max_sampling_tries
+        free = int((self.coarse_map.grid == 0).sum())
+        if apart == tries:
+            why = (
+                f"the coarse map joins none of them ({free} free cells; does it lie over the "
+                "house, and is its MPP right?)"
+            )
+        else:
+            why = (
+                f"{apart} not joined on the coarse map, the rest too close (within "
+                f"{self.config.goal_radius:g} m) or with no way from start to goal"
+            )
         raise CmnError(
             f"{self.world.name} at MPP {self.coarse_map.spec.cell_size:g}: no start/goal pair "
-            f"found in {self.config.max_sampling_tries} draws; is the coarse map connected?"
+            f"in {tries} draws: {why}"
         )
 
     def sample_many(self, count: int, rng: np.random.Generator) -> list[Episode]:

@@ -31,8 +31,14 @@ CASES = [
     ("20-byte glb", ["maps", "short.glb", "--out", "m"], "cannot read mesh"),
     ("garbage obj", ["maps", "garbage.obj", "--out", "m"], "mesh"),
     ("garbage ply", ["maps", "garbage.ply", "--out", "m"], "mesh"),
-    ("unsupported format", ["maps", "room.stl", "--out", "m"], "unsupported mesh format"),
-    ("gltf without its bin", ["maps", "nobin.gltf", "--out", "m"], "mesh"),
+    ("unsupported format", ["maps", "room.stl", "--out", "m"], "maps reads meshes"),
+    (
+        "unsupported mesh to render",
+        ["render", "room.stl", "--pose", "1,1,0", "--out", "r.png"],
+        "unsupported mesh format",
+    ),
+    ("a picture as a map", ["maps", "map.jpg"], "maps reads meshes"),
+    ("gltf without its bin", ["maps", "nobin.gltf", "--out", "m"], "needs missing.bin"),
     ("house in millimetres", ["maps", "mm.ply", "--out", "m"], "--units mm"),
     ("box seen from outside", ["maps", "box.ply", "--up", "z", "--out", "m"], "no floor"),
     ("walls without a floor", ["maps", "walls.obj", "--up", "z", "--out", "m"], "no floor"),
@@ -225,6 +231,7 @@ def _make_files(folder: Path) -> None:
     (folder / "garbage.obj").write_text("this is not\nan obj file at all\n")
     (folder / "garbage.ply").write_bytes(b"ply\nformat nonsense\n")
     (folder / "room.stl").write_text("solid nothing\nendsolid\n")
+    (folder / "map.jpg").write_bytes(b"\xff\xd8\xff\xe0 a photo")
     room = trimesh.creation.box([6.0, 4.0, 2.5])
     gltf = {"asset": {"version": "2.0"}, "buffers": [{"uri": "missing.bin", "byteLength": 96}]}
     (folder / "nobin.gltf").write_text(json.dumps(gltf))
@@ -337,3 +344,27 @@ def test_bad_input_gets_one_error_line(outcomes, case_id, args, words):
     assert len(lines) == 1 and lines[0].startswith("error: "), outcome["stderr"]
     assert words in lines[0], lines[0]
     assert outcome["unchanged"], "the folder it ran in changed"
+
+
+def _options(parser, command=""):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _options(sub, f"{command} {name}".strip())
+        elif action.option_strings and not isinstance(
+            action, (argparse._HelpAction, argparse._VersionAction, argparse._StoreTrueAction)
+        ):
+            yield command, action
+
+
+def test_every_option_has_help_that_gives_its_default():
+    from cmn_taichi.cli import build_parser
+
+    missing = [
+        f"{command} {action.option_strings[0]}"
+        for command, action in _options(build_parser())
+        if not action.help or (not action.required and "default" not in action.help)
+    ]
+    assert not missing, missing

@@ -368,3 +368,15 @@ def test_every_option_has_help_that_gives_its_default():
         if not action.help or (not action.required and "default" not in action.help)
     ]
     assert not missing, missing
+
+
+def test_the_arch_that_ran_is_reported_and_a_fallback_warned(tmp_path):
+    env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
+    result = subprocess.run(
+        [sys.executable, "-m", "cmn_taichi", "render", "--pose", "2,2,0", "--arch", "cuda",
+         "--size", "16", "--out", str(tmp_path / "r.png"), "--json"],
+        env=env, capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    arch = json.loads(result.stdout)["arch"]
+    assert arch in ("cuda", "cpu")
+    assert ("warning: Taichi has no cuda backend here" in result.stderr) == (arch == "cpu")

@@ -60,3 +60,23 @@ def test_wrong_split_is_refused(capsys):
     assert main(["houses", "generate", "--split", "everything", "--out", "x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "invalid choice" in err[0]
+
+
+def test_generate_resumes_from_a_glb_left_without_its_sidecar(tmp_path, capsys):
+    out = tmp_path / "houses"
+    assert main(["houses", "generate", "--split", "val", "--out", str(out)]) == 0
+    # interrupted between the two files of val_01: its .glb is whole, its sidecar not there
+    (out / "val_01.json").unlink()
+    # and someone else's val_02.glb, alone
+    (out / "val_02.json").unlink()
+    (out / "val_02.glb").write_bytes(b"someone else's house")
+    capsys.readouterr()
+    assert main(["houses", "generate", "--split", "val", "--out", str(out)]) == 2
+    assert "val_02" in capsys.readouterr().err and (out / "val_02.glb").read_bytes() == (
+        b"someone else's house"
+    )
+    (out / "val_02.glb").unlink()
+    assert main(["houses", "generate", "--split", "val", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["written"] == ["val_01", "val_02"] and report["kept"] == ["val_00"]
+    assert json.loads((out / "val_01.json").read_text())["seed"] == 2001

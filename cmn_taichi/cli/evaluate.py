@@ -87,7 +87,8 @@ def register(subparsers) -> None:
         type=Path,
         action="append",
         default=[],
-        help="evaluate on this mesh instead of a split (repeatable; default: the split)",
+        help="evaluate on this mesh file or bundled house instead of a split (repeatable; "
+        "default: the split)",
     )
     add_up_flag(parser)
     parser.add_argument(
@@ -298,10 +299,14 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
 
     coarse = coarse_config(args)
     inflate = inflate_arg(args)
+    if args.mesh:  # a file, or a house name as every command takes it
+        from cmn_taichi.scene.catalog import resolve_house
+
+        args.mesh = [resolve_house(p) for p in args.mesh]
     files = args.mesh or args.metric_map
     missing = [str(p) for p in files if not p.is_file()]
     if missing:
-        raise CmnError(f"{'mesh' if args.mesh else 'map'} file not found: {missing[0]}")
+        raise CmnError(f"map file not found: {missing[0]}")
     if len({p.stem for p in files}) != len(files):
         raise CmnError("two house files share a name; rename one")
     if files:  # the user's files, read now: a bad mesh or map is refused before any output

@@ -148,3 +148,11 @@ def test_a_failed_start_leaves_nothing_and_force_keeps_old_results_until_new_one
     capsys.readouterr()
     assert main(["evaluate", "--mesh", str(other), *SMALL, "--out", str(out), "--force"]) == 2
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, capsys, taichi_cpu):
+    by_name, by_path = tmp_path / "name", tmp_path / "path"
+    assert main(["evaluate", "--mesh", "test_01", *SMALL, "--out", str(by_name), "--json"]) == 0
+    named = json.loads(capsys.readouterr().out)["results"]
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(by_path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["results"] == named

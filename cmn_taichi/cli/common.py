@@ -218,8 +218,8 @@ def mesh_frame(mesh) -> tuple[dict, str]:
     text = f"up axis {mesh.up_axis} ({mesh.up_reason})"
     if any(offset):
         text += (
-            f", recentred: positions here are the file's minus ({offset[0]:.2f}, "
-            f"{offset[1]:.2f}, {offset[2]:.2f}) m"
+            f", recentred by ({offset[0]:.2f}, {offset[1]:.2f}, {offset[2]:.2f}) m inside; "
+            "positions given and reported are in the file's frame"
         )
     return data, text
 

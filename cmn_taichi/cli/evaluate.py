@@ -342,7 +342,7 @@ def _world(world, args: argparse.Namespace):
     origin = parse_xy(args.map_origin, "--map-origin")
     if origin is None and not map_sidecar(args.coarse_map).is_file():
         x_min, _, _, y_max = world.space.navigable_bounds()
-        origin = (x_min, y_max)
+        origin = world.to_file_frame(x_min, y_max)
     mpp = args.mpp[0]
     world.use_coarse_map(mpp, load_map(args.coarse_map, meters_per_cell=mpp, origin=origin))
     return world
@@ -399,10 +399,20 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
     results = run_episodes(env, episodes, agent, rng, recorders)
     common = {"task": args.task, "method": method, "mpp": mpp_key(mpp), "house": world.name}
-    records = [{**common, "episode": i, **r.to_dict()} for i, r in enumerate(results)]
+    records = [
+        {**common, "episode": i, **_in_file_frame(world, r.to_dict())}
+        for i, r in enumerate(results)
+    ]
     if args.figures:
         _figures(args, env, method, mpp, results, *recorders)
     return records
+
+
+def _in_file_frame(world, record: dict) -> dict:
+    """An episode record with its start and goal in the mesh file's frame."""
+    x, y = world.to_file_frame(record["start"][0], record["start"][1])
+    gx, gy = world.to_file_frame(*record["goal"])
+    return {**record, "start": [x, y, record["start"][2]], "goal": [gx, gy]}
 
 
 def _figures(args, env, method, mpp, results, trajectories, beliefs) -> None:

@@ -98,9 +98,10 @@ def run(args: argparse.Namespace) -> int:
     world = _world(args)
     space, metric = world.space, world.metric
     coarse = {mpp: world.coarse_map(mpp) for mpp in mpps}
-    files = [str(p) for p in save_map(metric, stems["metric"])]
+    # written placed in the mesh file's frame, as the user knows the house
+    files = [str(p) for p in save_map(world.map_in_file_frame(metric), stems["metric"])]
     for mpp, occupancy in coarse.items():
-        files += [str(p) for p in save_map(occupancy, stems[f"{mpp:g}"])]
+        files += [str(p) for p in save_map(world.map_in_file_frame(occupancy), stems[f"{mpp:g}"])]
 
     source = str(args.mesh) if world.mesh is None else world.mesh.source
     frame, frame_text = ({"up_axis": None}, "") if world.mesh is None else mesh_frame(world.mesh)

@@ -90,9 +90,11 @@ def run(args: argparse.Namespace) -> int:
     world = load_world_arg(args)
     mesh = world.mesh
     load_s = time.perf_counter() - start
+    given = pose
+    pose = (*world.from_file_frame(pose[0], pose[1]), pose[2])  # --pose is in the file's frame
     if not world.space.is_navigable(pose[0], pose[1]):
         print(
-            f"warning: the pose ({pose[0]:g}, {pose[1]:g}) is off the house's navigable space "
+            f"warning: the pose ({given[0]:g}, {given[1]:g}) is off the house's navigable space "
             "(outside it, or in an obstacle)",
             file=sys.stderr,
         )
@@ -123,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         "mesh": mesh.source,
         **mesh_frame(mesh)[0],
         "triangles": mesh.num_faces,
-        "pose": {"x": pose[0], "y": pose[1], "heading_deg": math.degrees(pose[2])},
+        "pose": {"x": given[0], "y": given[1], "heading_deg": math.degrees(given[2])},
         "floor_height_m": floor,
         "camera": {
             "size": args.size,
@@ -140,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
         "hit_fraction": hit_fraction,
     }
     lines = [
-        f"wrote {out}: 4 views of {args.size} x {args.size} from ({pose[0]:g}, {pose[1]:g}) "
+        f"wrote {out}: 4 views of {args.size} x {args.size} from ({given[0]:g}, {given[1]:g}) "
         f"heading {math.degrees(pose[2]):g} deg, {100 * hit_fraction:.1f}% of rays hit",
         f"render {1e3 * render_s:.1f} ms ({panorama.depth.size / render_s / 1e6:.1f} Mrays/s); "
         f"first render {1e3 * first_s:.0f} ms (with kernel compile), "

@@ -8,7 +8,7 @@ generated houses (built in memory from their seeds) and users' own meshes alike.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -98,18 +98,50 @@ class World:
         """(N, 2) (row, col) of every navigable fine cell, row-major."""
         return np.argwhere(self.space.navigable)
 
+    @property
+    def offset(self) -> tuple[float, float]:
+        """Where this world's origin lies in the mesh file's frame [m]: non-zero for a house
+        recentred from far away (:attr:`TriangleMesh.offset`). Positions a user gives or is
+        given are in the file's frame; :meth:`to_file_frame` and :meth:`from_file_frame` move
+        between the two."""
+        if self.mesh is None:
+            return (0.0, 0.0)
+        return (float(self.mesh.offset[0]), float(self.mesh.offset[1]))
+
+    def to_file_frame(self, x, y):
+        """World point(s) in the mesh file's frame."""
+        return x + self.offset[0], y + self.offset[1]
+
+    def from_file_frame(self, x, y):
+        """Point(s) of the mesh file's frame in this world."""
+        return x - self.offset[0], y - self.offset[1]
+
+    def map_in_file_frame(self, occupancy: OccupancyMap, to_file: bool = True) -> OccupancyMap:
+        """``occupancy`` placed in the file's frame (or, with ``to_file=False``, from it)."""
+        if self.offset == (0.0, 0.0):
+            return occupancy
+        spec = occupancy.spec
+        move = self.to_file_frame if to_file else self.from_file_frame
+        x, y = move(spec.origin_x, spec.origin_y)
+        return OccupancyMap(occupancy.grid, replace(spec, origin_x=x, origin_y=y))
+
     def coarse_map(self, meters_per_cell: float) -> OccupancyMap:
         """The coarse-grid map at ``meters_per_cell`` (the paper's MPP), or the user's own map
-        if one was given for it (:meth:`use_coarse_map`)."""
+        if one was given for it (:meth:`use_coarse_map`). An ``anchor`` of the coarse config is
+        in the file's frame."""
         if meters_per_cell not in self._coarse_maps:
+            config = self.coarse_config
+            if config.anchor is not None:
+                config = replace(config, anchor=self.from_file_frame(*config.anchor))
             self._coarse_maps[meters_per_cell] = coarse_grid_map(
-                self.metric, meters_per_cell, self.space.navigable_bounds(), self.coarse_config
+                self.metric, meters_per_cell, self.space.navigable_bounds(), config
             )
         return self._coarse_maps[meters_per_cell]
 
     def use_coarse_map(self, meters_per_cell: float, coarse_map: OccupancyMap) -> None:
-        """Hand the robot ``coarse_map`` (made elsewhere) instead of the one made here."""
-        self._coarse_maps[meters_per_cell] = coarse_map
+        """Hand the robot ``coarse_map`` (made elsewhere, placed in the file's frame) instead of
+        the one made here."""
+        self._coarse_maps[meters_per_cell] = self.map_in_file_frame(coarse_map, to_file=False)
 
     def renderer(self, camera: PanoramaCamera = PanoramaCamera()):
         """The panorama renderer of this house for ``camera``, built on first use (it

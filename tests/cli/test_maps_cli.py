@@ -141,3 +141,43 @@ def test_maps_from_a_metric_ros_map_and_evaluate_on_it(tmp_path, room_file, caps
     assert json.loads(capsys.readouterr().out)["results"]["CG"]["cmn"]["0.3"]["episodes"] == 2
     assert main(["maps", str(room_file), "--metric", "--out", str(tmp_path / "c")]) == 2
     assert "--metric takes a map file" in capsys.readouterr().err
+
+
+def test_a_house_at_surveyed_coordinates_keeps_the_file_s_frame_outside(
+    tmp_path, capsys, taichi_cpu
+):
+    """Recentred inside (float32 would lose it), but every position given and written is in
+    the file's frame: map sidecars, --pose, episode records."""
+    from PIL import Image
+
+    shift = np.array([512_345.5, 4_101_234.0, 0.0])
+    room = flatten(room_scene(6.0, 4.0))
+    far = room.copy()
+    far.vertices = room.vertices + shift
+    room.export(tmp_path / "near.obj")
+    far.export(tmp_path / "far.obj")
+    for name in ("near", "far"):
+        assert main(["maps", str(tmp_path / f"{name}.obj"), "--mpp", "0.5", "--out",
+                     str(tmp_path / name), "--json"]) == 0  # fmt: skip
+    capsys.readouterr()
+    near = json.loads((tmp_path / "near" / "coarse_0.5.json").read_text())["grid"]
+    far_grid = json.loads((tmp_path / "far" / "coarse_0.5.json").read_text())["grid"]
+    assert far_grid["origin_x"] == pytest.approx(near["origin_x"] + shift[0], abs=1e-3)
+    assert far_grid["origin_y"] == pytest.approx(near["origin_y"] + shift[1], abs=1e-3)
+    np.testing.assert_array_equal(
+        np.load(tmp_path / "far" / "coarse_0.5.npy"), np.load(tmp_path / "near" / "coarse_0.5.npy")
+    )
+    images = []
+    for name, (x, y) in (("near", (2.0, 1.5)), ("far", (2.0 + shift[0], 1.5 + shift[1]))):
+        out = tmp_path / f"{name}.png"
+        assert main(["render", str(tmp_path / f"{name}.obj"), "--pose", f"{x},{y},0",
+                     "--size", "16", "--out", str(out)]) == 0  # fmt: skip
+        images.append(np.asarray(Image.open(out), dtype=np.float64))
+    assert np.abs(images[0] - images[1]).mean() < 2.0  # the same view, to float32 rounding
+    run = tmp_path / "run"
+    assert main(["evaluate", "--mesh", str(tmp_path / "far.obj"), "--episodes", "2", "--mpp",
+                 "0.5", "--methods", "rnd", "--out", str(run)]) == 0  # fmt: skip
+    for line in (run / "episodes.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        for x, y in (record["start"][:2], record["goal"]):
+            assert 0.0 < x - shift[0] < 6.0 and 0.0 < y - shift[1] < 4.0

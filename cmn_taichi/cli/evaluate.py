@@ -213,9 +213,9 @@ def _settings(args: argparse.Namespace) -> dict:
 def _run_missing(
     args: argparse.Namespace, houses, methods: list[str], folder: _RunFolder
 ) -> tuple[list[dict], dict]:
-    """Run every (house, MPP, method) batch that ``records`` lacks, with a progress bar, and
-    append each to the records file as it finishes; the new records, and how each mesh loaded
-    in this run was read (up axis and why)."""
+    """Run every (house, MPP, method) batch that the folder's records lack, with a progress
+    bar, and append each to the folder as it finishes; the new records, and how each mesh
+    loaded in this run was read (up axis and why)."""
     from tqdm import tqdm
 
     from cmn_taichi.evaluation.report import mpp_key

@@ -210,6 +210,16 @@ CASES = [
         "--mpp 0.4",
     ),
     ("evaluate without --out", ["evaluate"], "--out"),
+    # --- dataset options
+    ("dataset of no samples", ["dataset", "--samples", "0", "--out", "d"], "at least 1"),
+    ("dataset mpp nan", ["dataset", "--mpp", "nan", "--out", "d"], "finite"),
+    ("dataset of the all split", ["dataset", "--split", "all", "--out", "d"], "invalid choice"),
+    ("dataset into a file", ["dataset", "--samples", "2", "--out", "afile"], "is a file"),
+    (
+        "dataset over a foreign folder",
+        ["dataset", "--samples", "2", "--out", "folder"],
+        "not empty",
+    ),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),

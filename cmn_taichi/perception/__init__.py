@@ -1,0 +1,1 @@
+"""Perception: the local-occupancy dataset (and, to come, the predictor of paper IV-B)."""

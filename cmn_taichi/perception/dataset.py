@@ -1,0 +1,245 @@
+"""The local-occupancy dataset (paper IV-B): 4-view panoramas rendered by the Taichi ray caster
+at random navigable poses, each with its label, the 3 x 3 coarse-map crop around the robot's
+cell, egocentric (forward at the top row), exactly what Task CG observes.
+
+A dataset is a folder of shards (``shard_00000.npz``: ``panorama`` (n, 4, H, W, 3) uint8,
+``label`` (n, 3, 3) uint8, ``pose`` (n, 3) float64 x, y [m] and heading index) and a
+``manifest.json`` holding what it is: split, MPP, seed, sample count, shard plan (one house per
+shard, in turn), camera, coarse-map method and code version, and each finished shard's content
+hash. Shard k draws its poses from its own seed (the dataset's seed, split, MPP and k), so a
+dataset is the same for the same seed, shard by shard, and an interrupted run resumes at the
+first missing shard. Shards are written whole or not at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import zlib
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from cmn_taichi.config import CoarseMapConfig, PanoramaCamera
+from cmn_taichi.errors import CmnError
+
+MANIFEST = "manifest.json"
+SHARD_SIZE = 256
+"""Samples per shard: one house's world is built once per shard."""
+LABEL_SIZE = 3
+"""The label is the 3 x 3 coarse-map crop around the robot's cell (the authors' local map)."""
+RENDER_BATCH = 64
+"""Panoramas per ray-caster launch."""
+
+
+def shard_name(index: int) -> str:
+    return f"shard_{index:05d}.npz"
+
+
+def plan(split: str, mpp: float, samples: int, seed: int, shard_size: int = SHARD_SIZE) -> dict:
+    """What a dataset is, before any of it is rendered: its settings and shard plan.
+
+    Raises:
+        CmnError: a count or MPP out of range, or an unknown split.
+    """
+    from cmn_taichi import __version__
+    from cmn_taichi.scene.houses import GENERATOR_VERSION, house_names
+
+    if samples < 1 or shard_size < 1:
+        raise CmnError(
+            f"--samples and the shard size must be positive, got {samples}, {shard_size}"
+        )
+    if not (np.isfinite(mpp) and mpp > 0):
+        raise CmnError(f"--mpp must be a positive number, got {mpp}")
+    houses = house_names(split)
+    shards = []
+    for k in range(-(-samples // shard_size)):
+        count = min(shard_size, samples - k * shard_size)
+        shards.append({"file": shard_name(k), "house": houses[k % len(houses)], "count": count})
+    return {
+        "split": split,
+        "mpp": float(mpp),
+        "samples": int(samples),
+        "seed": int(seed),
+        "label_size": LABEL_SIZE,
+        "views": ["front", "left", "back", "right"],
+        "camera": asdict(PanoramaCamera()),
+        "coarse_map": asdict(CoarseMapConfig()),
+        "generator_version": GENERATOR_VERSION,
+        "code_version": __version__,
+        "shards": shards,
+    }
+
+
+def shard_seed(manifest: dict, index: int) -> np.random.SeedSequence:
+    """The seed of shard ``index``: its poses depend on nothing else."""
+    split = zlib.crc32(manifest["split"].encode())
+    return np.random.SeedSequence(
+        [manifest["seed"], split, int(round(manifest["mpp"] * 1000)), index]
+    )
+
+
+def render_samples(world, coarse_map, count: int, rng: np.random.Generator, camera=None) -> dict:
+    """``count`` samples in ``world``: poses uniform over its navigable space (a fine cell, then
+    a point in it) with a uniform heading of the four; their panoramas and labels.
+
+    Returns:
+        ``panorama`` (count, 4, H, W, 3) uint8, ``label`` (count, 3, 3) uint8 egocentric,
+        ``pose`` (count, 3) float64: x, y [m] and the heading index (0 east, 1 north, ...).
+    """
+    from cmn_taichi.sim.sensors import GridSensor
+
+    camera = PanoramaCamera() if camera is None else camera
+    cells = world.navigable_cells
+    spec = world.space.spec
+    chosen = cells[rng.integers(len(cells), size=count)]
+    x, y = spec.cell_to_world(chosen[:, 0], chosen[:, 1])
+    jitter = (rng.random((count, 2)) - 0.5) * spec.cell_size
+    xy = np.column_stack([x + jitter[:, 0], y + jitter[:, 1]])
+    headings = rng.integers(4, size=count)
+    labels = GridSensor(coarse_map, LABEL_SIZE).observe(xy, headings)["grid"]
+    renderer = world.renderer(camera)
+    panoramas = np.empty((count, 4, camera.height, camera.width, 3), np.uint8)
+    for start in range(0, count, RENDER_BATCH):
+        part = slice(start, start + RENDER_BATCH)
+        poses = np.column_stack([xy[part], headings[part] * (np.pi / 2.0)])
+        panoramas[part] = renderer.render(poses).rgb
+    pose = np.column_stack([xy, headings.astype(np.float64)])
+    return {"panorama": panoramas, "label": labels.astype(np.uint8), "pose": pose}
+
+
+def content_hash(arrays: dict) -> str:
+    """A hash of a shard's arrays (names, shapes, dtypes and bytes), independent of how the file
+    was compressed."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        array = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
+        h.update(array.tobytes())
+    return h.hexdigest()
+
+
+def write_dataset(
+    out: Path,
+    manifest: dict,
+    force: bool = False,
+    progress: Callable[[int], None] | None = None,
+    load_world: Callable | None = None,
+) -> dict:
+    """Render every shard of ``manifest`` that ``out`` lacks (resuming an interrupted run) and
+    write the manifest with each shard's content hash; returns it.
+
+    ``out`` may hold the same dataset, finished or not; a different one is refused unless
+    ``force``, and then replaced shard by shard as the new one is written.
+
+    Raises:
+        CmnError: ``out`` holds another dataset (without ``force``), or a house fails.
+    """
+    from cmn_taichi.files import atomic_path, write_atomically
+
+    if load_world is None:
+        from cmn_taichi.sim.world import load_world
+    out = Path(out)
+    previous = check_folder(out, manifest, force)
+    same = previous is not None and _settings(previous) == _settings(manifest)
+    hashes = {s["file"]: s.get("sha256") for s in previous["shards"]} if same else {}
+    planned = {s["file"] for s in manifest["shards"]}
+    stale = (
+        []
+        if same or previous is None
+        else [s["file"] for s in previous["shards"] if s["file"] not in planned]
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    worlds: dict = {}
+    shards = []
+    for index, shard in enumerate(manifest["shards"]):
+        path = out / shard["file"]
+        digest = hashes.get(shard["file"]) if path.is_file() else None
+        if digest is None:
+            house = shard["house"]
+            if house not in worlds:
+                worlds.clear()  # one house at a time: its renderer holds the BVH
+                worlds[house] = load_world(house)
+            world = worlds[house]
+            rng = np.random.default_rng(shard_seed(manifest, index))
+            arrays = render_samples(world, world.coarse_map(manifest["mpp"]), shard["count"], rng)
+            with atomic_path(path) as partial:
+                np.savez_compressed(partial, **arrays)
+            digest = content_hash(arrays)
+        shards.append({**shard, "sha256": digest})
+        for name in stale:  # the replaced dataset's other shards go once the new one begins
+            (out / name).unlink(missing_ok=True)
+        stale = []
+        # the manifest after every shard, so a resumed run trusts exactly the shards it names
+        done = {**manifest, "shards": shards + manifest["shards"][index + 1 :]}
+        write_atomically(out / MANIFEST, json.dumps(done, indent=2) + "\n")
+        if progress is not None:
+            progress(shard["count"])
+    return {**manifest, "shards": shards}
+
+
+def check_folder(out: Path, manifest: dict, force: bool) -> dict | None:
+    """The manifest of the dataset ``out`` holds, if any, once it is clear that ``manifest``
+    may be written there.
+
+    Raises:
+        CmnError: ``out`` holds another dataset (unless ``force``) or other files.
+    """
+    out = Path(out)
+    previous = _read_manifest(out)
+    if previous is not None and _settings(previous) != _settings(manifest) and not force:
+        raise CmnError(
+            f"{out} holds another dataset ({previous.get('split')}, MPP {previous.get('mpp')}, "
+            f"{previous.get('samples')} samples, seed {previous.get('seed')}); pass --force to "
+            "replace it, or choose another --out"
+        )
+    if previous is None and out.exists() and any(out.iterdir()) and not force:
+        raise CmnError(f"{out} is not empty and holds no dataset; choose another --out")
+    return previous
+
+
+def read_dataset(folder: Path, verify: bool = True) -> tuple[dict, Callable[[int], dict]]:
+    """The manifest of a finished dataset and a function loading shard k's arrays (checked
+    against the manifest's hash with ``verify``).
+
+    Raises:
+        CmnError: no dataset there, or an unfinished one.
+    """
+    folder = Path(folder)
+    manifest = _read_manifest(folder)
+    if manifest is None:
+        raise CmnError(f"{folder} holds no dataset (no {MANIFEST})")
+    missing = [s["file"] for s in manifest["shards"] if not s.get("sha256")]
+    if missing:
+        raise CmnError(f"dataset {folder} is unfinished ({len(missing)} shards to go); rerun it")
+
+    def load(index: int) -> dict:
+        shard = manifest["shards"][index]
+        try:
+            with np.load(folder / shard["file"]) as data:
+                arrays = {name: data[name] for name in data.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise CmnError(f"cannot read {folder / shard['file']}: {exc}") from None
+        if verify and content_hash(arrays) != shard["sha256"]:
+            raise CmnError(f"{folder / shard['file']} is not the shard its manifest names")
+        return arrays
+
+    return manifest, load
+
+
+def _settings(manifest: dict) -> dict:
+    return {k: v for k, v in manifest.items() if k != "shards"} | {
+        "plan": [(s["file"], s["house"], s["count"]) for s in manifest["shards"]]
+    }
+
+
+def _read_manifest(folder: Path) -> dict | None:
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CmnError(f"cannot read {path}: {exc}") from None

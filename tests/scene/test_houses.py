@@ -464,3 +464,15 @@ def test_a_style_rebuilds_the_same_layout_to_other_dimensions():
     outer = np.array(thick["bounds"]) - np.array(base["bounds"])
     np.testing.assert_allclose(outer, [-0.05, -0.05, 0.05, 0.05], atol=1e-6)
     assert all(0.7 - 1e-9 <= d["width"] <= 0.75 + 1e-9 for d in narrow["doors"])
+
+
+def test_the_bundled_houses_are_what_the_generator_makes_today():
+    """A change to the generator must regenerate meshes/ (and its figure), or this fails."""
+    from cmn_taichi.scene.catalog import BUNDLED_DIR
+    from cmn_taichi.scene.houses import glb_bytes
+
+    for name in ("test_00", "test_01", "train_00"):
+        house = generate_house(house_seed(name), name)
+        assert (BUNDLED_DIR / f"{name}.glb").read_bytes() == glb_bytes(house), name
+        stored = json.loads((BUNDLED_DIR / f"{name}.json").read_text())
+        assert stored == json.loads(json.dumps(house.info)), name

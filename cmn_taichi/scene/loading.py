@@ -102,18 +102,18 @@ def mesh_from_scene(scene, up: str = "auto", source: str = "", units: str = "m")
     materials: list[Material] = []
     material_index: dict[int, int] = {}
     vertices, faces, colors, uvs, face_materials = [], [], [], [], []
-    offset = 0
+    first_vertex = 0
     for part in parts:
         key = id(part["material_key"])
         if key not in material_index:
             material_index[key] = len(materials)
             materials.append(part["material"])
         vertices.append(part["vertices"])
-        faces.append(part["faces"] + offset)
+        faces.append(part["faces"] + first_vertex)
         colors.append(part["colors"])
         uvs.append(part["uv"])
         face_materials.append(np.full(len(part["faces"]), material_index[key], dtype=np.int32))
-        offset += len(part["vertices"])
+        first_vertex += len(part["vertices"])
 
     name = source or "<scene>"
     xyz = np.concatenate(vertices) * UNITS[units]

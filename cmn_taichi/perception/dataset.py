@@ -27,7 +27,8 @@ from cmn_taichi.errors import CmnError
 
 MANIFEST = "manifest.json"
 SHARD_SIZE = 256
-"""Samples per shard: one house's world is built once per shard."""
+"""Most samples per shard (one house's world is built once per shard); a dataset has at least
+one shard per house of its split."""
 LABEL_SIZE = 3
 """The label is the 3 x 3 coarse-map crop around the robot's cell (the authors' local map)."""
 RENDER_BATCH = 64
@@ -54,10 +55,14 @@ def plan(split: str, mpp: float, samples: int, seed: int, shard_size: int = SHAR
     if not (np.isfinite(mpp) and mpp > 0):
         raise CmnError(f"--mpp must be a positive number, got {mpp}")
     houses = house_names(split)
-    shards = []
-    for k in range(-(-samples // shard_size)):
-        count = min(shard_size, samples - k * shard_size)
-        shards.append({"file": shard_name(k), "house": houses[k % len(houses)], "count": count})
+    # at least one shard per house, so that even a small dataset sees every house, and the
+    # samples spread evenly over the shards
+    count = max(-(-samples // shard_size), min(samples, len(houses)))
+    sizes = [samples // count + (k < samples % count) for k in range(count)]
+    shards = [
+        {"file": shard_name(k), "house": houses[k % len(houses)], "count": size}
+        for k, size in enumerate(sizes)
+    ]
     return {
         "split": split,
         "mpp": float(mpp),

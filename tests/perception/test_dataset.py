@@ -73,8 +73,13 @@ def test_a_dataset_repeats_from_its_seed_resumes_and_refuses_another(
     tmp_path, room_world, taichi_cpu
 ):
     manifest = plan("val", 0.5, 10, seed=3, shard_size=4)
-    assert [s["count"] for s in manifest["shards"]] == [4, 4, 2]
+    assert [s["count"] for s in manifest["shards"]] == [4, 3, 3]
     assert [s["house"] for s in manifest["shards"]] == ["val_00", "val_01", "val_02"]
+    # even a small dataset sees every house of its split, its samples spread evenly
+    small = plan("train", 0.3, 40, seed=0)
+    assert len({s["house"] for s in small["shards"]}) == 33
+    assert sum(s["count"] for s in small["shards"]) == 40
+    assert {s["count"] for s in small["shards"]} == {1, 2}
     world = lambda name: room_world  # noqa: E731  every house is the room here
     first = write_dataset(tmp_path / "a", manifest, load_world=world)
     again = write_dataset(tmp_path / "b", manifest, load_world=world)
@@ -86,9 +91,9 @@ def test_a_dataset_repeats_from_its_seed_resumes_and_refuses_another(
     resumed = write_dataset(tmp_path / "a", manifest, load_world=world)
     assert resumed["shards"] == first["shards"]
     loaded, load = read_dataset(tmp_path / "a")
-    assert loaded["samples"] == 10 and load(2)["label"].shape == (2, 3, 3)
+    assert loaded["samples"] == 10 and load(2)["label"].shape == (3, 3, 3)
 
-    other = plan("val", 0.5, 6, seed=4, shard_size=4)
+    other = plan("val", 0.5, 2, seed=4, shard_size=4)  # two shards: the third goes
     with pytest.raises(CmnError, match="another dataset"):
         write_dataset(tmp_path / "a", other, load_world=world)
     write_dataset(tmp_path / "a", other, force=True, load_world=world)

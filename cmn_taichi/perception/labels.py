@@ -1,0 +1,52 @@
+"""Local-occupancy labels as the predictor sees them, and the scores of a prediction.
+
+The label of a sample is its 3 x 3 coarse-map crop; the authors' predictor outputs a 32 x 32 map,
+so the crop is upsampled bilinearly to that size (pixel centres aligned, edges reflected, as
+scikit-image's ``resize`` does). A prediction is scored as the authors score it (eq. 2 on the
+rounded maps): ``accuracy = 1 - sum |round(pred) - round(label)| / 32^2``, and by the
+intersection over union of the occupied pixels over a whole set of samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+PREDICTION_SIZE = 32
+"""Side of the predicted local map [pixels] (the authors' decoder output)."""
+
+
+def upsample_labels(labels: np.ndarray, size: int = PREDICTION_SIZE) -> np.ndarray:
+    """(..., n, n) crops -> (..., size, size) float32 maps, bilinear with centres aligned."""
+    labels = np.asarray(labels, dtype=np.float64)
+    n = labels.shape[-1]
+    centres = (np.arange(size) + 0.5) * n / size - 0.5
+    rows, cols = np.meshgrid(centres, centres, indexing="ij")
+    flat = labels.reshape(-1, n, n)
+    out = np.stack(
+        [ndimage.map_coordinates(crop, [rows, cols], order=1, mode="mirror") for crop in flat]
+    )
+    return out.reshape(*labels.shape[:-2], size, size).astype(np.float32)
+
+
+def accuracy(predictions: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """The authors' score of each (..., s, s) prediction against its upsampled label: the share
+    of pixels that agree once both are rounded."""
+    agree = np.round(predictions) == np.round(labels)
+    return agree.mean(axis=(-2, -1))
+
+
+def occupied_iou(predictions: np.ndarray, labels: np.ndarray) -> float:
+    """Intersection over union of the occupied (rounded to 1) pixels, pooled over all samples
+    (a prediction of all free scores 0, however many crops are empty); 1 if none has any."""
+    predicted = np.broadcast_to(np.round(predictions) >= 1, np.shape(labels))
+    true = np.round(labels) >= 1
+    union = int((predicted | true).sum())
+    return float((predicted & true).sum() / union) if union else 1.0
+
+
+def trivial_predictors(train_labels: np.ndarray) -> dict[str, np.ndarray]:
+    """The two predictions a model must beat: every pixel free, and the training set's mean
+    upsampled label (the same map for every sample)."""
+    mean = upsample_labels(train_labels).mean(axis=0)
+    return {"all free": np.zeros_like(mean), "training mean": mean}

@@ -1,10 +1,12 @@
 """Output files that appear whole or not at all: each is written to a temporary name in its own
 folder and renamed when complete, so an interrupted or failed write (a full disk, a quota)
-never leaves a truncated file where a finished one is expected."""
+never leaves a truncated file where a finished one is expected; and the optional JSON records
+(sidecars, manifests) read back in one way."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,6 +24,23 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         os.replace(partial, path)
     finally:
         partial.unlink(missing_ok=True)
+
+
+def read_json(path: str | Path, what: str) -> dict | None:
+    """The JSON object in ``path``, or None where there is no such file.
+
+    Raises:
+        CmnError: the file is there but cannot be read as JSON (``what`` names it).
+    """
+    from cmn_taichi.errors import CmnError
+
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CmnError(f"cannot read {what} {path}: {exc}") from None
 
 
 def write_atomically(path: str | Path, data: bytes | str) -> None:

@@ -241,10 +241,6 @@ def _settings(manifest: dict) -> dict:
 
 
 def _read_manifest(folder: Path) -> dict | None:
-    path = Path(folder) / MANIFEST
-    if not path.is_file():
-        return None
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise CmnError(f"cannot read {path}: {exc}") from None
+    from cmn_taichi.files import read_json
+
+    return read_json(Path(folder) / MANIFEST, "dataset manifest")

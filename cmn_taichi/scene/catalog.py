@@ -7,7 +7,6 @@ them beside the package."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -62,10 +61,6 @@ def bundled_houses() -> list[str]:
 
 def house_info(mesh_path: Path) -> dict | None:
     """The JSON sidecar written beside a generated house, or None for other meshes."""
-    sidecar = Path(mesh_path).with_suffix(".json")
-    if not sidecar.is_file():
-        return None
-    try:
-        return json.loads(sidecar.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise CmnError(f"cannot read house sidecar {sidecar}: {exc}") from None
+    from cmn_taichi.files import read_json
+
+    return read_json(Path(mesh_path).with_suffix(".json"), "house sidecar")

@@ -43,11 +43,9 @@ def rescale_bilinear(
     spec = coarse_map.spec
     interior = coarse_map.grid[1:-1, 1:-1].astype(np.float64)
     rows_in, cols_in = interior.shape
-    if shape is None:
-        extent = (rows_in * spec.cell_size, cols_in * spec.cell_size)
-        shape = (
-            max(1, int(extent[0] / cell_size + 1e-9)),
-            max(1, int(extent[1] / cell_size + 1e-9)),
+    if shape is None:  # the interior's own extent
+        shape = topdown_shape(
+            (0.0, cols_in * spec.cell_size, 0.0, rows_in * spec.cell_size), cell_size
         )
     rows, cols = shape
     # scikit-image maps output centre j to input coordinate (j + 0.5) * in / out - 0.5 and

@@ -178,11 +178,12 @@ def run_show(args: argparse.Namespace) -> int:
     view = top_down_view(mesh, view_spec, cut_height=cut)
     house_figure(view, view_spec.extent, metric, coarse, title=path.stem, out=args.out)
 
+    frame, frame_text = mesh_frame(mesh)
     report = {
         "house": str(path),
         "figure": str(args.out),
         "triangles": mesh.num_faces,
-        **mesh_frame(mesh)[0],
+        **frame,
         "floor_height": space.floor_height,
         "largest_component_fraction": space.largest_component_fraction,
         "metric_shape": list(metric.grid.shape),
@@ -195,7 +196,7 @@ def run_show(args: argparse.Namespace) -> int:
         args,
         report,
         [
-            f"{path.stem}: {mesh.num_faces} triangles, {mesh_frame(mesh)[1]}",
+            f"{path.stem}: {mesh.num_faces} triangles, {frame_text}",
             f"metric map {metric.grid.shape[0]} x {metric.grid.shape[1]}, coarse maps {shapes}",
             f"wrote {args.out}",
         ],

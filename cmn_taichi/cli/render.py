@@ -121,9 +121,10 @@ def run(args: argparse.Namespace) -> int:
     with atomic_path(out) as partial:
         Image.fromarray(compose_image(panorama.rgb[0], panorama.depth[0])).save(partial)
     hit_fraction = float(np.isfinite(panorama.depth).mean())
+    frame, frame_text = mesh_frame(mesh)
     data = {
         "mesh": mesh.source,
-        **mesh_frame(mesh)[0],
+        **frame,
         "triangles": mesh.num_faces,
         "pose": {"x": given[0], "y": given[1], "heading_deg": math.degrees(given[2])},
         "floor_height_m": floor,
@@ -148,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         f"first render {1e3 * first_s:.0f} ms (with kernel compile), "
         f"BVH build {1e3 * renderer.caster.build_time_s:.0f} ms over {mesh.num_faces} triangles, "
         f"mesh load {1e3 * load_s:.0f} ms",
-        f"{mesh.source}: {mesh_frame(mesh)[1]}",
+        f"{mesh.source}: {frame_text}",
     ]
     emit(args, data, lines)
     return 0

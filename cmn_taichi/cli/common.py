@@ -179,12 +179,6 @@ def add_metric_map_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def inflate_arg(args: argparse.Namespace) -> float:
-    if not (np.isfinite(args.inflate) and args.inflate >= 0):
-        raise CmnError(f"--inflate must be a non-negative length in metres, got {args.inflate}")
-    return float(args.inflate)
-
-
 def parse_xy(text: str | None, option: str) -> tuple[float, float] | None:
     """``"X,Y"`` -> (x, y) [m]; None stays None."""
     if text is None:
@@ -297,6 +291,5 @@ def add_navigable_options(parser: argparse.ArgumentParser) -> None:
 
 
 def navigable_config(args: argparse.Namespace):
-    if args.cell_size <= 0:
-        raise CmnError(f"--cell-size must be positive, got {args.cell_size}")
+    """The NavigableConfig of ``add_navigable_options`` (whose types checked the values)."""
     return NavigableConfig(cell_size=args.cell_size, floor_height=args.floor_height)

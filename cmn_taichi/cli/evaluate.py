@@ -17,7 +17,6 @@ from cmn_taichi.cli.common import (
     check_output_folder,
     coarse_config,
     emit,
-    inflate_arg,
     integer,
     mesh_frame,
     mpp_list,
@@ -298,7 +297,6 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
     from cmn_taichi.sim.world import load_world
 
     coarse = coarse_config(args)
-    inflate = inflate_arg(args)
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
 
@@ -311,7 +309,7 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         raise CmnError("two house files share a name; rename one")
     if files:  # the user's files, read now: a bad mesh or map is refused before any output
         if args.metric_map:
-            worlds = [_metric_world(p, inflate, coarse) for p in files]
+            worlds = [_metric_world(p, args.inflate, coarse) for p in files]
         else:
             worlds = [load_world(p, args.up, args.units, coarse_config=coarse) for p in files]
         worlds = [_world(world, args) for world in worlds]

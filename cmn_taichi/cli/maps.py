@@ -16,7 +16,6 @@ from cmn_taichi.cli.common import (
     check_writable,
     coarse_config,
     emit,
-    inflate_arg,
     load_world_arg,
     mesh_frame,
     mpp_list,
@@ -145,9 +144,7 @@ def _world(args: argparse.Namespace):
         meters_per_cell=None if ros else navigable_config(args).cell_size,
         origin=parse_xy(args.origin, "--origin"),
     )
-    return World.from_metric_map(
-        Path(args.mesh).stem, metric, inflate_arg(args), coarse_config(args)
-    )
+    return World.from_metric_map(Path(args.mesh).stem, metric, args.inflate, coarse_config(args))
 
 
 def _inspect(args: argparse.Namespace) -> int:

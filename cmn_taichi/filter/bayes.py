@@ -13,6 +13,7 @@ from cmn_taichi.filter.headings import STEP
 
 LOG_FLOOR = 1e-12  # keeps log(0) finite: a cell that matches nothing keeps a tiny weight
 EXACT_TOLERANCE = 1e-6  # mean absolute difference below which a crop equals the observation
+PREDICTED_CROP = 3  # a predicted local map shows the 3 x 3 coarse cells around the robot
 
 
 def uniform_belief(coarse_map: np.ndarray) -> np.ndarray:
@@ -64,6 +65,28 @@ def measurement_likelihood(
         np.where(difference < EXACT_TOLERANCE, EXACT_MATCH, MISMATCH) if exact else 1 - difference
     )
     return score * (coarse_map == 0)
+
+
+def predicted_likelihood(prediction: np.ndarray, coarse_map: np.ndarray) -> np.ndarray:
+    """Eq. 2 as the authors score a predicted local map (Tasks CI and HD): every free cell's
+    3 x 3 crop upsampled bilinearly to the prediction's size, both rounded to 0 / 1, and
+    ``1 - mean |round(prediction) - round(upsampled crop)|``; one cell at a time (the plain
+    reference of the Taichi kernel, which looks the 512 possible crops up instead).
+
+    Args:
+        prediction: (s, s) predicted occupancy probabilities in the map frame, s even (32).
+        coarse_map: (H, W) 1 = occupied; the outside of the map counts as occupied.
+    """
+    from cmn_taichi.perception.labels import upsample_labels
+
+    n = PREDICTED_CROP
+    padded = np.pad(coarse_map, n // 2, constant_values=1)
+    predicted = np.round(prediction)
+    out = np.zeros(coarse_map.shape)
+    for r, c in zip(*np.nonzero(coarse_map == 0), strict=True):
+        crop = upsample_labels(padded[r : r + n, c : c + n], prediction.shape[-1])
+        out[r, c] = 1.0 - np.abs(predicted - np.round(crop)).mean()
+    return out
 
 
 def corrected_belief(

@@ -3,11 +3,13 @@ launch updating all of them (parallel over (episode, row, column)).
 
 The maths is :mod:`cmn_taichi.filter.bayes`; tests hold the two together. The likelihood (eq. 2)
 unrolls small observations (3 x 3, 5 x 5) and runs one kernel, n read at run time, for larger
-ones. Beliefs stay on the Taichi side: resets rewrite only the chosen episodes, selected by a
-(B,) mask. Observations may be NumPy arrays or CPU torch tensors (passed to the kernels without
-a copy when float32 and contiguous). No float atomics: sums run per row, then per episode, so
-results are the same from run to run. (No ``from __future__ import annotations`` here: Taichi
-reads the annotations as objects.)
+ones. A predicted local map (32 x 32, the authors' score on rounded maps) is scored by lookup:
+its score against each of the 512 possible 3 x 3 crops is one matrix product, and the kernel
+reads each cell's entry by the code of its crop. Beliefs stay on the Taichi side: resets
+rewrite only the chosen episodes, selected by a (B,) mask. Observations may be NumPy arrays or
+CPU torch tensors (passed to the kernels without a copy when float32 and contiguous). No float
+atomics: sums run per row, then per episode, so results are the same from run to run. (No
+``from __future__ import annotations`` here: Taichi reads the annotations as objects.)
 """
 
 import sys
@@ -16,7 +18,13 @@ import numpy as np
 import taichi as ti
 
 from cmn_taichi.config import AgentConfig
-from cmn_taichi.filter.bayes import EXACT_MATCH, EXACT_TOLERANCE, LOG_FLOOR, MISMATCH
+from cmn_taichi.filter.bayes import (
+    EXACT_MATCH,
+    EXACT_TOLERANCE,
+    LOG_FLOOR,
+    MISMATCH,
+    PREDICTED_CROP,
+)
 from cmn_taichi.filter.headings import STEP
 
 _STEP_ROW = STEP[:, 0].astype(np.int32)
@@ -155,6 +163,53 @@ def _likelihood_any_n(
                     out[b, r, c] = value
 
 
+def crop_codes(padded_map: np.ndarray, n: int = PREDICTED_CROP) -> np.ndarray:
+    """(H, W) int32: the code of each cell's n x n crop of a map padded by n // 2 cells, bit
+    ``i * n + j`` set where crop cell (i, j) is occupied."""
+    rows, cols = padded_map.shape[0] - n + 1, padded_map.shape[1] - n + 1
+    codes = np.zeros((rows, cols), dtype=np.int32)
+    for i in range(n):
+        for j in range(n):
+            codes |= (padded_map[i : i + rows, j : j + cols].astype(np.int32) != 0) << (i * n + j)
+    return codes
+
+
+def crop_patterns(size: int, n: int = PREDICTED_CROP) -> np.ndarray:
+    """(2^(n^2), size^2) float32: every n x n crop, by code, upsampled to size x size as the
+    labels are and rounded to 0 / 1."""
+    from cmn_taichi.perception.labels import upsample_labels
+
+    codes = np.arange(2 ** (n * n))
+    crops = (codes[:, None] >> np.arange(n * n)) & 1
+    upsampled = upsample_labels(crops.reshape(-1, n, n), size)
+    return np.round(upsampled).reshape(len(codes), -1).astype(np.float32)
+
+
+def pattern_scores(prediction: np.ndarray, patterns: np.ndarray) -> np.ndarray:
+    """(B, s, s) predictions -> (B, 2^(n^2)) float32 eq. 2 scores against every crop pattern:
+    for 0 / 1 maps, |a - b| summed is sum a + sum b - 2 a.b."""
+    rounded = np.round(np.asarray(prediction, dtype=np.float32)).reshape(len(prediction), -1)
+    mismatches = rounded.sum(1)[:, None] + patterns.sum(1)[None, :] - 2.0 * rounded @ patterns.T
+    return np.ascontiguousarray(1.0 - mismatches / rounded.shape[1], dtype=np.float32)
+
+
+@ti.kernel
+def _likelihood_from_table(
+    table: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    codes: ti.types.ndarray(dtype=ti.i32, ndim=2),
+    coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
+    out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+):
+    """Every episode b and free cell: the score of that cell's crop, ``table[b, code]``."""
+    cols = out.shape[2]
+    for b, r, chunk in ti.ndrange(out.shape[0], out.shape[1], (cols + CHUNK - 1) // CHUNK):
+        for c in range(chunk * CHUNK, ti.min(cols, (chunk + 1) * CHUNK)):
+            value = 0.0
+            if coarse_map[r, c] == 0:
+                value = table[b, codes[r, c]]
+            out[b, r, c] = value
+
+
 @ti.kernel
 def _weigh(
     predictive: ti.types.ndarray(dtype=ti.f32, ndim=3),
@@ -271,6 +326,8 @@ class BatchBayesFilter:
         self._map = ti.ndarray(ti.u8, self.coarse_map.shape)
         self._map.from_numpy(self.coarse_map)
         self._padded_maps: dict[int, ti.Ndarray] = {}  # per observation size n
+        self._patterns: np.ndarray | None = None  # predicted maps: crop patterns and codes
+        self._codes: ti.Ndarray | None = None
         self._belief = ti.ndarray(ti.f32, shape)
         self._scratch = ti.ndarray(ti.f32, shape)
         self._likelihood = ti.ndarray(ti.f32, shape)
@@ -299,10 +356,15 @@ class BatchBayesFilter:
 
     def correct(self, local_occupancy) -> None:
         """Eqs. 2 and 3 for every episode; ``local_occupancy`` is (B, n, n) in the map frame, a
-        NumPy array or a CPU torch tensor."""
+        NumPy array or a CPU torch tensor: n odd, the local grid itself; n even, a predicted
+        local map of the 3 x 3 crop (32 x 32), scored as the authors score it."""
         local_occupancy = _as_f32(local_occupancy)
         n = local_occupancy.shape[-1]
-        measurement_likelihood(local_occupancy, self.padded_map(n), self._likelihood, self.exact)
+        if n % 2 == 0:
+            self._predicted_likelihood(np.asarray(local_occupancy))
+        else:
+            padded = self.padded_map(n)
+            measurement_likelihood(local_occupancy, padded, self._likelihood, self.exact)
         _weigh(
             self._belief, self._likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans
         )
@@ -316,6 +378,16 @@ class BatchBayesFilter:
             self._padded_maps[n] = ti.ndarray(ti.u8, padded.shape)
             self._padded_maps[n].from_numpy(padded)
         return self._padded_maps[n]
+
+    def _predicted_likelihood(self, prediction: np.ndarray) -> None:
+        size = prediction.shape[-1]
+        if self._patterns is None or self._patterns.shape[1] != size * size:
+            self._patterns = crop_patterns(size)
+            codes = crop_codes(np.pad(self.coarse_map, PREDICTED_CROP // 2, constant_values=1))
+            self._codes = ti.ndarray(ti.i32, codes.shape)
+            self._codes.from_numpy(codes)
+        table = pattern_scores(prediction, self._patterns)
+        _likelihood_from_table(table, self._codes, self._map, self._likelihood)
 
     def reset_to_likelihood(self, episodes: np.ndarray) -> None:
         """Restart the given episodes' beliefs from their last measurement likelihood alone

@@ -200,3 +200,35 @@ def test_exact_match_likelihood_matches_numpy(taichi_cpu, n):
     assert set(np.unique(first)) <= {0.0, bayes.MISMATCH, bayes.EXACT_MATCH}
     if coarse_map[3, 4] == 0:
         assert first[3, 4] == pytest.approx(bayes.EXACT_MATCH)
+
+
+def test_predicted_maps_score_as_the_authors_cell_by_cell(taichi_cpu):
+    """The lookup over the 512 crops against the plain reference: each free cell's crop
+    upsampled to 32 x 32, both maps rounded, one cell at a time; a prediction that is a cell's
+    own upsampled crop scores 1 there, and a corrected belief follows eq. 3."""
+    from cmn_taichi.filter.kernels import BatchBayesFilter
+    from cmn_taichi.perception.labels import upsample_labels
+
+    rng = np.random.default_rng(21)
+    coarse_map = _random_map(rng, (11, 75))  # wider than a chunk of columns
+    free = np.argwhere(coarse_map == 0)
+    r, c = free[len(free) // 2]
+    padded = np.pad(coarse_map, 1, constant_values=1)
+    own = upsample_labels(padded[r : r + 3, c : c + 3].astype(float))
+    # the cell's own crop, noise, and values either side of the rounding threshold
+    predictions = np.stack([own, rng.random((32, 32)), 0.45 + 0.1 * rng.random((32, 32))])
+    predictions = predictions.astype(np.float32)
+    taichi_filter = BatchBayesFilter(coarse_map, 3)
+    prior = taichi_filter.belief()
+    taichi_filter.correct(predictions)
+    likelihood = taichi_filter.likelihood()
+    for b in range(3):
+        expected = bayes.predicted_likelihood(predictions[b], coarse_map)
+        np.testing.assert_allclose(likelihood[b], expected, atol=1e-6)
+        np.testing.assert_allclose(
+            taichi_filter.belief()[b],
+            bayes.corrected_belief(prior[b], expected, 2.0, 1.0),
+            rtol=1e-4,
+            atol=1e-9,
+        )
+    assert likelihood[0, r, c] == pytest.approx(1.0)

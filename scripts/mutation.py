@@ -264,6 +264,49 @@ MUTANTS = (
         "occupancy = (255.0 - pixels) / 255.0",
         ("tests/maps",),
     ),
+    # --- the local-occupancy predictor and Task CI
+    Mutant(
+        "mirrored panoramas keep left and right",
+        "cmn_taichi/perception/training.py",
+        "return panoramas[:, [0, 3, 2, 1], :, ::-1]",
+        "return panoramas[:, :, :, ::-1]",
+        ("tests/perception",),
+    ),
+    Mutant(
+        "the prediction left in the robot's frame",
+        "cmn_taichi/agents/occupancy.py",
+        "self.last[chosen] = egocentric_to_map(predicted, headings)",
+        "self.last[chosen] = predicted",
+        ("tests/perception", "tests/evaluation"),
+    ),
+    Mutant(
+        "predicted maps scored unrounded",
+        "cmn_taichi/filter/kernels.py",
+        "rounded = np.round(np.asarray(prediction, dtype=np.float32))",
+        "rounded = np.asarray(prediction, dtype=np.float32)",
+        FILTER,
+    ),
+    Mutant(
+        "crop codes read transposed",
+        "cmn_taichi/filter/kernels.py",
+        "<< (i * n + j)",
+        "<< (j * n + i)",
+        FILTER,
+    ),
+    Mutant(
+        "the last epoch kept, not the best",
+        "cmn_taichi/perception/training.py",
+        'if state["best"] is None or scores["accuracy"] > state["best"]["val_accuracy"]:',
+        "if True:",
+        ("tests/perception",),
+    ),
+    Mutant(
+        "a checkpoint of any MPP accepted",
+        "cmn_taichi/perception/checkpoint.py",
+        "if abs(self.mpp - mpp) > MPP_TOLERANCE:",
+        "if False:",
+        ("tests/perception",),
+    ),
 )
 
 

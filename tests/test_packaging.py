@@ -16,11 +16,14 @@ from pathlib import Path
 
 import pytest
 
+from cmn_taichi.perception.checkpoint import BUNDLED
+from cmn_taichi.perception.checkpoint import bundled_name as model_name
+
 ROOT = Path(__file__).resolve().parents[1]
 HOUSES = ("test_00", "test_01", "train_00")
 # Build outputs, caches and VCS data: never inputs of a build.
 SKIPPED_NAMES = {".git", "__pycache__", ".pytest_cache", ".ruff_cache", ".venv", "venv"}
-SKIPPED_TOP = {"build", "dist", "out", "data"}  # top-level folders ignored by .gitignore
+SKIPPED_TOP = {"build", "dist", "out", "data", "cmn_data"}  # top-level, ignored by .gitignore
 
 
 def _ignore(folder: str, names: list[str]) -> set[str]:
@@ -65,6 +68,8 @@ def test_wheel_holds_modules_houses_and_typing_marker(wheel):
     assert "cmn_taichi/meshes/__init__.py" in modules
     assert [m for m in modules if m not in names] == [], "a package missing from setup.cfg?"
     assert "cmn_taichi/py.typed" in names
+    models = [f"cmn_taichi/perception/models/{p.name}" for p in BUNDLED.glob("*.pt")]
+    assert models and [m for m in models if m not in names] == []
 
 
 def test_installed_wheel_finds_its_default_house(wheel, tmp_path):
@@ -79,6 +84,8 @@ def test_installed_wheel_finds_its_default_house(wheel, tmp_path):
         "print(resolve_house(None))\n"
         "print(','.join(bundled_houses()))\n"
         "assert DEFAULT_HOUSE == 'test_00'\n"
+        "from cmn_taichi.perception.checkpoint import for_map\n"
+        "print(for_map(0.3).path)\n"
     )
     env = {**os.environ, "PYTHONPATH": str(target), "TI_SKIP_VERSION_CHECK": "ON"}
     result = subprocess.run(
@@ -90,7 +97,8 @@ def test_installed_wheel_finds_its_default_house(wheel, tmp_path):
         timeout=120,
     )
     assert result.returncode == 0, result.stdout + result.stderr
-    package, house, houses = result.stdout.split()
+    package, house, houses, model = result.stdout.split()
     assert Path(package) == target / "cmn_taichi" / "__init__.py"
     assert Path(house) == target / "cmn_taichi" / "meshes" / "test_00.glb"
     assert houses.split(",") == sorted(HOUSES)
+    assert Path(model) == target / "cmn_taichi" / "perception" / "models" / model_name(0.3)

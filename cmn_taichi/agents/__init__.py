@@ -27,24 +27,33 @@ METHOD_HELP = {
 }
 
 
-def make_agent(method: str, config: AgentConfig = AgentConfig(), env: EnvConfig = EnvConfig()):
+def make_agent(
+    method: str,
+    config: AgentConfig = AgentConfig(),
+    env: EnvConfig = EnvConfig(),
+    occupancy=None,
+):
     """The agent of ``method`` (one of :data:`METHODS`); ``config`` holds CMN's parameters,
-    which the RMN baselines take where the authors' code does not fix them."""
+    which the RMN baselines take where the authors' code does not fix them. ``occupancy`` is
+    where the local occupancy comes from (an :class:`~cmn_taichi.agents.occupancy.
+    OccupancySource`; default the true crop, Task CG), a predictor for the map the method is
+    handed in Tasks CI and HD."""
     from cmn_taichi.agents.localizer import GridLocalizer
     from cmn_taichi.agents.navigator import Navigator
     from cmn_taichi.agents.occupancy import TrueLocalOccupancy
     from cmn_taichi.agents.random_agent import RandomAgent
 
+    occupancy = TrueLocalOccupancy() if occupancy is None else occupancy
     if method == "cmn":
-        return Navigator(TrueLocalOccupancy(), GridLocalizer(config), config.tree_depth)
+        return Navigator(occupancy, GridLocalizer(config), config.tree_depth)
     if method == "rmn":  # its map is already rescaled (robot_map); the authors' parameters
         authors = replace(config, w_obs=1.0, w_trans=1.0, likelihood="exact")
-        return Navigator(
-            TrueLocalOccupancy(), GridLocalizer(authors, noisy=False), config.tree_depth
-        )
+        return Navigator(occupancy, GridLocalizer(authors, noisy=False), config.tree_depth)
     if method == "rmn-matched":
+        if not isinstance(occupancy, TrueLocalOccupancy):
+            raise ValueError("rmn-matched upsamples true crops; it has no image-based form")
         localizer = GridLocalizer(config, rescale_to=env.forward_step, noisy=False)
-        return Navigator(TrueLocalOccupancy(), localizer, config.tree_depth)
+        return Navigator(occupancy, localizer, config.tree_depth)
     if method == "rnd":
         return RandomAgent()
     raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")

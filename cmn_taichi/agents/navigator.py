@@ -35,7 +35,7 @@ class Navigator:
         moved = (self.last_actions == MOVE_FORWARD) & active
         if np.any(moved):
             self.localizer.predict(headings, moved)
-        self.local_occupancy = self.occupancy(observations)
+        self.local_occupancy = self.occupancy(observations, active)
         self.localizer.correct(self.local_occupancy)
 
         actions = np.full(self.batch, MOVE_FORWARD)

@@ -34,7 +34,8 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
-TASKS = ("CG",)  # Tasks CI and HD need the perception model
+TASKS = ("CG", "CI")  # Task HD needs the hand-drawn maps
+IMAGE_TASKS = ("CI",)  # the local occupancy predicted from the panorama
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
@@ -59,8 +60,15 @@ def register(subparsers) -> None:
         "--task",
         choices=TASKS,
         default="CG",
-        help="the task: CG, the coarse map given and the true local crop observed (default CG; "
-        "CI and HD need the perception model, not yet here)",
+        help="the task: CG, the coarse map given and the true local crop observed; CI, the "
+        "local occupancy predicted from the panorama by the local-occupancy model (default CG)",
+    )
+    parser.add_argument(
+        "--models",
+        type=Path,
+        default=None,
+        help="Task CI: a folder of local-occupancy checkpoints named local_occupancy_mpp<M>.pt, "
+        "one per MPP (RMN's at the forward step, 0.15) (default: the bundled models)",
     )
     parser.add_argument(
         "--methods",
@@ -187,6 +195,18 @@ def _settings(args: argparse.Namespace) -> dict:
         )
     if origin is not None and args.coarse_map is None:
         raise CmnError("--map-origin places a --coarse-map; give the map too")
+    if args.task in IMAGE_TASKS:
+        if args.metric_map:
+            raise CmnError(f"Task {args.task} renders panoramas: it needs a mesh, not a metric map")
+        if "rmn-matched" in _methods(args.methods):
+            raise CmnError("rmn-matched upsamples true crops and has no Task CI form; drop it")
+        if args.likelihood != AgentConfig.likelihood:
+            raise CmnError(
+                "--likelihood scores grid observations; a prediction is scored by the authors' "
+                "rounded eq. 2 in Task CI"
+            )
+    elif args.models is not None:
+        raise CmnError(f"--models serves the image tasks ({', '.join(IMAGE_TASKS)})")
     return {
         "task": args.task,
         "episodes": args.episodes,
@@ -384,15 +404,24 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     shape = None
     if args.coarse_map is None:
         shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
+    images = args.task in IMAGE_TASKS and method != "rnd"  # the random policy is blind
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,
         coarse_map=robot_map(method, world.coarse_map(mpp), config, shape),
+        observation="panorama" if images else "grid",
         config=config,
         autoreset_mode=AutoresetMode.DISABLED,
     )
     agent_config = AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood)
-    agent = make_agent(method, agent_config, config)
+    occupancy = None
+    if images:
+        from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
+        from cmn_taichi.perception.checkpoint import for_map
+
+        model_mpp = config.forward_step if method == "rmn" else mpp
+        occupancy = PredictedLocalOccupancy(for_map(model_mpp, args.models).model)
+    agent = make_agent(method, agent_config, config, occupancy)
     rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, method))
     recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
     results = run_episodes(env, episodes, agent, rng, recorders)
@@ -521,6 +550,8 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
             inputs[name] = f"generated v{GENERATOR_VERSION} seed {house_seed(name)}"
     if args.coarse_map is not None:
         inputs["coarse_map"] = digest(args.coarse_map, *_companions(args.coarse_map))
+    for mpp, path in _model_paths(args).items():
+        inputs[f"model_{mpp:g}"] = digest(path)
     defaults = [
         dataclasses.asdict(cls())
         for cls in (
@@ -534,6 +565,23 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
     code = json.dumps([__version__, GENERATOR_VERSION, defaults], sort_keys=True, default=str)
     inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
     return inputs
+
+
+def _model_paths(args: argparse.Namespace) -> dict[float, Path]:
+    """The local-occupancy checkpoint each MPP of an image task needs, by MPP: each coarse
+    map's, and for the authors' RMN the forward step's (its map's cells), checked to exist."""
+    from cmn_taichi.perception.checkpoint import find, load_checked
+
+    if args.task not in IMAGE_TASKS:
+        return {}
+    methods = _methods(args.methods)
+    mpps = list(args.mpp) if any(m not in ("rmn", "rnd") for m in methods) else []
+    if "rmn" in methods:
+        mpps.append(_env_config(args).forward_step)
+    paths = {mpp: find(mpp, args.models) for mpp in dict.fromkeys(mpps)}
+    for mpp, path in paths.items():
+        load_checked(path, mpp)  # a checkpoint for another MPP is refused before any work
+    return paths
 
 
 def _companions(path: Path) -> list[Path]:

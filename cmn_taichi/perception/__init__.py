@@ -1,1 +1,2 @@
-"""Perception: the local-occupancy dataset (and, to come, the predictor of paper IV-B)."""
+"""Perception (paper IV-B): the local-occupancy dataset, the predictor, its training and
+checkpoints."""

@@ -185,23 +185,28 @@ def write_dataset(
     return {**manifest, "shards": shards}
 
 
-def check_folder(out: Path, manifest: dict, force: bool) -> dict | None:
+def check_folder(
+    out: Path,
+    manifest: dict,
+    force: bool,
+    remedy: str = "pass --force to replace it, or choose another --out",
+) -> dict | None:
     """The manifest of the dataset ``out`` holds, if any, once it is clear that ``manifest``
     may be written there.
 
     Raises:
-        CmnError: ``out`` holds another dataset (unless ``force``) or other files.
+        CmnError: ``out`` holds another dataset (unless ``force``; the message ends with
+            ``remedy``) or other files.
     """
     out = Path(out)
     previous = _read_manifest(out)
     if previous is not None and _settings(previous) != _settings(manifest) and not force:
         raise CmnError(
             f"{out} holds another dataset ({previous.get('split')}, MPP {previous.get('mpp')}, "
-            f"{previous.get('samples')} samples, seed {previous.get('seed')}); pass --force to "
-            "replace it, or choose another --out"
+            f"{previous.get('samples')} samples, seed {previous.get('seed')}); {remedy}"
         )
     if previous is None and out.exists() and any(out.iterdir()) and not force:
-        raise CmnError(f"{out} is not empty and holds no dataset; choose another --out")
+        raise CmnError(f"{out} is not empty and holds no dataset; choose another folder")
     return previous
 
 

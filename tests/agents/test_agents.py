@@ -159,7 +159,7 @@ def test_an_estimate_at_the_goal_restarts_only_that_belief():
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     goal = (1, 5)
     localizer = _EstimateAt([goal, (1, 1)])  # episode 0 believes it is at the goal
-    navigator = Navigator(lambda observations: observations["grid"], localizer)
+    navigator = Navigator(lambda observations, active: observations["grid"], localizer)
     navigator.reset(occupancy, np.array([goal, goal]), np.random.default_rng(0))
     observations = {"heading": np.array([EAST, EAST]), "grid": np.zeros((2, 3, 3), np.uint8)}
     actions = navigator.act(observations, np.array([True, True]))

@@ -19,8 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cmn_taichi.perception.checkpoint import BUNDLED
+
 HOUSE = str(Path(__file__).resolve().parents[2] / "meshes" / "test_01.glb")
 QUICK = ["--episodes", "1", "--mpp", "0.5", "--methods", "rnd"]
+MODEL_03 = str(BUNDLED / "local_occupancy_mpp0.3.pt")
 
 # (id, arguments after `python -m cmn_taichi`, the words the error line must hold)
 CASES = [
@@ -220,6 +223,136 @@ CASES = [
         ["dataset", "--samples", "2", "--out", "folder"],
         "not empty",
     ),
+    # --- train, models, predict
+    ("train to a text file", ["train", "--out", "m.txt"], "must name a .pt file"),
+    ("train no epochs", ["train", "--epochs", "0", "--out", "m.pt"], "at least 1"),
+    ("train bad seeds", ["train", "--seeds", "a,b", "--out", "m.pt"], "not a whole number"),
+    ("train over a checkpoint", ["train", "--out", "exists.pt"], "--force"),
+    (
+        "train on another dataset",
+        ["train", "--data", "otherdata", "--out", "m.pt"],
+        "choose another --data",
+    ),
+    ("models of a junk file", ["models", "exists.pt"], "cannot read checkpoint"),
+    ("models of a missing file", ["models", "missing.pt"], "no checkpoint at"),
+    ("predict with nothing", ["predict", "--out", "p.png"], "give --pose"),
+    (
+        "predict with another MPP's model",
+        ["predict", "--pose", "5,3,90", "--mpp", "0.4", "--model", MODEL_03, "--out", "p.png"],
+        "not 0.4",
+    ),
+    (
+        "predict with no model of the MPP",
+        ["predict", "--pose", "5,3,90", "--mpp", "0.7", "--out", "p.png"],
+        "no local-occupancy model for MPP 0.7",
+    ),
+    (
+        "predict an unreadable image",
+        ["predict", "--panorama", "map.jpg", "--out", "p.png"],
+        "cannot read image",
+    ),
+    (
+        "predict a missing image",
+        ["predict", "--panorama", "nope.png", "--out", "p.png"],
+        "image not found",
+    ),
+    (
+        "predict at an oblique heading",
+        ["predict", "--pose", "5,3,45", "--out", "p.png"],
+        "one of four headings",
+    ),
+    (
+        "predict outside the house",
+        ["predict", HOUSE, "--pose", "-50,3,0", "--out", "p.png"],
+        "off the house's navigable space",
+    ),
+    (
+        "predict with a bad view order",
+        ["predict", "--panorama", "map.jpg", "--order", "front,front,back,right", "--out", "p.png"],
+        "each of front, left, back, right once",
+    ),
+    ("predict to a jpeg", ["predict", "--pose", "5,3,90", "--out", "p.jpg"], "must end in .png"),
+    # --- Task CI
+    (
+        "CI with another MPP's model",
+        [
+            "evaluate",
+            "--task",
+            "CI",
+            "--mesh",
+            HOUSE,
+            *QUICK[:4],
+            "--methods",
+            "cmn",
+            "--models",
+            "wrongmodels",
+            "--out",
+            "e",
+        ],
+        "not 0.5",
+    ),  # fmt: skip
+    (
+        "CI with no model of the MPP",
+        [
+            "evaluate",
+            "--task",
+            "CI",
+            "--mesh",
+            HOUSE,
+            *QUICK[:4],
+            "--methods",
+            "cmn",
+            "--models",
+            "folder",
+            "--out",
+            "e",
+        ],
+        "no local-occupancy model for MPP 0.5",
+    ),  # fmt: skip
+    (
+        "CI on a metric map",
+        ["evaluate", "--task", "CI", "--metric-map", "placed.npy", *QUICK, "--out", "e"],
+        "needs a mesh",
+    ),
+    (
+        "CI with rmn-matched",
+        [
+            "evaluate",
+            "--task",
+            "CI",
+            "--mesh",
+            HOUSE,
+            *QUICK[:4],
+            "--methods",
+            "rmn-matched",
+            "--out",
+            "e",
+        ],
+        "no Task CI form",
+    ),  # fmt: skip
+    (
+        "CI with the exact likelihood",
+        [
+            "evaluate",
+            "--task",
+            "CI",
+            "--mesh",
+            HOUSE,
+            *QUICK[:4],
+            "--methods",
+            "cmn",
+            "--likelihood",
+            "exact",
+            "--out",
+            "e",
+        ],
+        "scores grid observations",
+    ),  # fmt: skip
+    (
+        "models for Task CG",
+        ["evaluate", "--mesh", HOUSE, *QUICK, "--models", "folder", "--out", "e"],
+        "serves the image tasks",
+    ),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),
@@ -236,6 +369,12 @@ def _make_files(folder: Path) -> None:
     (folder / "folder.png").mkdir()
     (folder / "afile").write_text("a file\n")
     (folder / "exists.png").write_bytes(b"\x89PNG not really")
+    (folder / "exists.pt").write_bytes(b"not a checkpoint")
+    (folder / "otherdata" / "train_0.3").mkdir(parents=True)
+    other = {"split": "train", "mpp": 0.3, "samples": 5, "seed": 9, "shards": []}
+    (folder / "otherdata" / "train_0.3" / "manifest.json").write_text(json.dumps(other))
+    (folder / "wrongmodels").mkdir()  # a model of MPP 0.3 under MPP 0.5's name
+    (folder / "wrongmodels" / "local_occupancy_mpp0.5.pt").write_bytes(Path(MODEL_03).read_bytes())
     (folder / "empty.glb").write_bytes(b"")
     (folder / "short.glb").write_bytes(b"glTF\x02\x00\x00\x00" + bytes(12))
     (folder / "garbage.obj").write_text("this is not\nan obj file at all\n")

@@ -58,3 +58,38 @@ def test_the_runner_needs_autoreset_disabled(setting):
     other = CoarseMapNavVectorEnv(4, env.world, mpp=0.5, autoreset_mode=AutoresetMode.NEXT_STEP)
     with pytest.raises(ValueError, match="DISABLED"):
         run_episodes(other, episodes, make_agent("rnd"), np.random.default_rng(0))
+
+
+def test_image_episodes_repeat_from_their_seed_and_follow_the_predictions(setting, taichi_cpu):
+    """Task CI: the same seed, the same episodes step by step; the filter is corrected with the
+    model's predictions of the panoramas the robots saw."""
+    import torch
+
+    from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
+    from cmn_taichi.perception.model import SmallCNN, predict
+
+    env, episodes = setting
+    torch.manual_seed(0)
+    model = SmallCNN(width=8, hidden=32, channels=8).eval()
+
+    def run(seed):
+        trajectory, frames = TrajectoryRecorder(), FrameRecorder()
+        agent = make_agent("cmn", occupancy=PredictedLocalOccupancy(model))
+        results = run_episodes(
+            env, episodes, agent, np.random.default_rng(seed), (trajectory, frames)
+        )
+        return results, trajectory, frames, agent
+
+    first, trajectory, frames, agent = run(3)
+    again, trajectory_again, *_ = run(3)
+    assert [r.to_dict() for r in first] == [r.to_dict() for r in again]
+    for b in range(len(episodes)):
+        np.testing.assert_array_equal(trajectory.trajectories[b], trajectory_again.trajectories[b])
+    # the last correction used the prediction of the last panorama of a robot still running
+    b = int(np.argmax([r.steps for r in first]))
+    panorama = frames.frames[b]["panorama"][-2]  # seen before the last action
+    heading = int(trajectory.trajectories[b][-2, 2])
+    from cmn_taichi.filter.headings import egocentric_to_map
+
+    expected = egocentric_to_map(predict(model, panorama[None])[0], heading)
+    np.testing.assert_allclose(agent.state().local_occupancy[b], expected, atol=1e-6)

@@ -1,0 +1,142 @@
+"""Checkpoints of the local-occupancy predictor: the network's weights with what it is (its
+architecture and MPP, input size, view order, prediction size, the code's version), how it was
+trained (data, seed, epochs, time) and how well it predicts (validation and test scores), in one
+``.pt`` file that ``torch.load(weights_only=True)`` reads. Weights are stored as float16 (half
+the size; every reported score is measured on the weights as stored).
+
+The bundled checkpoints live in this package's ``models`` folder, one per MPP, and ship in the
+wheel; :func:`bundled` lists them and :func:`for_map` picks the one of a coarse map's MPP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+
+from cmn_taichi.errors import CmnError
+from cmn_taichi.perception.labels import PREDICTION_SIZE
+from cmn_taichi.perception.model import INPUT_SIZE, VIEWS, build
+
+FORMAT = "cmn_taichi.local_occupancy/1"
+BUNDLED = Path(__file__).with_name("models")
+MPP_TOLERANCE = 1e-6
+
+
+@dataclass
+class Checkpoint:
+    """A loaded predictor and its record (everything the file holds but the weights)."""
+
+    model: torch.nn.Module
+    record: dict
+    path: Path | None = None
+
+    @property
+    def mpp(self) -> float:
+        return float(self.record["mpp"])
+
+    def check_mpp(self, mpp: float) -> None:
+        """Raises CmnError unless the checkpoint was trained for coarse maps of ``mpp``."""
+        if abs(self.mpp - mpp) > MPP_TOLERANCE:
+            raise CmnError(
+                f"checkpoint {self.path or ''} predicts the local occupancy of MPP "
+                f"{self.mpp:g} maps, not {mpp:g}; pass a checkpoint trained at MPP {mpp:g}"
+            )
+
+
+def save(path: Path, model: torch.nn.Module, record: dict) -> None:
+    """Write ``model`` (float16 weights) and ``record`` to ``path`` whole or not at all."""
+    from cmn_taichi import __version__
+    from cmn_taichi.files import atomic_path
+
+    state = {k: (v.half() if v.is_floating_point() else v) for k, v in model.state_dict().items()}
+    payload = {
+        "format": FORMAT,
+        "code_version": __version__,
+        "architecture": model.architecture,
+        "config": model.config,
+        "input_size": INPUT_SIZE,
+        "views": list(VIEWS),
+        "prediction_size": PREDICTION_SIZE,
+        **record,
+        "state_dict": state,
+    }
+    with atomic_path(path) as partial:
+        torch.save(payload, partial)
+
+
+def load(path: str | Path) -> Checkpoint:
+    """The checkpoint in ``path``, its network in evaluation mode with float32 weights.
+
+    Raises:
+        CmnError: no such file, not a checkpoint of this format, or weights that do not fit.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CmnError(f"no checkpoint at {path}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many kinds for a file that is no checkpoint
+        raise CmnError(f"cannot read checkpoint {path}: {str(exc).splitlines()[0]}") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CmnError(f"{path} is not a cmn_taichi local-occupancy checkpoint")
+    if tuple(payload["views"]) != VIEWS or payload["input_size"] != INPUT_SIZE:
+        raise CmnError(
+            f"{path} takes views {payload['views']} of {payload['input_size']} px; this version "
+            f"takes {list(VIEWS)} of {INPUT_SIZE} px"
+        )
+    try:
+        model = build(payload["architecture"], payload["config"])
+        model.load_state_dict({k: v.float() for k, v in payload["state_dict"].items()})
+    except (KeyError, TypeError, RuntimeError) as exc:
+        raise CmnError(f"checkpoint {path} does not fit its network: {exc}") from None
+    record = {k: v for k, v in payload.items() if k != "state_dict"}
+    return Checkpoint(model.eval(), record, path)
+
+
+def bundled() -> list[Path]:
+    """The bundled checkpoints, by MPP."""
+    return sorted(BUNDLED.glob("*.pt"))
+
+
+def for_map(mpp: float, path: str | Path | None = None) -> Checkpoint:
+    """The checkpoint for coarse maps of ``mpp``: the file ``path``; in the folder ``path``, or
+    among the bundled ones (no ``path``), the one named :func:`bundled_name`.
+
+    Raises:
+        CmnError: no checkpoint for ``mpp`` there, or one trained for another MPP.
+    """
+    return load_checked(find(mpp, path), mpp)
+
+
+def find(mpp: float, path: str | Path | None = None) -> Path:
+    """Where :func:`for_map` reads the checkpoint of ``mpp`` from.
+
+    Raises:
+        CmnError: the folder (or the bundle) has none for ``mpp``.
+    """
+    folder = BUNDLED if path is None else Path(path)
+    if path is not None and not folder.is_dir():
+        return folder
+    name = folder / bundled_name(mpp)
+    if not name.is_file():
+        have = sorted(p.name for p in folder.glob("*.pt"))
+        where = "bundled" if path is None else f"in {folder}"
+        raise CmnError(
+            f"no local-occupancy model for MPP {mpp:g} {where} (have: "
+            f"{', '.join(have) or 'none'}); train one with `python -m cmn_taichi train "
+            f"--mpp {mpp:g}` and put it there as {name.name}"
+        )
+    return name
+
+
+def load_checked(path: str | Path, mpp: float) -> Checkpoint:
+    """:func:`load`, refusing a checkpoint trained for another MPP than ``mpp``."""
+    checkpoint = load(path)
+    checkpoint.check_mpp(mpp)
+    return checkpoint
+
+
+def bundled_name(mpp: float) -> str:
+    return f"local_occupancy_mpp{mpp:g}.pt"

@@ -1,0 +1,103 @@
+"""``train``, ``models`` and ``predict``: a tiny training run end to end, the bundled models and
+their scores, and predictions from a rendered pose and from a photo panorama."""
+
+import json
+
+import numpy as np
+import pytest
+from helpers import room_scene
+
+from cmn_taichi.cli import main
+from cmn_taichi.cli.train import DATA_SEEDS
+from cmn_taichi.perception import checkpoint
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory, taichi_cpu):
+    """The train, val and test datasets the train command looks for, rendered in a small room
+    (so that the command finds them finished and renders nothing)."""
+    from cmn_taichi.perception.dataset import plan, write_dataset
+    from cmn_taichi.scene.loading import mesh_from_scene
+    from cmn_taichi.sim.world import World
+
+    world = World("room", mesh_from_scene(room_scene(width=4.0, depth=3.0), up="z"))
+    folder = tmp_path_factory.mktemp("data")
+    for split, samples in (("train", 40), ("val", 9), ("test", 9)):
+        manifest = plan(split, 0.5, samples, DATA_SEEDS[split])
+        write_dataset(folder / f"{split}_0.5", manifest, load_world=lambda name: world)
+    return folder
+
+
+TINY = ["--mpp", "0.5", "--samples", "40", "--val-samples", "9", "--test-samples", "9"]
+
+
+def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, capsys):
+    out = tmp_path / "m.pt"
+    args = ["train", *TINY, "--data", str(data), "--epochs", "2", "--out", str(out), "--json"]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    (model,) = report["models"]
+    assert model["epochs"] == 2 and model["best_epoch"] in (1, 2) and model["seed"] == 0
+    assert set(model["test"]["trivial"]) == {"all free", "training mean"}
+    assert model["data"]["train"]["samples"] == 40 and model["data"]["test"]["samples"] == 9
+    loaded = checkpoint.load(out)
+    assert loaded.mpp == 0.5 and loaded.record["test"]["accuracy"] == model["test"]["accuracy"]
+
+    assert main(["models", str(out), "--json"]) == 0
+    (listed,) = json.loads(capsys.readouterr().out)["models"]
+    assert listed["mpp"] == 0.5 and listed["test_accuracy"] == model["test"]["accuracy"]
+    assert listed["test_iou"] == model["test"]["iou"] and listed["bundled"] is False
+
+    assert main(args) == 2  # the checkpoint is there: not overwritten without --force
+    assert "--force" in capsys.readouterr().err
+
+    seeds = ["train", *TINY, "--data", str(data), "--epochs", "1", "--seeds", "0,1"]
+    assert main([*seeds, "--out", str(tmp_path / "s.pt"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [m["seed"] for m in report["models"]] == [0, 1]
+    assert (tmp_path / "s_seed0.pt").is_file() and (tmp_path / "s_seed1.pt").is_file()
+    assert "test_accuracy_stdev" in report
+
+
+def test_the_bundled_models_are_listed_with_their_test_scores(capsys):
+    assert main(["models", "--json"]) == 0
+    models = json.loads(capsys.readouterr().out)["models"]
+    assert {m["mpp"] for m in models} >= {0.3}
+    for m in models:
+        assert m["bundled"] and 0.0 < m["test_accuracy"] <= 1.0 and 0.0 <= m["test_iou"] <= 1.0
+        assert m["test_accuracy"] > max(t["accuracy"] for t in m["test_trivial"].values())
+
+
+def test_predict_at_a_pose_draws_the_prediction_and_its_label(tmp_path, capsys, taichi_cpu):
+    out = tmp_path / "fig.png"
+    assert main(["predict", "test_00", "--pose", "5,3,90", "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert out.stat().st_size > 10_000
+    assert np.shape(report["predicted_cells"]) == (3, 3) and np.shape(report["label"]) == (3, 3)
+    assert 0.0 <= report["accuracy"] <= 1.0
+
+
+def test_predict_reads_a_photo_panorama_in_any_order_and_size(tmp_path, capsys, taichi_cpu):
+    """A photo of four views side by side, of another size and order, predicts as the same
+    views rendered and given in the model's order."""
+    import cv2
+
+    from cmn_taichi.cli.predict import read_panorama
+    from cmn_taichi.config import PanoramaCamera
+    from cmn_taichi.sim.world import load_world
+
+    world = load_world("test_00")
+    views = world.renderer(PanoramaCamera(160, 160)).render(np.array([[5.0, 3.0, 0.0]])).rgb[0]
+    order = [2, 0, 3, 1]  # back, front, right, left from the left
+    photo = np.concatenate([views[k] for k in order], axis=1)
+    path = tmp_path / "photo.png"
+    cv2.imwrite(str(path), cv2.cvtColor(photo, cv2.COLOR_RGB2BGR))
+    read = read_panorama(path, [order.index(k) for k in range(4)])
+    for k in range(4):
+        expected = cv2.resize(views[k], (80, 80), interpolation=cv2.INTER_AREA)
+        np.testing.assert_array_equal(read[k], expected)
+    out = tmp_path / "fig.png"
+    given = ["--panorama", str(path), "--order", "back,front,right,left", "--out", str(out)]
+    assert main(["predict", *given, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["label"] is None and out.is_file()

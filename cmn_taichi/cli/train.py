@@ -218,7 +218,6 @@ def _load_splits(args: argparse.Namespace, folders: dict[str, Path]) -> dict:
 def _train_one(args, config, splits: dict, out: Path) -> dict:
     """Train one seed's checkpoint, then score it on the test houses beside the trivial
     predictors and store the scores in it."""
-    import torch
     from tqdm import tqdm
 
     from cmn_taichi.perception import training
@@ -226,8 +225,7 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
     from cmn_taichi.perception.labels import accuracy, occupied_iou, trivial_predictors
     from cmn_taichi.perception.model import build
 
-    torch.manual_seed(config.seed)
-    model = build(args.architecture)
+    model = build(args.architecture)  # its initial weights come from the seed in train()
     record = {
         "mpp": args.mpp,
         "seed": config.seed,

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import atomic_path
 from cmn_taichi.perception import checkpoint
 from cmn_taichi.perception.labels import accuracy, occupied_iou, upsample_labels
 
@@ -153,7 +154,6 @@ def train(
     """
     out = Path(out)
     settings = _settings(record, config, model)
-    torch.manual_seed(config.seed)
     model.load_state_dict(_initial_state(type(model), model.config, config.seed))
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     state = {"epoch": 0, "history": [], "best": None, "seconds": 0.0}
@@ -184,7 +184,7 @@ def train(
             state["best"] = entry
             best_state = {k: v.clone() for k, v in model.state_dict().items()}
         state["epoch"] = epoch + 1
-        with _atomic(resume) as partial:
+        with atomic_path(resume) as partial:
             torch.save(
                 {
                     "settings": settings,
@@ -257,9 +257,3 @@ def _epoch(model, optimizer, split: Split, config: TrainConfig, epoch: int, prog
         if progress is not None:
             progress(len(index))
     return total / len(order)
-
-
-def _atomic(path: Path):
-    from cmn_taichi.files import atomic_path
-
-    return atomic_path(path)

@@ -307,6 +307,20 @@ MUTANTS = (
         "if False:",
         ("tests/perception",),
     ),
+    Mutant(
+        "each step recorded with the pose after it",
+        "cmn_taichi/evaluation/recorders.py",
+        "            x, y, heading = self._poses[b]",
+        '            x, y, heading = info["pose"][b]',
+        ("tests/evaluation", "tests/cli/test_navigate_cli.py"),
+    ),
+    Mutant(
+        "a given goal cell taken as (column, row)",
+        "cmn_taichi/cli/navigate.py",
+        'row, col = (int(v) for v in text.split(","))',
+        'col, row = (int(v) for v in text.split(","))',
+        ("tests/cli/test_navigate_cli.py",),
+    ),
 )
 
 

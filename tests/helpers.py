@@ -45,3 +45,27 @@ def rotate_to_up(mesh: trimesh.Trimesh, up: str) -> trimesh.Trimesh:
     out = mesh.copy()
     out.vertices = mesh.vertices @ to.T
     return out
+
+
+def apartment_scene() -> trimesh.Scene:
+    """A z-up flat of two rooms, 6.03 x 4.07 m inside, joined by a 0.9 m door in the 0.12 m
+    wall between them, with a table on legs and a sofa-like block; no ceiling. Its walls lie
+    off the 5 cm grid, so that formats that round coordinates differently cut the same cells."""
+    width, depth, height, x_wall = 6.03, 4.07, 2.5, 3.013
+    scene = room_scene(width=width, depth=depth, table=False)
+    door = (1.513, 2.413)  # y range of the doorway
+    scene.add_geometry(
+        box([0.12, door[0], height], [x_wall, door[0] / 2, height / 2]), geom_name="wall_south"
+    )
+    north = depth - door[1]
+    scene.add_geometry(
+        box([0.12, north, height], [x_wall, door[1] + north / 2, height / 2]),
+        geom_name="wall_north",
+    )
+    scene.add_geometry(box([0.12, 0.9, 0.4], [x_wall, sum(door) / 2, 2.3]), geom_name="lintel")
+    cx, cy = 1.513, 2.913
+    scene.add_geometry(box([1.0, 0.8, 0.04], [cx, cy, 0.75]), geom_name="table_top")
+    for j, (dx, dy) in enumerate([(-0.45, -0.35), (-0.45, 0.35), (0.45, -0.35), (0.45, 0.35)]):
+        scene.add_geometry(box([0.05, 0.05, 0.73], [cx + dx, cy + dy, 0.365]), f"leg_{j}")
+    scene.add_geometry(box([0.9, 2.0, 0.8], [5.513, 1.313, 0.4]), geom_name="sofa")
+    return scene

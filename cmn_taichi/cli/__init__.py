@@ -14,7 +14,7 @@ from cmn_taichi.errors import CmnError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from cmn_taichi.cli import dataset, evaluate, houses, maps, predict, render, train
+    from cmn_taichi.cli import dataset, evaluate, houses, maps, navigate, predict, render, train
     from cmn_taichi.cli.common import OneLineParser
 
     parser = OneLineParser(
@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"cmn_taichi {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (houses, maps, render, dataset, train, predict, evaluate):
+    for module in (navigate, houses, maps, render, dataset, train, predict, evaluate):
         module.register(subparsers)
     return parser
 

@@ -205,6 +205,32 @@ def load_world_arg(
     )
 
 
+def metric_world(path: Path, inflate: float, coarse: CoarseMapConfig = CoarseMapConfig()):
+    """The 2-D world of a metric map that says where it lies (a ROS .yaml, or our .npy/.png
+    with its .json sidecar), its obstacles grown by ``inflate`` [m]."""
+    from cmn_taichi.maps.io import load_map
+    from cmn_taichi.sim.world import World
+
+    return World.from_metric_map(Path(path).stem, load_map(path), inflate, coarse)
+
+
+def use_own_coarse_map(world, path: Path, mpp: float | None, origin=None):
+    """Hand ``world``'s robot the user's coarse map ``path`` (.npy / .png / ROS .yaml) of ``mpp``
+    m cells (None: as its sidecar or yaml says) and return it. It lies at ``origin`` (its
+    top-left corner, in the file's frame) if given, else where its sidecar or yaml says, else at
+    the north-west corner of the house's navigable bounds."""
+    from cmn_taichi.maps.io import load_map, map_sidecar
+
+    path = Path(path)
+    placed = path.suffix.lower() == ".yaml" or map_sidecar(path).is_file()
+    if origin is None and not placed:
+        x_min, _, _, y_max = world.space.navigable_bounds()
+        origin = world.to_file_frame(x_min, y_max)
+    coarse_map = load_map(path, meters_per_cell=mpp, origin=origin)
+    world.use_coarse_map(coarse_map.spec.cell_size, coarse_map)
+    return coarse_map
+
+
 def mesh_frame(mesh) -> tuple[dict, str]:
     """How a mesh was read: its up axis and why, and any recentring offset (JSON and text)."""
     offset = [float(v) for v in mesh.offset]

@@ -19,8 +19,10 @@ from cmn_taichi.cli.common import (
     emit,
     integer,
     mesh_frame,
+    metric_world,
     mpp_list,
     parse_xy,
+    use_own_coarse_map,
 )
 from cmn_taichi.config import (
     DEFAULT_MPPS,
@@ -329,41 +331,18 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         raise CmnError("two house files share a name; rename one")
     if files:  # the user's files, read now: a bad mesh or map is refused before any output
         if args.metric_map:
-            worlds = [_metric_world(p, args.inflate, coarse) for p in files]
+            worlds = [metric_world(p, args.inflate, coarse) for p in files]
         else:
             worlds = [load_world(p, args.up, args.units, coarse_config=coarse) for p in files]
-        worlds = [_world(world, args) for world in worlds]
+        if args.coarse_map is not None:
+            origin = parse_xy(args.map_origin, "--map-origin")
+            for world in worlds:
+                use_own_coarse_map(world, args.coarse_map, args.mpp[0], origin)
         return [(world.name, lambda world=world: world) for world in worlds]
     return [
         (name, lambda name=name: load_world(name, coarse_config=coarse))
         for name in house_names(args.split)
     ]
-
-
-def _metric_world(path: Path, inflate: float, coarse):
-    """The 2-D world of a metric map that says where it lies (a ROS .yaml, or our .npy/.png
-    with its .json sidecar)."""
-    from cmn_taichi.maps.io import load_map
-    from cmn_taichi.sim.world import World
-
-    return World.from_metric_map(path.stem, load_map(path), inflate, coarse)
-
-
-def _world(world, args: argparse.Namespace):
-    """``world`` with the user's own coarse map, if one was given. It lies at --map-origin if
-    given, else where its sidecar says, else with its top-left corner at the north-west corner
-    of the house's navigable bounds."""
-    from cmn_taichi.maps.io import load_map, map_sidecar
-
-    if args.coarse_map is None:
-        return world
-    origin = parse_xy(args.map_origin, "--map-origin")
-    if origin is None and not map_sidecar(args.coarse_map).is_file():
-        x_min, _, _, y_max = world.space.navigable_bounds()
-        origin = world.to_file_frame(x_min, y_max)
-    mpp = args.mpp[0]
-    world.use_coarse_map(mpp, load_map(args.coarse_map, meters_per_cell=mpp, origin=origin))
-    return world
 
 
 def _episode_set(world, mpp: float, args: argparse.Namespace):

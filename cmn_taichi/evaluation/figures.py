@@ -1,5 +1,5 @@
 """An episode in pictures, like the paper's Fig. 5: the true trajectory on the metric map and
-the final belief on the map the robot was given."""
+the final belief on the map the robot was given, with the location estimates over time."""
 
 from __future__ import annotations
 
@@ -21,8 +21,11 @@ def episode_figure(
     belief_spec: GridSpec | None,
     title: str,
     out: Path,
+    estimates: np.ndarray | None = None,
 ) -> None:
-    """Draw ``result`` with its (T, 3) ``trajectory`` (x, y, heading) to the PNG ``out``."""
+    """Draw ``result`` with its (T + 1, 3) ``trajectory`` (x, y, heading) to the PNG ``out``;
+    ``estimates`` (T, 2) are the cells of ``belief_spec``'s grid the robot believed it was in at
+    each step, drawn coloured by time."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -42,6 +45,12 @@ def episode_figure(
         shown = np.ma.masked_less_equal(belief, belief.max() * 1e-3)
         right.imshow(shown, extent=belief_spec.extent, cmap="magma_r", alpha=0.75)
     right.plot(xs, ys, "-", color="tab:blue", lw=1.0, alpha=0.6)
+    if estimates is not None and len(estimates) and belief_spec is not None:
+        ex, ey = belief_spec.cell_to_world(estimates[:, 0], estimates[:, 1])
+        dots = right.scatter(
+            ex, ey, c=np.arange(len(ex)), cmap="viridis", s=14, zorder=3, label="estimate"
+        )
+        fig.colorbar(dots, ax=right, fraction=0.04, pad=0.02, label="step of the estimate")
     right.set_title(f"final belief on the coarse map (MPP {coarse_map.spec.cell_size:g})")
     for ax in (left, right):
         ax.plot(start.x, start.y, "o", color="tab:green", ms=8, label="start")

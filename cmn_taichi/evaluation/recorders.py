@@ -2,11 +2,14 @@
 frames), for ``evaluate --figures`` and ``navigate``'s pictures alike.
 
 The runner calls ``reset`` once with the first observations, then ``record`` after every step
-with the episodes that took it (``stepped``) and those that just ended (``ended``).
+with the (B,) ``actions`` just taken, the episodes that took them (``stepped``) and those that
+just ended (``ended``). At that point the agent's state is still the one it chose the actions
+in, and ``observations`` and ``info`` are those after the step.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -18,7 +21,13 @@ class Recorder(Protocol):
     def reset(self, observations: dict, info: dict, agent: Agent) -> None: ...
 
     def record(
-        self, observations: dict, info: dict, agent: Agent, stepped: np.ndarray, ended: np.ndarray
+        self,
+        observations: dict,
+        info: dict,
+        agent: Agent,
+        actions: np.ndarray,
+        stepped: np.ndarray,
+        ended: np.ndarray,
     ) -> None: ...
 
 
@@ -29,7 +38,7 @@ class TrajectoryRecorder:
     def reset(self, observations: dict, info: dict, agent: Agent) -> None:
         self._poses = [[pose] for pose in info["pose"]]
 
-    def record(self, observations, info, agent, stepped, ended) -> None:
+    def record(self, observations, info, agent, actions, stepped, ended) -> None:
         for b in stepped:
             self._poses[b].append(info["pose"][b])
 
@@ -39,31 +48,88 @@ class TrajectoryRecorder:
 
 
 class BeliefRecorder:
-    """The agent's belief (and location estimate) at each episode's end, or after every step
-    with ``every_step``; None for agents that keep no belief."""
-
-    def __init__(self, every_step: bool = False):
-        self.every_step = every_step
+    """The agent's belief at each episode's end; None for agents that keep no belief."""
 
     def reset(self, observations: dict, info: dict, agent: Agent) -> None:
         self.final: list[np.ndarray | None] = [None] * len(info["pose"])
-        self.steps: list[list[np.ndarray]] = [[] for _ in self.final]
-        self.estimates: list[list[np.ndarray]] = [[] for _ in self.final]
         self.spec = None
 
-    def record(self, observations, info, agent, stepped, ended) -> None:
-        if not (self.every_step and stepped.size) and not ended.size:
+    def record(self, observations, info, agent, actions, stepped, ended) -> None:
+        if not ended.size:
             return
         state = agent.state()
         if state.belief is None:
             return
         self.spec = state.belief_spec
-        if self.every_step:
-            for b in stepped:
-                self.steps[b].append(state.belief[b].copy())
-                self.estimates[b].append(state.estimates[b].copy())
         for b in ended:
             self.final[b] = state.belief[b].copy()
+
+
+@dataclass
+class Step:
+    """One step of one episode: what the robot did and what it believed when it chose to (the
+    belief after the step's update; restarted, where the estimate reached the goal cell while
+    the robot had not reached the goal).
+
+    Attributes:
+        pose: (x [m], y [m], heading) where it stood.
+        action: the action it took there.
+        distance: its straight-line distance to the goal after the action [m].
+        estimate: its location estimate (row, col) on the belief's grid; None without a belief.
+        belief_peak: the belief's largest value; None without a belief.
+        belief: the (H, W) belief itself (``StepRecorder(arrays=True)``).
+        local_occupancy: the local occupancy it corrected the belief with, in the map frame
+            (``StepRecorder(arrays=True)``).
+    """
+
+    pose: tuple[float, float, int]
+    action: int
+    distance: float
+    estimate: tuple[int, int] | None = None
+    belief_peak: float | None = None
+    belief: np.ndarray | None = None
+    local_occupancy: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        from cmn_taichi.planning.tree_planner import ACTION_NAMES
+
+        return {
+            "pose": [float(self.pose[0]), float(self.pose[1]), int(self.pose[2])],
+            "action": ACTION_NAMES[self.action],
+            "distance_to_goal": float(self.distance),
+            "estimate": None if self.estimate is None else [int(v) for v in self.estimate],
+            "belief_peak": None if self.belief_peak is None else float(self.belief_peak),
+        }
+
+
+class StepRecorder:
+    """Every step of every episode (:class:`Step`), with ``arrays`` its belief and local
+    occupancy too."""
+
+    def __init__(self, arrays: bool = False):
+        self.arrays = arrays
+
+    def reset(self, observations: dict, info: dict, agent: Agent) -> None:
+        self.steps: list[list[Step]] = [[] for _ in info["pose"]]
+        self.spec = None
+        self._poses = np.array(info["pose"], dtype=np.float64)
+
+    def record(self, observations, info, agent, actions, stepped, ended) -> None:
+        state = agent.state()
+        if state.belief is not None:
+            self.spec = state.belief_spec
+        for b in stepped:
+            x, y, heading = self._poses[b]
+            step = Step((x, y, int(heading)), int(actions[b]), float(info["distance_to_goal"][b]))
+            if state.belief is not None:
+                step.estimate = tuple(int(v) for v in state.estimates[b])
+                step.belief_peak = float(state.belief[b].max())
+                if self.arrays:
+                    step.belief = state.belief[b].copy()
+            if self.arrays and state.local_occupancy is not None:
+                step.local_occupancy = np.array(state.local_occupancy[b])
+            self.steps[b].append(step)
+        self._poses = np.array(info["pose"], dtype=np.float64)
 
 
 class FrameRecorder:
@@ -79,7 +145,7 @@ class FrameRecorder:
             for b in range(len(info["pose"]))
         ]
 
-    def record(self, observations, info, agent, stepped, ended) -> None:
+    def record(self, observations, info, agent, actions, stepped, ended) -> None:
         for b in stepped:
             for key, frames in self._frames[b].items():
                 frames.append(observations[key][b])

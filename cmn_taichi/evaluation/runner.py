@@ -58,7 +58,7 @@ def run_episodes(
         ended = np.flatnonzero((terminated | truncated) & active)
         active[ended] = False
         for recorder in recorders:
-            recorder.record(observations, info, agent, stepped, ended)
+            recorder.record(observations, info, agent, actions, stepped, ended)
     return [
         EpisodeResult(
             episode=e,

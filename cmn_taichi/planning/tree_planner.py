@@ -36,19 +36,26 @@ def leaf_displacement(heading: int, actions: tuple[int, ...]) -> np.ndarray:
 
 
 @functools.cache
-def _tree(depth: int) -> tuple[np.ndarray, np.ndarray]:
-    """The |A|^depth leaves in (forward, left, right) order: their first actions (L,) and the
-    unit directions of their displacements from each heading (4, L, 2), NaN for leaves that do
-    not move."""
+def tree_leaves(depth: int) -> tuple[np.ndarray, np.ndarray]:
+    """The |A|^depth leaves of the lookahead tree in (forward, left, right) order: their first
+    actions (L,) and their displacements from the root for each heading (4, L, 2), in steps
+    (x east, y north)."""
     sequences = list(itertools.product(ACTIONS, repeat=depth))
-    directions = np.full((4, len(sequences), 2), np.nan)
-    for heading in range(4):
-        for leaf, actions in enumerate(sequences):
-            displacement = leaf_displacement(heading, actions)
-            norm = np.linalg.norm(displacement)
-            if norm > 0:
-                directions[heading, leaf] = displacement / norm
-    return np.array([actions[0] for actions in sequences]), directions
+    displacements = np.array(
+        [[leaf_displacement(heading, actions) for actions in sequences] for heading in range(4)]
+    )
+    return np.array([actions[0] for actions in sequences]), displacements
+
+
+@functools.cache
+def _tree(depth: int) -> tuple[np.ndarray, np.ndarray]:
+    """The leaves' first actions (L,) and the unit directions of their displacements from each
+    heading (4, L, 2), NaN for leaves that do not move."""
+    first_actions, displacements = tree_leaves(depth)
+    norms = np.linalg.norm(displacements, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        directions = np.where(norms > 0, displacements / norms, np.nan)
+    return first_actions, directions
 
 
 def plan_actions(headings: np.ndarray, heuristics: np.ndarray, depth: int = 2) -> np.ndarray:

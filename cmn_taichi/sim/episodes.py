@@ -46,6 +46,9 @@ class Episode:
         }
 
 
+NOT_JOINED = "no path on the coarse map joins the free cells nearest to them"
+
+
 class EpisodeSampler:
     """Random episodes in ``world`` for a robot given ``coarse_map``, drawn as the authors drew
     them: start (with a heading) and goal uniform on navigable space, kept when a path joins them
@@ -62,34 +65,45 @@ class EpisodeSampler:
         self._components = ndimage.label(coarse_map.grid == 0)[0]
         self._nearest_free = NearestFreeCell(coarse_map)
 
-    def sample(self, rng: np.random.Generator) -> Episode:
-        """One episode drawn with ``rng``.
+    def sample(
+        self,
+        rng: np.random.Generator,
+        start: Pose | None = None,
+        goal: tuple[float, float] | None = None,
+    ) -> Episode:
+        """One episode drawn with ``rng``. A given ``start`` or ``goal`` is kept and the other
+        drawn; with both given, the episode between them.
 
         Raises:
-            CmnError: no valid pair within ``config.max_sampling_tries`` draws.
+            CmnError: a given start or goal off navigable space, a given pair that is no
+                episode (say why), or no valid pair within ``config.max_sampling_tries`` draws.
         """
+        for what, point in (
+            ("start", None if start is None else (start.x, start.y)),
+            ("goal", goal),
+        ):
+            if point is not None and not self.world.space.is_navigable(*point):
+                raise CmnError(
+                    f"the {what} ({point[0]:g}, {point[1]:g}) is not on navigable space (inside "
+                    "an obstacle, too near a wall for the robot, or off the house)"
+                )
+        if start is not None and goal is not None:
+            episode = self._episode((start.x, start.y), goal, start.heading)
+            if isinstance(episode, str):
+                raise CmnError(
+                    f"no episode from ({start.x:g}, {start.y:g}) to ({goal[0]:g}, {goal[1]:g}): "
+                    f"{episode}"
+                )
+            return episode
         apart = 0  # draws whose start and goal the coarse map does not join
         for _ in range(self.config.max_sampling_tries):
-            start, goal = self._navigable_point(rng), self._navigable_point(rng)
-            if not self._joined_on_map(start, goal):
-                apart += 1
-                continue
-            field = self.world.geodesic.distance_field(*goal)
-            geodesic = float(
-                self.world.space.spec.value_at(field, start[0], start[1], outside=np.inf)
-            )
-            if not np.isfinite(geodesic) or np.hypot(*np.subtract(start, goal)) <= (
-                self.config.goal_radius
-            ):
-                continue
-            if self.config.spl_reference == "geodesic":
-                length = geodesic
-            else:
-                actions = greedy_forward_actions(self.motion, field, start, goal, self.config)
-                if not np.isfinite(actions):
-                    continue
-                length = actions * self.config.forward_step
-            return Episode(Pose(*start, int(rng.integers(4))), goal, length, geodesic)
+            start_xy = (start.x, start.y) if start is not None else self._navigable_point(rng)
+            goal_xy = goal if goal is not None else self._navigable_point(rng)
+            heading = start.heading if start is not None else None
+            episode = self._episode(start_xy, goal_xy, heading, rng)
+            if not isinstance(episode, str):
+                return episode
+            apart += episode == NOT_JOINED
         tries = self.config.max_sampling_tries
         free = int((self.coarse_map.grid == 0).sum())
         if apart == tries:
@@ -106,6 +120,34 @@ class EpisodeSampler:
             f"{self.world.name} at MPP {self.coarse_map.spec.cell_size:g}: no start/goal pair "
             f"in {tries} draws: {why}"
         )
+
+    def _episode(
+        self,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        heading: int | None,
+        rng: np.random.Generator | None = None,
+    ) -> Episode | str:
+        """The episode from ``start`` to ``goal`` (its heading drawn with ``rng`` if None), or
+        why there is none."""
+        if not self._joined_on_map(start, goal):
+            return NOT_JOINED
+        field = self.world.geodesic.distance_field(*goal)
+        geodesic = float(self.world.space.spec.value_at(field, start[0], start[1], outside=np.inf))
+        if not np.isfinite(geodesic):
+            return "no path joins them in the house"
+        if np.hypot(*np.subtract(start, goal)) <= self.config.goal_radius:
+            return f"the start is already within the goal radius ({self.config.goal_radius:g} m)"
+        if self.config.spl_reference == "geodesic":
+            length = geodesic
+        else:
+            actions = greedy_forward_actions(self.motion, field, start, goal, self.config)
+            if not np.isfinite(actions):
+                return "the greedy follower that measures l of SPL gets stuck on the way"
+            length = actions * self.config.forward_step
+        if heading is None:
+            heading = int(rng.integers(4))
+        return Episode(Pose(*start, heading), goal, length, geodesic)
 
     def sample_many(self, count: int, rng: np.random.Generator) -> list[Episode]:
         return [self.sample(rng) for _ in range(count)]

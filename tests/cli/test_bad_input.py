@@ -353,6 +353,113 @@ CASES = [
         ["evaluate", "--mesh", HOUSE, *QUICK, "--models", "folder", "--out", "e"],
         "serves the image tasks",
     ),
+    # --- navigate (on test_01, whose MPP 0.5 map has a wall along row 7 but for column 7)
+    ("navigate a missing mesh", ["navigate", "--mesh", "missing.glb"], "not found"),
+    ("navigate a corrupt mesh", ["navigate", "--mesh", "empty.glb"], "cannot read mesh"),
+    ("navigate an unsupported mesh", ["navigate", "--mesh", "room.stl"], "unsupported mesh"),
+    ("navigate a mesh of no triangles", ["navigate", "--mesh", "points.obj"], "no triangles"),
+    ("navigate a mesh with no floor", ["navigate", "--mesh", "walls.obj", "--up", "z"], "no floor"),
+    (
+        "navigate a map with no free cell",
+        ["navigate", "--mesh", HOUSE, "--coarse-map", "full.npy", "--mpp", "0.5"],
+        "no free cell",
+    ),
+    (
+        "navigate a missing coarse map",
+        ["navigate", "--mesh", HOUSE, "--coarse-map", "missing.npy", "--mpp", "0.5"],
+        "not found",
+    ),
+    (
+        "navigate a corrupt coarse map",
+        ["navigate", "--mesh", HOUSE, "--coarse-map", "fake.npy", "--mpp", "0.5"],
+        "fake.npy",
+    ),
+    (
+        "navigate with no way to the goal",
+        [
+            "navigate",
+            "--mesh",
+            HOUSE,
+            "--coarse-map",
+            "split.npy",
+            "--task",
+            "CG",
+            "--start",
+            "4.2675,7.5725,0",
+            "--goal",
+            "2.2675,5.0725",
+        ],
+        "no path on the coarse map joins",
+    ),  # fmt: skip
+    (
+        "navigate to a goal the map cuts off",
+        [
+            "navigate",
+            "--mesh",
+            HOUSE,
+            "--coarse-map",
+            "split.npy",
+            "--task",
+            "CG",
+            "--goal",
+            "2.2675,5.0725",
+            "--goal-cell",
+            "5,9",
+        ],
+        "not both",
+    ),  # fmt: skip
+    (
+        "navigate from inside a wall",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--start", "1.2675,6.5725,0"],
+        "start (1.2675, 6.5725) is not on navigable space",
+    ),
+    (
+        "navigate from off the map",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--start", "-40,100,90"],
+        "not on navigable space",
+    ),
+    (
+        "navigate to a goal inside a wall",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal", "3.0,6.6"],
+        "goal (3, 6.6) is not on navigable space",
+    ),
+    (
+        "navigate to a goal cell off the map",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal-cell", "40,2"],
+        "off the map (22 rows x 15 columns)",
+    ),
+    (
+        "navigate to an occupied goal cell",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal-cell", "7,3"],
+        "occupied",
+    ),
+    (
+        "navigate facing between headings",
+        ["navigate", "--mesh", HOUSE, "--start", "4.2675,7.5725,45"],
+        "0, 90, 180 or 270",
+    ),
+    ("navigate at MPP 0", ["navigate", "--mpp", "0"], "at least 0.05"),
+    ("navigate at MPP -0.3", ["navigate", "--mpp", "-0.3"], "at least 0.05"),
+    ("navigate at an absurd MPP", ["navigate", "--mpp", "50"], "at most 2"),
+    (
+        "navigate with another MPP's model",
+        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--model", MODEL_03],
+        "predicts the local occupancy of MPP 0.3",
+    ),
+    ("navigate with a corrupt model", ["navigate", "--model", "exists.pt"], "exists.pt"),
+    ("navigate with an unknown method", ["navigate", "--method", "mcse"], "invalid choice"),
+    ("navigate an unknown task", ["navigate", "--task", "XY"], "invalid choice"),
+    (
+        "navigate CI on a metric map",
+        ["navigate", "--metric-map", "placed.npy", "--task", "CI"],
+        "needs a mesh",
+    ),
+    ("navigate into a file", ["navigate", "--out", "afile"], "is a file"),
+    (
+        "navigate over earlier outputs",
+        ["navigate", "--mesh", HOUSE, "--out", "earlier", "--task", "CG"],
+        "earlier/episode_000.json exists (and 1 more); pass --overwrite",
+    ),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),
@@ -427,6 +534,16 @@ def _make_files(folder: Path) -> None:
             }
         }
         (folder / f"{stem}.json").write_text(json.dumps(sidecar))
+    (folder / "points.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    (folder / "earlier").mkdir()  # what an earlier navigate left: never overwritten unasked
+    (folder / "earlier" / "episode_000.json").write_text('{"mine": true}\n')
+    (folder / "earlier" / "animation_000.gif").write_bytes(b"GIF89a mine")
+    from cmn_taichi.maps.io import save_map
+    from cmn_taichi.sim.world import load_world
+
+    split = load_world(HOUSE).coarse_map(0.5)
+    split.grid[7, 7] = 1  # the one door through row 7 closed: north and south cut apart
+    save_map(split, folder / "split")
     (folder / "noimage.yaml").write_text("image: gone.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
     (folder / "garbage.yaml").write_text("{{{ not: yaml: at all\n")
 

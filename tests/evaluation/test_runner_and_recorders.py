@@ -7,7 +7,12 @@ from gymnasium.vector import AutoresetMode
 
 from cmn_taichi.agents import make_agent
 from cmn_taichi.config import EnvConfig
-from cmn_taichi.evaluation.recorders import BeliefRecorder, FrameRecorder, TrajectoryRecorder
+from cmn_taichi.evaluation.recorders import (
+    BeliefRecorder,
+    FrameRecorder,
+    StepRecorder,
+    TrajectoryRecorder,
+)
 from cmn_taichi.evaluation.runner import run_episodes
 from cmn_taichi.sim.episodes import EpisodeSampler
 from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
@@ -28,19 +33,22 @@ def setting():
 
 def test_recorders_keep_every_step_of_every_episode(setting, taichi_cpu):
     env, episodes = setting
-    trajectory, beliefs, frames = (
+    trajectory, beliefs, steps, frames = (
         TrajectoryRecorder(),
-        BeliefRecorder(every_step=True),
+        BeliefRecorder(),
+        StepRecorder(arrays=True),
         FrameRecorder(),
     )
     agent = make_agent("cmn")
     results = run_episodes(
-        env, episodes, agent, np.random.default_rng(0), (trajectory, beliefs, frames)
+        env, episodes, agent, np.random.default_rng(0), (trajectory, beliefs, steps, frames)
     )
+    motion = env.sim.motion
+    goal_cells = [tuple(int(v) for v in cell) for cell in env.sim.goal_cells()]
     for b, (result, episode) in enumerate(zip(results, episodes, strict=True)):
         poses = trajectory.trajectories[b]
         assert len(poses) == result.steps + 1 == len(frames.frames[b]["panorama"])
-        assert len(beliefs.steps[b]) == len(beliefs.estimates[b]) == result.steps
+        assert len(steps.steps[b]) == result.steps
         np.testing.assert_array_equal(
             poses[0], [episode.start.x, episode.start.y, episode.start.heading]
         )
@@ -48,9 +56,23 @@ def test_recorders_keep_every_step_of_every_episode(setting, taichi_cpu):
         moves = np.hypot(*np.diff(poses[:, :2], axis=0).T)
         assert moves.max() <= EnvConfig().forward_step + 1e-9
         assert result.final_distance == pytest.approx(np.hypot(*(poses[-1, :2] - episode.goal)))
-        np.testing.assert_array_equal(beliefs.final[b], beliefs.steps[b][-1])
+        np.testing.assert_array_equal(beliefs.final[b], steps.steps[b][-1].belief)
         assert beliefs.final[b].sum() == pytest.approx(1.0, abs=1e-4)
-    assert beliefs.spec == env.coarse_map.spec
+        for k, step in enumerate(steps.steps[b]):
+            # the pose it acted from, the action that took it to the next pose, and what it
+            # believed: the estimate is a cell where the belief peaks
+            np.testing.assert_array_equal(step.pose, poses[k])
+            xy, heading = motion.apply(
+                poses[k : k + 1, :2], poses[k : k + 1, 2].astype(int), np.array([step.action])
+            )
+            np.testing.assert_allclose(xy[0], poses[k + 1, :2])
+            assert heading[0] == poses[k + 1, 2]
+            assert step.distance == pytest.approx(np.hypot(*(poses[k + 1, :2] - episode.goal)))
+            assert step.belief_peak == step.belief.max()
+            if step.estimate != goal_cells[b]:  # at the goal cell, lost: the belief restarts
+                assert step.belief[step.estimate] == step.belief_peak
+            assert step.local_occupancy.shape == (3, 3)
+    assert beliefs.spec == steps.spec == env.coarse_map.spec
 
 
 def test_the_runner_needs_autoreset_disabled(setting):

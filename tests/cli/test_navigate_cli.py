@@ -1,0 +1,224 @@
+"""``python -m cmn_taichi navigate``: the default episode with its record, figure and animation;
+the same episodes as ``evaluate``; a user's own meshes written by other tools in either up axis,
+and ROS maps; a given start and goal; outputs replaced only when asked. (The bad inputs are in
+test_bad_input.py, run as real subprocesses.)"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d
+import pytest
+from helpers import apartment_scene, flatten, rotate_to_up
+
+from cmn_taichi.cli import main
+from cmn_taichi.scene.catalog import resolve_house
+from cmn_taichi.sim.world import load_world
+
+QUICK = ["--task", "CG", "--no-figures", "--json"]
+
+
+def _navigate(capsys, *args) -> dict:
+    assert main(["navigate", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _replayed(record: dict, world) -> None:
+    """The record is an episode the motion model could have produced: it starts at its start,
+    every step moves from one recorded pose to the next by its action, every pose is on
+    navigable space, and the outcome follows from where it ended."""
+    from cmn_taichi.planning.tree_planner import ACTION_NAMES
+    from cmn_taichi.sim.motion import Motion
+
+    motion = Motion(world.space)
+    poses = [step["pose"] for step in record["trajectory"]] + [record["final_pose"]]
+    assert poses[0] == record["start"]
+    assert len(record["trajectory"]) == record["steps"]
+    for step, after in zip(record["trajectory"], poses[1:], strict=True):
+        xy, heading = motion.apply(
+            np.array([step["pose"][:2]]),
+            np.array([step["pose"][2]]),
+            np.array([ACTION_NAMES.index(step["action"])]),
+        )
+        np.testing.assert_allclose(xy[0], after[:2], atol=1e-9)
+        assert heading[0] == after[2]
+        assert step["distance_to_goal"] == pytest.approx(
+            np.hypot(*np.subtract(after[:2], record["goal"]))
+        )
+    assert world.space.is_navigable(*np.array(poses)[:, :2].T).all()
+    ended = np.hypot(*np.subtract(poses[-1][:2], record["goal"]))
+    assert record["final_distance"] == pytest.approx(ended)
+    assert record["success"] == (ended <= 0.4)
+    assert record["success"] or record["steps"] == 500
+
+
+def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, taichi_cpu):
+    import cv2
+    from PIL import Image
+
+    out = tmp_path / "cmn_output"
+    summary = _navigate(capsys, "--out", str(out), "--json")
+    (record,) = summary["episodes"]
+    assert (record["house"], record["task"], record["method"], record["mpp"], record["seed"]) == (
+        "test_00",
+        "CI",
+        "cmn",
+        0.3,
+        0,
+    )
+    assert json.loads((out / "episode_000.json").read_text()) == record
+    _replayed(record, load_world("test_00"))
+    for step in record["trajectory"]:
+        assert 0 < step["belief_peak"] <= 1
+        assert len(step["estimate"]) == 2
+    frames = record["steps"] + 1  # one per step and one of the end
+    with Image.open(out / "animation_000.gif") as gif:
+        assert gif.n_frames == frames
+        assert gif.size == (800, 450)
+    with Image.open(out / "trajectory_000.png") as figure:
+        assert figure.size[0] > 800
+    if (out / "animation_000.mp4").exists():  # where OpenCV can encode MP4
+        video = cv2.VideoCapture(str(out / "animation_000.mp4"))
+        assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == frames
+        video.release()
+    assert sorted(p.name for p in out.iterdir()) == sorted(Path(f).name for f in summary["files"])
+
+
+def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, taichi_cpu):
+    house = str(resolve_house("test_01"))
+    common = ["--mesh", house, "--mpp", "0.5", "--episodes", "3", "--seed", "2"]
+    navigated = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "n"))["episodes"]
+    assert main(["evaluate", *common, "--methods", "cmn", "--out", str(tmp_path / "e")]) == 0
+    capsys.readouterr()
+    evaluated = [
+        json.loads(line) for line in (tmp_path / "e" / "episodes.jsonl").read_text().splitlines()
+    ]
+    keys = ("start", "goal", "success", "steps", "spl", "path_length", "shortest_path_length")
+    assert [{k: r[k] for k in keys} for r in navigated] == [
+        {k: r[k] for k in keys} for r in evaluated
+    ]
+    again = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "n2"))["episodes"]
+    assert again == navigated  # the same episodes, step by step, from the same seed
+
+
+def _write_flat(folder, suffix: str, up: str):
+    """The two-room flat written as another tool would: trimesh for .glb and .obj, Open3D for
+    .ply; in ``up`` as its up axis."""
+    folder.mkdir()
+    path = folder / f"flat{suffix}"
+    mesh = rotate_to_up(flatten(apartment_scene()), up)
+    if suffix == ".ply":
+        o3d_mesh = o3d.geometry.TriangleMesh(
+            o3d.utility.Vector3dVector(mesh.vertices), o3d.utility.Vector3iVector(mesh.faces)
+        )
+        assert o3d.io.write_triangle_mesh(str(path), o3d_mesh)
+    else:
+        mesh.export(path)
+    return path
+
+
+def test_own_meshes_from_other_tools_in_either_up_axis(tmp_path, capsys, taichi_cpu):
+    """The same flat as .glb, .obj, .ply, y-up and z-up: each read the right way up, and all
+    give the same episode, step for step (a 3-episode run, so that the records hold several
+    starts and goals)."""
+    records = {}
+    for suffix in (".glb", ".obj", ".ply"):
+        for up in ("y", "z"):
+            path = _write_flat(tmp_path / f"{suffix[1:]}_{up}", suffix, up)
+            args = ["--mesh", str(path), "--episodes", "2", *QUICK]
+            summary = _navigate(capsys, *args, "--out", str(path.parent / "out"))
+            assert summary["mesh"]["up_axis"] == up, summary["mesh"]
+            records[suffix, up] = summary["episodes"]
+    first = records[".glb", "z"]
+    world = load_world(tmp_path / "glb_z" / "flat.glb")
+    for record in first:
+        _replayed(record, world)
+    for key, other in records.items():
+        assert other == first, key
+
+
+def test_task_ci_with_pictures_on_an_own_mesh(tmp_path, capsys, taichi_cpu):
+    from PIL import Image
+
+    path = _write_flat(tmp_path / "flat", ".glb", "y")
+    out = tmp_path / "out"
+    summary = _navigate(capsys, "--mesh", str(path), "--task", "CI", "--json", "--out", str(out))
+    (record,) = summary["episodes"]
+    _replayed(record, load_world(path))
+    with Image.open(out / "animation_000.gif") as gif:
+        assert gif.n_frames == record["steps"] + 1
+
+
+def _two_rooms_grid() -> np.ndarray:
+    """A metric 0/1 grid (0.05 m cells) of two rooms joined by a door, as a SLAM map shows a
+    flat: 5.5 x 3.5 m inside."""
+    grid = np.ones((80, 120), np.uint8)
+    grid[5:75, 5:115] = 0
+    grid[5:75, 58:62] = 1
+    grid[30:48, 58:62] = 0
+    grid[10:25, 15:35] = 1  # a wardrobe: the rooms are not alike
+    return grid
+
+
+def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
+    from cmn_taichi.cli.common import metric_world
+    from cmn_taichi.grid import GridSpec
+    from cmn_taichi.maps.coarse import OccupancyMap
+    from cmn_taichi.maps.ros import write_ros_map
+
+    # a metric ROS map alone: a 2-D world, Task CG, the pictures without panoramas
+    grid = _two_rooms_grid()
+    write_ros_map(OccupancyMap(grid, GridSpec(1.0, 5.0, 0.05, *grid.shape)), tmp_path / "flat")
+    out = tmp_path / "ros"
+    summary = _navigate(capsys, "--metric-map", str(tmp_path / "flat.yaml"), "--json", "--out",
+                        str(out))  # fmt: skip
+    (record,) = summary["episodes"]
+    assert record["task"] == "CG" and record["house"] == "flat"
+    world = metric_world(tmp_path / "flat.yaml", 0.1)
+    _replayed(record, world)
+    assert (out / "trajectory_000.png").is_file() and (out / "animation_000.gif").is_file()
+
+    # a coarse map exported as a ROS map by `maps`, handed back: the same episodes as the map
+    # made in memory, its MPP read from the yaml
+    house = str(resolve_house("test_01"))
+    assert main(["maps", house, "--mpp", "0.4", "--out", str(tmp_path / "maps")]) == 0
+    capsys.readouterr()
+    ros = tmp_path / "maps" / "coarse_0.4.yaml"
+    args = ["--mesh", house, "--episodes", "2", *QUICK]
+    given = _navigate(capsys, *args, "--coarse-map", str(ros), "--out", str(tmp_path / "a"))
+    made = _navigate(capsys, *args, "--mpp", "0.4", "--out", str(tmp_path / "b"))
+    assert given["episodes"][0]["mpp"] == 0.4
+    assert given["episodes"] == made["episodes"]
+
+
+def test_a_given_start_and_goal_cell_and_outputs_replaced_only_when_asked(
+    tmp_path, capsys, taichi_cpu
+):
+    house = str(resolve_house("test_01"))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    args = ["--mesh", house, "--mpp", "0.5", "--start", "4.2675,7.5725,90", "--goal-cell", "10,5"]
+    (record,) = _navigate(capsys, *args, *QUICK, "--out", str(out))["episodes"]
+    assert record["start"] == [4.2675, 7.5725, 1]  # 90 degrees: facing north
+    assert record["goal_cell"] == [10, 5]
+    world = load_world(house)
+    spec = world.coarse_map(0.5).spec
+    assert tuple(int(v) for v in spec.world_to_cell(*record["goal"])) == (10, 5)
+    _replayed(record, world)
+
+    # the goal as a world point: the same episode
+    goal = ",".join(str(v) for v in record["goal"])
+    (same,) = _navigate(capsys, *args[:-2], "--goal", goal, *QUICK, "--out", str(tmp_path / "g"))[
+        "episodes"
+    ]
+    assert same == record
+
+    # run again into the same folder: refused, then replaced with --overwrite
+    before = (out / "episode_000.json").read_text()
+    assert main(["navigate", *args, *QUICK, "--seed", "1", "--out", str(out)]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert (out / "episode_000.json").read_text() == before
+    _navigate(capsys, *args, *QUICK, "--seed", "1", "--overwrite", "--out", str(out))
+    assert json.loads((out / "episode_000.json").read_text())["seed"] == 1
+    assert (out / "notes.txt").read_text() == "mine\n"  # what is not ours stays

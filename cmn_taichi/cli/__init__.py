@@ -14,7 +14,17 @@ from cmn_taichi.errors import CmnError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from cmn_taichi.cli import dataset, evaluate, houses, maps, navigate, predict, render, train
+    from cmn_taichi.cli import (
+        dataset,
+        evaluate,
+        houses,
+        maps,
+        maps_import,
+        navigate,
+        predict,
+        render,
+        train,
+    )
     from cmn_taichi.cli.common import OneLineParser
 
     parser = OneLineParser(
@@ -23,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"cmn_taichi {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (navigate, houses, maps, render, dataset, train, predict, evaluate):
+    for module in (navigate, houses, maps, maps_import, render, dataset, train, predict, evaluate):
         module.register(subparsers)
     return parser
 
@@ -32,8 +42,13 @@ def main(argv: list[str] | None = None) -> int:
     from cmn_taichi.cli.common import join_negative_values
 
     parser = build_parser()
+    argv = join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    if argv[:2] == ["maps", "import"]:  # a subcommand of maps, parsed on its own
+        from cmn_taichi.cli.maps_import import NAME
+
+        argv = [NAME, *argv[2:]]
     try:
-        args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error already printed
         return exc.code if isinstance(exc.code, int) else 2
     try:

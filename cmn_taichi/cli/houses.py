@@ -15,6 +15,7 @@ from cmn_taichi.cli.common import (
     check_output_folder,
     check_writable,
     emit,
+    integer,
     mesh_frame,
     navigable_config,
 )
@@ -74,6 +75,36 @@ def register(subparsers) -> None:
     add_force_flag(show)
     add_json_flag(show)
     show.set_defaults(func=run_show)
+
+    sketch = commands.add_parser(
+        "sketch",
+        help="draw a generated house as a person would, photograph the drawing, import it",
+        description="Draw a generated house from its layout with the errors people make (each "
+        "stretch between walls at its own scale, wobbly walls, doors moved, small furniture "
+        "left out, large furniture as rough boxes), photograph the sheet on a table (slant, "
+        "uneven light, shadow, noise) and import the photo as `maps import` does. Writes "
+        "HOUSE_sheet.png, HOUSE_photo.jpg, HOUSE_drawn.npy (the grid) and HOUSE_preview.png.",
+    )
+    sketch.add_argument(
+        "house",
+        metavar="HOUSE",
+        nargs="?",
+        default="test_00",
+        help="a generated house's name (default %(default)s)",
+    )
+    sketch.add_argument(
+        "--seed", type=integer(0), default=0, help="seed of the drawing (default %(default)s)"
+    )
+    sketch.add_argument(
+        "--cells",
+        type=integer(8, 400),
+        default=40,
+        help="cells on the grid's long side (default %(default)s)",
+    )
+    sketch.add_argument("--out", type=Path, required=True, help="output folder")
+    add_force_flag(sketch)
+    add_json_flag(sketch)
+    sketch.set_defaults(func=run_sketch)
 
 
 def run_generate(args: argparse.Namespace) -> int:
@@ -209,3 +240,56 @@ def _cut_height(info: dict | None) -> float:
     if info and "wall_height" in info:
         return 0.9 * float(info["wall_height"])
     return 2.0
+
+
+def run_sketch(args: argparse.Namespace) -> int:
+    import cv2
+    import numpy as np
+    from PIL import Image
+
+    from cmn_taichi.files import atomic_path
+    from cmn_taichi.maps.hand_drawn import preview_figure
+    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.scene.houses import generate_house, house_names, house_seed
+
+    if args.house not in house_names("all"):
+        raise CmnError(
+            f"no generated house named {args.house!r}: a sketch is drawn from a generated "
+            "house's layout (train_00 .. test_08)"
+        )
+    check_output_folder(args.out)
+    stem = args.out / args.house
+    paths = {
+        "sheet": Path(f"{stem}_sheet.png"),
+        "photo": Path(f"{stem}_photo.jpg"),
+        "grid": Path(f"{stem}_drawn.npy"),
+        "preview": Path(f"{stem}_preview.png"),
+    }
+    for path in paths.values():
+        check_writable(path, args.force)
+    record = generate_house(house_seed(args.house), args.house).info
+    drawn = hand_drawn_map(record, args.seed, args.cells)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(paths["sheet"]) as partial:
+        Image.fromarray(drawn.sheet).save(partial)
+    with atomic_path(paths["photo"]) as partial:
+        cv2.imwrite(str(partial), cv2.cvtColor(drawn.photo, cv2.COLOR_RGB2BGR))
+    with atomic_path(paths["grid"]) as partial:
+        np.save(partial, drawn.imported.grid)
+    preview_figure(drawn.photo, drawn.imported, paths["preview"])
+    rows, cols = drawn.imported.grid.shape
+    free = float((drawn.imported.grid == 0).mean())
+    report = {
+        "house": args.house,
+        "seed": args.seed,
+        "shape": [rows, cols],
+        "free_fraction": free,
+        "files": [str(p) for p in paths.values()],
+    }
+    lines = [
+        f"{args.house}: drawn and photographed (seed {args.seed}), imported as {rows} x {cols} "
+        f"cells, {100 * free:.1f}% free",
+        f"wrote {', '.join(str(p) for p in paths.values())}",
+    ]
+    emit(args, report, lines)
+    return 0

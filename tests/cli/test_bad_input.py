@@ -460,6 +460,29 @@ CASES = [
         ["navigate", "--mesh", HOUSE, "--out", "earlier", "--task", "CG"],
         "earlier/episode_000.json exists (and 1 more); pass --overwrite",
     ),
+    # --- maps import (hand-drawn maps)
+    ("import a missing image", ["maps", "import", "missing.jpg", "--out", "g.npy"], "not found"),
+    ("import a broken image", ["maps", "import", "garbage.png", "--out", "g.npy"], "cannot read"),
+    ("import a mesh as a drawing", ["maps", "import", "room.stl", "--out", "g.npy"], "unsupported"),
+    ("import a blank sheet", ["maps", "import", "blank.png", "--out", "g.npy"], "no drawing found"),
+    (
+        "import with too few cells",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--cells", "2"],
+        "at least 8",
+    ),
+    ("import to a png", ["maps", "import", "blank.png", "--out", "g.png"], "must end in .npy"),
+    (
+        "import over an existing grid",
+        ["maps", "import", "blank.png", "--out", "full.npy"],
+        "exists; pass --force",
+    ),
+    (
+        "import with the preview as the grid",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--preview", "exists.png"],
+        "exists; pass --force",
+    ),
+    ("import without --out", ["maps", "import", "blank.png"], "required: --out"),
+    ("sketch a house with no layout", ["houses", "sketch", "nosuch", "--out", "s"], "no generated"),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),
@@ -468,6 +491,7 @@ CASES = [
 
 def _make_files(folder: Path) -> None:
     """The inputs the cases name, written by other tools than ours where they are meshes."""
+    import cv2
     import open3d as o3d
     import trimesh
 
@@ -534,6 +558,7 @@ def _make_files(folder: Path) -> None:
             }
         }
         (folder / f"{stem}.json").write_text(json.dumps(sidecar))
+    cv2.imwrite(str(folder / "blank.png"), np.full((300, 400, 3), 235, np.uint8))
     (folder / "points.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
     (folder / "earlier").mkdir()  # what an earlier navigate left: never overwritten unasked
     (folder / "earlier" / "episode_000.json").write_text('{"mine": true}\n')

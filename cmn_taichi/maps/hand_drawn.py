@@ -1,0 +1,348 @@
+"""Hand-drawn maps: a photo or scan of a drawing (dark strokes or filled shapes on light paper)
+turned into a binary occupancy grid, as CMN takes it for Task HD.
+
+The steps, each robust to what a phone photo of a sheet on a table brings:
+
+1. **the sheet**: the largest bright, colourless four-sided region (Otsu's threshold on
+   brightness less saturation, which the shade changes little) is the paper, rectified by a
+   perspective warp; where none stands out (a scan, or a photo filled by
+   the sheet), the whole image;
+2. **uneven light**: the grey image is divided by the paper's own brightness, estimated at low
+   resolution by a morphological closing wide enough to erase strokes and drawn furniture;
+3. **ink**: Otsu's threshold on that ratio (kept within [0.5, 0.85]); coloured marks (a red
+   goal, a green start) are found by hue and are not ink; specks (components of under three
+   square stroke widths) are dropped;
+4. **outside**: the drawing is cropped to its ink, and the paper reached from beyond the
+   crop's edge without crossing ink, outside the drawn outer boundary, is occupied (the authors
+   flood-fill from the image corner); where that fill leaks into the house through a gap in the
+   outer wall, gaps are closed first;
+5. **cells**: the crop is resampled to ``cells`` on its long side; a cell is occupied when ink
+   or outside covers more than half of what a stroke crossing it would cover (half the stroke
+   width over the cell size, within [0.05, 0.5]), so that thin pen lines keep every wall they
+   draw while a door gap of a cell stays open.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from cmn_taichi.errors import CmnError
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+MARK_COLOURS = ("goal", "start")  # red and green marks
+MIN_CELLS, MAX_CELLS = 8, 400
+PHONE_FOCAL = 0.78  # focal length over the photo's long side: a phone's main camera, 65 degrees
+
+
+@dataclass
+class ImportedDrawing:
+    """What the importer found.
+
+    Attributes:
+        grid: (rows, cols) uint8, 1 = occupied; ``cells`` on the long side.
+        sheet: (4, 2) corners (x, y) of the sheet in the photo, clockwise from the top left.
+        sheet_found: whether a sheet stood out from its background (else the whole image).
+        rectified: the sheet, rectified, RGB.
+        ink: the ink on the rectified sheet (bool).
+        crop: (x0, y0, x1, y1) of the drawing on the rectified sheet [px].
+        marks: the cell (row, col) of each coloured mark found (``goal`` red, ``start`` green).
+        stroke_width: the strokes' median width [px of the rectified sheet].
+        threshold: the covered fraction above which a cell is occupied.
+    """
+
+    grid: np.ndarray
+    sheet: np.ndarray
+    sheet_found: bool
+    rectified: np.ndarray
+    ink: np.ndarray
+    crop: tuple[int, int, int, int]
+    marks: dict[str, tuple[int, int]] = field(default_factory=dict)
+    stroke_width: float = 0.0
+    threshold: float = 0.5
+
+
+def read_image(path: str | Path) -> np.ndarray:
+    """An image file as (H, W, 3) uint8 RGB.
+
+    Raises:
+        CmnError: missing, not an image, or of an unsupported format.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CmnError(f"image not found: {path}")
+    if path.suffix.lower() not in IMAGE_SUFFIXES:
+        raise CmnError(f"unsupported image format {path.suffix!r}; use {', '.join(IMAGE_SUFFIXES)}")
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # we say it in one line
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None or bgr.size == 0:
+        raise CmnError(f"cannot read image {path}: not an image, or damaged")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
+    """The occupancy grid of the drawing in ``image`` (H, W, 3) uint8 RGB, ``cells`` cells on
+    its long side.
+
+    Raises:
+        CmnError: no drawing on the sheet, an outer boundary left open, or no free cell.
+    """
+    if not MIN_CELLS <= cells <= MAX_CELLS:
+        raise CmnError(f"cells must be {MIN_CELLS} to {MAX_CELLS}, got {cells}")
+    corners, found = find_sheet(image)
+    sheet = rectify(image, corners)
+    marks_px, mark_pixels = _marks(sheet)
+    ink = _ink(sheet, mark_pixels)
+    width = _stroke_width(ink)
+    ink = _without_specks(ink, width)
+    if not ink.any():
+        raise CmnError("no drawing found on the sheet: no dark strokes or shapes")
+    ys, xs = np.nonzero(ink)
+    x0, x1, y0, y1 = int(xs.min()), int(xs.max()) + 1, int(ys.min()), int(ys.max()) + 1
+    drawing = ink[y0:y1, x0:x1]  # the grid spans the drawing, edge to edge
+    occupied = drawing | _outside(drawing)
+    cell = max(drawing.shape) / cells
+    shape = (
+        max(int(round(drawing.shape[0] / cell)), 1),
+        max(int(round(drawing.shape[1] / cell)), 1),
+    )
+    covered = cv2.resize(occupied.astype(np.float32), shape[::-1], interpolation=cv2.INTER_AREA)
+    threshold = float(np.clip(0.5 * width / cell, 0.05, 0.5))
+    grid = (covered > threshold).astype(np.uint8)
+    if not (grid == 0).any():
+        raise CmnError(
+            "the drawing has no free cell: is it a closed outline on light paper, with the "
+            "rooms left blank?"
+        )
+    scale = (shape[0] / drawing.shape[0], shape[1] / drawing.shape[1])
+    marks = {}
+    for name, (mx, my) in marks_px.items():
+        row = int(np.clip((my - y0) * scale[0], 0, shape[0] - 1))
+        col = int(np.clip((mx - x0) * scale[1], 0, shape[1] - 1))
+        marks[name] = (row, col)
+    return ImportedDrawing(
+        grid, corners, found, sheet, ink, (x0, y0, x1, y1), marks, width, threshold
+    )
+
+
+def find_sheet(image: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The corners (4, 2) (x, y) of the sheet of paper in ``image``, clockwise from the top left,
+    and whether one stood out from its background (else the image's own corners)."""
+    h, w = image.shape[:2]
+    whole = np.array([[0, 0], [w - 1, 0], [w - 1, h - 1], [0, h - 1]], np.float32)
+    scale = 600.0 / max(h, w)
+    small = cv2.resize(image, (max(int(w * scale), 1), max(int(h * scale), 1)))
+    # paper is bright and colourless, and stays colourless in the shade, unlike a table
+    hsv = cv2.cvtColor(small, cv2.COLOR_RGB2HSV).astype(np.int16)
+    paper = np.clip(hsv[..., 2] - hsv[..., 1], 0, 255).astype(np.uint8)
+    paper = cv2.GaussianBlur(paper, (5, 5), 0)
+    _, bright = cv2.threshold(paper, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (15, 15))
+    bright = cv2.morphologyEx(bright, cv2.MORPH_CLOSE, kernel)  # strokes do not cut the sheet
+    bright = cv2.morphologyEx(bright, cv2.MORPH_OPEN, kernel)  # nor bright grain join it
+    contours, _ = cv2.findContours(bright, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return whole, False
+    largest = max(contours, key=cv2.contourArea)
+    area = cv2.contourArea(largest) / (small.shape[0] * small.shape[1])
+    if not 0.15 <= area <= 0.97:  # nothing stands out, or the sheet fills the photo
+        return whole, False
+    hull = cv2.convexHull(largest)
+    quad = cv2.approxPolyDP(hull, 0.02 * cv2.arcLength(hull, True), True).reshape(-1, 2)
+    if len(quad) != 4:
+        quad = cv2.boxPoints(cv2.minAreaRect(hull))
+    corners = _clockwise(quad.astype(np.float32) / scale)
+    # refined on the full photo: the proportions rest on where the corners are
+    full = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    window = max(int(round(3 / scale)), 5)
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 0.01)
+    refined = cv2.cornerSubPix(
+        full, corners.reshape(-1, 1, 2).copy(), (window, window), (-1, -1), criteria
+    )
+    return refined.reshape(4, 2), True
+
+
+def _clockwise(points: np.ndarray) -> np.ndarray:
+    """Four (x, y) points ordered top left, top right, bottom right, bottom left."""
+    centre = points.mean(axis=0)
+    angles = np.arctan2(points[:, 1] - centre[1], points[:, 0] - centre[0])
+    ordered = points[np.argsort(angles)]  # clockwise on the image (y down), from the left
+    start = int(np.argmin(ordered.sum(axis=1)))  # the top left has the least x + y
+    return np.roll(ordered, -start, axis=0)
+
+
+def sheet_aspect(
+    corners: np.ndarray, image_size: tuple[int, int], focal: float = PHONE_FOCAL
+) -> float:
+    """Width over height of the rectangle seen as the quadrilateral ``corners`` (clockwise from
+    the top left) by a pinhole camera with square pixels, centred in an image of ``image_size``
+    (w, h), of ``focal`` image long sides of focal length (Zhang and He's whiteboard
+    rectification, 2007, with the focal length known: their estimate of it is ill-conditioned
+    wherever the sheet is seen nearly square-on along one axis, as photos of a sheet mostly
+    are)."""
+    tl, tr, br, bl = (np.append(c, 1.0) for c in np.asarray(corners, float))
+    m1, m2, m3, m4 = tl, tr, bl, br
+    k2 = np.dot(np.cross(m1, m4), m3) / np.dot(np.cross(m2, m4), m3)
+    k3 = np.dot(np.cross(m1, m4), m2) / np.dot(np.cross(m3, m4), m2)
+    n2, n3 = k2 * m2 - m1, k3 * m3 - m1
+    f = focal * max(image_size)
+    inverse = np.linalg.inv(
+        np.array([[f, 0, image_size[0] / 2], [0, f, image_size[1] / 2], [0, 0, 1]])
+    )
+    b = inverse.T @ inverse
+    return float(np.sqrt((n2 @ b @ n2) / (n3 @ b @ n3)))
+
+
+def rectify(image: np.ndarray, corners: np.ndarray, inset: float = 0.015) -> np.ndarray:
+    """The sheet with ``corners`` warped to a rectangle of its own proportions (as a camera saw
+    it, :func:`sheet_aspect`), its edges (``inset`` of each side, where the paper's rim and
+    shadow lie) cut off."""
+    tl, tr, br, bl = corners
+    long_side = int(
+        round(max(np.linalg.norm(c - d) for c, d in ((tr, tl), (br, bl), (bl, tl), (br, tr))))
+    )
+    aspect = sheet_aspect(corners, (image.shape[1], image.shape[0]))
+    if aspect >= 1:
+        width, height = long_side, max(int(round(long_side / aspect)), 1)
+    else:
+        width, height = max(int(round(long_side * aspect)), 1), long_side
+    target = np.array([[0, 0], [width - 1, 0], [width - 1, height - 1], [0, height - 1]])
+    warp = cv2.getPerspectiveTransform(corners.astype(np.float32), target.astype(np.float32))
+    sheet = cv2.warpPerspective(image, warp, (width, height), flags=cv2.INTER_LINEAR)
+    dx, dy = int(width * inset), int(height * inset)
+    return sheet[dy : height - dy, dx : width - dx]
+
+
+def _marks(sheet: np.ndarray) -> tuple[dict[str, tuple[float, float]], np.ndarray]:
+    """The centre (x, y) of the largest red (goal) and green (start) mark, where there is one
+    (saturated and bright, at least 1/5000 of the sheet), and the pixels of every such mark."""
+    hsv = cv2.cvtColor(sheet, cv2.COLOR_RGB2HSV)
+    hue, saturation, value = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    strong = (saturation > 110) & (value > 110)
+    masks = {
+        "goal": strong & ((hue < 10) | (hue > 170)),  # OpenCV's hue runs 0-180
+        "start": strong & (hue > 40) & (hue < 85),
+    }
+    marks, pixels = {}, np.zeros(sheet.shape[:2], bool)
+    for name, mask in masks.items():
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8))
+        if count < 2:
+            continue
+        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        if stats[best, cv2.CC_STAT_AREA] >= 2e-4 * mask.size:
+            marks[name] = (float(centroids[best][0]), float(centroids[best][1]))
+            pixels |= mask
+    return marks, pixels
+
+
+def _ink(sheet: np.ndarray, marks: np.ndarray) -> np.ndarray:
+    """Dark strokes and shapes on the rectified sheet, under uneven light: the grey image over
+    the paper's brightness, thresholded; the ``marks`` pixels (and their rims) are not ink."""
+    grey = cv2.cvtColor(sheet, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    h, w = grey.shape
+    scale = 128.0 / max(h, w)
+    low = cv2.resize(grey, (max(int(w * scale), 1), max(int(h * scale), 1)), cv2.INTER_AREA)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (25, 25))
+    paper = cv2.morphologyEx(low, cv2.MORPH_CLOSE, kernel)  # strokes erased: the paper's light
+    paper = cv2.GaussianBlur(paper, (0, 0), 4)
+    paper = cv2.resize(paper, (w, h), interpolation=cv2.INTER_CUBIC)
+    ratio = np.clip(grey / np.maximum(paper, 1.0), 0.0, 1.0)
+    level, _ = cv2.threshold((ratio * 255).astype(np.uint8), 0, 255, cv2.THRESH_OTSU)
+    ink = ratio < np.clip(level / 255.0, 0.5, 0.85)
+    rims = cv2.dilate(marks.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+    return ink & ~rims
+
+
+def _stroke_width(ink: np.ndarray) -> float:
+    """The strokes' median width [px]: twice the distance to the paper along their ridges."""
+    if not ink.any():
+        return 1.0
+    distance = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 5)
+    ridge = (distance >= cv2.dilate(distance, np.ones((3, 3), np.uint8))) & ink
+    return float(max(2.0 * np.median(distance[ridge]), 1.0))
+
+
+def _without_specks(ink: np.ndarray, width: float) -> np.ndarray:
+    """``ink`` without components smaller than three square stroke widths (dust, noise), nor
+    those touching the sheet's edge (the table, or the sheet's rim, where the sheet found was a
+    little too large)."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), 8)
+    keep = np.zeros(count, bool)
+    keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= max(3.0 * width * width, 12)
+    edge = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
+    keep[np.unique(edge)] = False
+    return keep[labels]
+
+
+def _outside(drawing: np.ndarray) -> np.ndarray:
+    """The paper outside the drawn outer boundary: what is reached from beyond the drawing's
+    edge without crossing ink. Where that is nearly all the paper (gaps in the outer wall let it
+    in), gaps of up to a twelfth, then a ninth, then a sixth of the drawing are closed first.
+
+    Raises:
+        CmnError: the outer boundary stays open.
+    """
+    free = ~drawing
+    for part in (None, 12, 9, 6):
+        walls = drawing
+        if part is not None:
+            size = max(int(max(drawing.shape) / part), 3)
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+            walls = cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+        outside = _reached_from_border(walls) & free
+        if outside.sum() <= 0.95 * free.sum():
+            return outside
+    raise CmnError(
+        "the drawing's outer boundary is open: draw the outer walls as one closed line "
+        "(gaps in it let the outside in)"
+    )
+
+
+def _reached_from_border(walls: np.ndarray) -> np.ndarray:
+    """The paper that a path from beyond the drawing's edge reaches without crossing
+    ``walls``."""
+    padded = np.pad(~walls, 1, constant_values=True).astype(np.uint8)
+    _, labels = cv2.connectedComponents(padded, connectivity=4)
+    return (labels == labels[0, 0])[1:-1, 1:-1]
+
+
+def preview_figure(photo: np.ndarray, imported: ImportedDrawing, out: Path) -> None:
+    """The photo with the sheet found, the rectified sheet with its ink, and the grid with the
+    marks, side by side, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cmn_taichi.files import atomic_path
+
+    fig, (left, middle, right) = plt.subplots(1, 3, figsize=(13, 4.5))
+    left.imshow(photo)
+    corners = np.vstack([imported.sheet, imported.sheet[:1]])
+    left.plot(corners[:, 0], corners[:, 1], "-", color="tab:orange", lw=2)
+    left.set_title("photo, sheet found" if imported.sheet_found else "photo (taken whole)")
+    middle.imshow(imported.rectified)
+    ink = np.ma.masked_where(~imported.ink, imported.ink)
+    middle.imshow(ink, cmap="autumn", alpha=0.6)
+    x0, y0, x1, y1 = imported.crop
+    middle.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "--", color="tab:blue", lw=1)
+    middle.set_title(f"rectified, ink (strokes {imported.stroke_width:.1f} px)")
+    right.imshow(1 - imported.grid, cmap="gray", vmin=0, vmax=1)
+    for name, colour in zip(MARK_COLOURS, ("tab:red", "tab:green"), strict=True):
+        if name in imported.marks:
+            row, col = imported.marks[name]
+            right.plot(col, row, "*" if name == "goal" else "o", color=colour, ms=12, label=name)
+    rows, cols = imported.grid.shape
+    right.set_title(f"occupancy grid {rows} x {cols}")
+    if imported.marks:
+        right.legend(loc="lower right", fontsize=8)
+    for ax in (left, middle, right):
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.tight_layout()
+    with atomic_path(out) as partial:
+        fig.savefig(partial, dpi=90)
+    plt.close(fig)

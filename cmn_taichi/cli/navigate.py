@@ -377,9 +377,9 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
     rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, args.method))
     steps = StepRecorder(arrays=not args.no_figures)
     trajectories = TrajectoryRecorder()
-    recorders = [steps, trajectories, _Progress(steps, len(episodes), args.json)]
+    recorders = [steps, trajectories, _Progress(world, steps, len(episodes), args.json)]
     frames = None
-    if not args.no_figures and world.mesh is not None:
+    if figures:
         frames = FrameRecorder(("panorama",))
         recorders.append(frames)
     results = run_episodes(env, episodes, agent, rng, recorders)
@@ -391,10 +391,10 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
 class _Progress:
     """A line per step for one episode; a progress bar of finished episodes for several."""
 
-    def __init__(self, steps, episodes: int, quiet: bool):
+    def __init__(self, world, steps, episodes: int, quiet: bool):
         from tqdm import tqdm
 
-        self.steps, self.quiet = steps, quiet
+        self.world, self.steps, self.quiet = world, steps, quiet
         self.bar = None
         if episodes > 1:
             self.bar = tqdm(total=episodes, desc="navigate", unit="episode", disable=quiet)
@@ -402,6 +402,7 @@ class _Progress:
     def reset(self, observations, info, agent) -> None:
         if self.bar is None and not self.quiet:
             x, y, heading = info["pose"][0]
+            x, y = self.world.to_file_frame(x, y)
             print(f"start at ({x:.2f}, {y:.2f}) facing {_HEADINGS[int(heading)]}", flush=True)
 
     def record(self, observations, info, agent, actions, stepped, ended) -> None:

@@ -1,5 +1,5 @@
-"""Recorders: what an episode leaves behind besides its measures (trajectories, beliefs,
-frames), for ``evaluate --figures`` and ``navigate``'s pictures alike.
+"""Recorders: what an episode leaves behind besides its measures (trajectories, beliefs, every
+step, frames), for ``evaluate --figures`` and ``navigate``'s records and pictures alike.
 
 The runner calls ``reset`` once with the first observations, then ``record`` after every step
 with the (B,) ``actions`` just taken, the episodes that took them (``stepped``) and those that

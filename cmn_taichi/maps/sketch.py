@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from cmn_taichi.maps.hand_drawn import PHONE_FOCAL, ImportedDrawing, import_drawing
+
 
 @dataclass(frozen=True)
 class SketchStyle:
@@ -66,7 +68,9 @@ class HouseSketch:
         return np.interp(x, *self.x_knots), np.interp(y, *self.y_knots)
 
 
-def sketch_house(record: dict, rng: np.random.Generator, style: SketchStyle = SketchStyle()):
+def sketch_house(
+    record: dict, rng: np.random.Generator, style: SketchStyle = SketchStyle()
+) -> HouseSketch:
     """A person's drawing of the generated house whose sidecar is ``record``."""
     rooms = [np.array(room["bounds"], dtype=float) for room in record["rooms"]]
     inner = float(record["wall_thickness"]["inner"])
@@ -189,8 +193,6 @@ def photograph(sheet: np.ndarray, rng: np.random.Generator, tilt: float = 20.0) 
     square pixels, centred) looking down at it from up to ``tilt`` degrees off vertical, turned
     a little; a light falling off across the sheet, a soft shadow, sensor noise and a little
     blur. (H, W, 3) uint8 RGB."""
-    from cmn_taichi.maps.hand_drawn import PHONE_FOCAL
-
     h, w = sheet.shape[:2]
     out_w, out_h = int(w * 1.3), int(h * 1.3)
     focal = PHONE_FOCAL * max(out_w, out_h)
@@ -241,7 +243,7 @@ class HandDrawnMap:
     sketch: HouseSketch
     sheet: np.ndarray
     photo: np.ndarray
-    imported: object
+    imported: ImportedDrawing
 
 
 def hand_drawn_map(
@@ -251,8 +253,6 @@ def hand_drawn_map(
     imported with ``cells`` on its long side; the same ``seed`` gives the same drawing and
     photo, and each house its own."""
     import zlib
-
-    from cmn_taichi.maps.hand_drawn import import_drawing
 
     rng = np.random.default_rng([seed, zlib.crc32(record["name"].encode())])
     sketch = sketch_house(record, rng, style)

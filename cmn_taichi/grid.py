@@ -104,3 +104,39 @@ class GridSpec:
             rows=max(rows, 1),
             cols=max(cols, 1),
         )
+
+
+@dataclass(frozen=True)
+class WarpedGridSpec(GridSpec):
+    """A grid laid over the world through a monotone piecewise-linear warp along each axis, as
+    a hand-drawn map lies over the house it shows (each stretch drawn at its own scale).
+
+    ``x_knots`` pairs world x [m] (increasing) with column coordinates (increasing; column c
+    spans [c, c + 1)); ``y_knots`` pairs world y [m] (increasing) with row coordinates
+    (decreasing: row 0 is north). Past the end knots the end stretches go on. ``origin_x``,
+    ``origin_y`` and ``cell_size`` give the grid's north-west corner and its mean cell size, for
+    what needs one scale (a figure's extent).
+    """
+
+    x_knots: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
+    y_knots: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
+
+    def world_to_cell(self, x, y):
+        col = np.floor(_interp(np.asarray(x, dtype=np.float64), *self.x_knots))
+        row = np.floor(_interp(np.asarray(y, dtype=np.float64), *self.y_knots))
+        return row.astype(np.int64), col.astype(np.int64)
+
+    def cell_to_world(self, row, col):
+        x = _interp(np.asarray(col, dtype=np.float64) + 0.5, self.x_knots[1], self.x_knots[0])
+        rows, ys = np.asarray(self.y_knots[1])[::-1], np.asarray(self.y_knots[0])[::-1]
+        y = _interp(np.asarray(row, dtype=np.float64) + 0.5, rows, ys)
+        return x, y
+
+
+def _interp(x: np.ndarray, xp, fp) -> np.ndarray:
+    """Piecewise-linear through the knots (``xp`` increasing), the end stretches extended."""
+    xp, fp = np.asarray(xp, dtype=np.float64), np.asarray(fp, dtype=np.float64)
+    out = np.interp(x, xp, fp)
+    low, high = x < xp[0], x > xp[-1]
+    out = np.where(low, fp[0] + (x - xp[0]) * (fp[1] - fp[0]) / (xp[1] - xp[0]), out)
+    return np.where(high, fp[-1] + (x - xp[-1]) * (fp[-1] - fp[-2]) / (xp[-1] - xp[-2]), out)

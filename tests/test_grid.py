@@ -26,3 +26,30 @@ def test_covering_grid_starts_at_the_north_west_corner_with_its_border():
     assert (spec.origin_x, spec.origin_y) == (0.5, 1.0)
     assert spec.shape == (3 + 2, 4 + 2)
     assert GridSpec.from_dict(spec.to_dict()) == spec
+
+
+def _piecewise(x: float, xp, fp) -> float:
+    """The warp at one point, by walking to its stretch (the end stretches go on)."""
+    i = 0
+    while i < len(xp) - 2 and x > xp[i + 1]:
+        i += 1
+    return fp[i] + (x - xp[i]) * (fp[i + 1] - fp[i]) / (xp[i + 1] - xp[i])
+
+
+def test_a_warped_grid_maps_the_world_stretch_by_stretch():
+    from cmn_taichi.grid import WarpedGridSpec
+
+    x_knots = ((0.0, 2.0, 3.0, 7.0), (0.0, 5.0, 9.0, 20.0))  # three stretches, three scales
+    y_knots = ((0.0, 4.0, 5.0), (12.0, 3.0, 0.0))  # rows grow southwards
+    spec = WarpedGridSpec(0.0, 5.0, 0.35, 12, 20, x_knots=x_knots, y_knots=y_knots)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-1.0, 8.0, 500), rng.uniform(-1.0, 6.0, 500)
+    row, col = spec.world_to_cell(x, y)
+    expected_col = [np.floor(_piecewise(v, *x_knots)) for v in x]
+    expected_row = [np.floor(_piecewise(v, *y_knots)) for v in y]
+    np.testing.assert_array_equal(col, expected_col)
+    np.testing.assert_array_equal(row, expected_row)
+    rows, cols = np.meshgrid(np.arange(12), np.arange(20), indexing="ij")
+    back = spec.world_to_cell(*spec.cell_to_world(rows, cols))
+    np.testing.assert_array_equal(back[0], rows)
+    np.testing.assert_array_equal(back[1], cols)

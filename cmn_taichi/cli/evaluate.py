@@ -36,8 +36,9 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
-TASKS = ("CG", "CI")  # Task HD needs the hand-drawn maps
-IMAGE_TASKS = ("CI",)  # the local occupancy predicted from the panorama
+TASKS = ("CG", "CI", "HD")
+IMAGE_TASKS = ("CI", "HD")  # the local occupancy predicted from the panorama
+HD_MPP = 0.3  # a drawing is imported at cells of this size on average, and read by its model
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
@@ -63,7 +64,9 @@ def register(subparsers) -> None:
         choices=TASKS,
         default="CG",
         help="the task: CG, the coarse map given and the true local crop observed; CI, the "
-        "local occupancy predicted from the panorama by the local-occupancy model (default CG)",
+        "local occupancy predicted from the panorama by the local-occupancy model; HD, CI with "
+        "a hand-drawn map of each generated house (houses sketch) instead of the coarse map "
+        "(default CG)",
     )
     parser.add_argument(
         "--models",
@@ -82,8 +85,9 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--mpp",
         type=mpp_list,
-        default=DEFAULT_MPPS,
-        help="coarse-map MPPs, comma-separated (default 0.3,0.4,0.5)",
+        default=None,
+        help="coarse-map MPPs, comma-separated (default 0.3,0.4,0.5; Task HD: its drawings, "
+        f"imported at cells of {HD_MPP:g} m on average)",
     )
     parser.add_argument(
         "--split",
@@ -174,6 +178,11 @@ def run(args: argparse.Namespace) -> int:
     from cmn_taichi.runtime import init_taichi
 
     methods = _methods(args.methods)
+    if args.task == "HD" and args.mpp is not None:
+        raise CmnError(
+            f"Task HD imports each drawing at cells of {HD_MPP:g} m on average; drop --mpp"
+        )
+    args.mpp = (HD_MPP,) if args.task == "HD" else (args.mpp or DEFAULT_MPPS)
     settings = _settings(args)
     houses = _houses(args)  # checks the input files before anything is written
     settings["inputs"] = _input_digests(args, [name for name, _ in houses])
@@ -197,6 +206,13 @@ def _settings(args: argparse.Namespace) -> dict:
         )
     if origin is not None and args.coarse_map is None:
         raise CmnError("--map-origin places a --coarse-map; give the map too")
+    if args.task == "HD":
+        if args.metric_map or args.coarse_map is not None:
+            raise CmnError("Task HD draws the generated houses' maps; give no map of your own")
+        if args.figures:
+            raise CmnError("--figures does not draw Task HD's warped drawings yet")
+        if coarse.method != "point" or coarse.anchor is not None:
+            raise CmnError("the coarse-map options do not apply to Task HD's drawings")
     if args.task in IMAGE_TASKS:
         if args.metric_map:
             raise CmnError(f"Task {args.task} renders panoramas: it needs a mesh, not a metric map")
@@ -319,6 +335,16 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
     from cmn_taichi.sim.world import load_world
 
     coarse = coarse_config(args)
+    if args.task == "HD":  # drawings are made from the generated houses' layouts
+        names = [str(m) for m in args.mesh] or house_names(args.split)
+        unknown = [n for n in names if n not in house_names("all")]
+        if unknown:
+            raise CmnError(
+                f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
+            )
+        return [
+            (name, lambda name=name: _with_drawing(load_world(name), args.seed)) for name in names
+        ]
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
 
@@ -343,6 +369,19 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         (name, lambda name=name: load_world(name, coarse_config=coarse))
         for name in house_names(args.split)
     ]
+
+
+def _with_drawing(world, seed: int):
+    """``world`` with its hand-drawn map for Task HD (drawn from ``seed``, photographed,
+    imported at cells of about HD_MPP) handed to the robot in place of the coarse map."""
+    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.scene.houses import generate_house, house_seed
+
+    info = generate_house(house_seed(world.name), world.name).info
+    x_min, y_min, x_max, y_max = info["bounds"]
+    cells = int(round(max(x_max - x_min, y_max - y_min) / HD_MPP))
+    world.use_coarse_map(HD_MPP, hand_drawn_map(info, seed, cells).occupancy)
+    return world
 
 
 def _episode_set(world, mpp: float, args: argparse.Namespace):
@@ -387,7 +426,7 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,
-        coarse_map=robot_map(method, world.coarse_map(mpp), config, shape),
+        coarse_map=robot_map(method, _given_map(world, mpp, method, args), config, shape),
         observation="panorama" if images else "grid",
         config=config,
         autoreset_mode=AutoresetMode.DISABLED,
@@ -412,6 +451,25 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     if args.figures:
         _figures(args, env, method, mpp, results, *recorders)
     return records
+
+
+def _given_map(world, mpp: float, method: str, args: argparse.Namespace):
+    """The map ``method`` is handed before :func:`robot_map`. In Task HD the drawing, and for
+    the authors' RMN, which resizes it to the house's top-down map over the navigable bounds,
+    the drawing placed there, framed by the one-cell border a coarse map has."""
+    import numpy as np
+
+    from cmn_taichi.grid import GridSpec
+    from cmn_taichi.maps.coarse import OccupancyMap
+
+    given = world.coarse_map(mpp)
+    if args.task != "HD" or method != "rmn":
+        return given
+    x_min, _, _, y_max = world.space.navigable_bounds()
+    rows, cols = given.grid.shape
+    cell = given.spec.cell_size
+    spec = GridSpec(x_min - cell, y_max + cell, cell, rows + 2, cols + 2)
+    return OccupancyMap(np.pad(given.grid, 1, constant_values=1), spec)
 
 
 def _in_file_frame(world, record: dict) -> dict:
@@ -541,6 +599,9 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
             config.PanoramaCamera,
         )
     ]
+    from cmn_taichi.maps.sketch import SketchStyle
+
+    defaults.append(dataclasses.asdict(SketchStyle()))  # how Task HD's drawings are made
     code = json.dumps([__version__, GENERATOR_VERSION, defaults], sort_keys=True, default=str)
     inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
     return inputs

@@ -55,8 +55,11 @@ def _geodesic_spl(record: dict) -> dict:
 
 
 def markdown_table(results: dict, task: str, methods: list[str], mpps: list[str]) -> str:
-    """SR and SPL per method per MPP, laid out like the paper's Tables II and III."""
+    """SR and SPL per method per MPP, laid out like the paper's Tables II and III (and, for
+    Task HD, whose drawings have no one MPP, like Table IV)."""
     header = "| Method | " + " | ".join(f"MPP = {m} SR | MPP = {m} SPL" for m in mpps) + " |"
+    if task == "HD":
+        header = "| Method | " + " | ".join("SR | SPL" for _ in mpps) + " |"
     rule = "|---|" + "---:|" * (2 * len(mpps))
     lines = [f"**{TASK_TITLES.get(task, task)}**", "", header, rule]
     for method in methods:

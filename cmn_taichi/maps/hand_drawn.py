@@ -46,9 +46,9 @@ class ImportedDrawing:
         grid: (rows, cols) uint8, 1 = occupied; ``cells`` on the long side.
         sheet: (4, 2) corners (x, y) of the sheet in the photo, clockwise from the top left.
         sheet_found: whether a sheet stood out from its background (else the whole image).
-        rectified: the sheet, rectified, RGB.
+        rectified: the sheet, rectified, RGB (the image itself where no sheet stood out).
         ink: the ink on the rectified sheet (bool).
-        crop: (x0, y0, x1, y1) of the drawing on the rectified sheet [px].
+        crop: (x0, y0, x1, y1) of the drawing on ``rectified`` [px].
         marks: the cell (row, col) of each coloured mark found (``goal`` red, ``start`` green).
         stroke_width: the strokes' median width [px of the rectified sheet].
         threshold: the covered fraction above which a cell is occupied.
@@ -93,7 +93,7 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
     if not MIN_CELLS <= cells <= MAX_CELLS:
         raise CmnError(f"cells must be {MIN_CELLS} to {MAX_CELLS}, got {cells}")
     corners, found = find_sheet(image)
-    sheet = rectify(image, corners)
+    sheet = rectify(image, corners) if found else image  # a scan is the sheet itself
     marks_px, mark_pixels = _marks(sheet)
     ink = _ink(sheet, mark_pixels)
     width = _stroke_width(ink)

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from cmn_taichi.grid import WarpedGridSpec
+from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.maps.hand_drawn import PHONE_FOCAL, ImportedDrawing, import_drawing
 
 
@@ -238,12 +240,16 @@ class HandDrawnMap:
         sheet: the drawing on paper, as a clean scan would show it (RGB).
         photo: the photo of the sheet (RGB).
         imported: the photo through the importer: the grid the robot is given.
+        occupancy: that grid laid over the house as the drawing shows it
+            (:class:`~cmn_taichi.grid.WarpedGridSpec`): what the evaluator knows, and the
+            robot does not, to mark the goal and to draw episodes joined on the drawing.
     """
 
     sketch: HouseSketch
     sheet: np.ndarray
     photo: np.ndarray
     imported: ImportedDrawing
+    occupancy: OccupancyMap
 
 
 def hand_drawn_map(
@@ -258,4 +264,34 @@ def hand_drawn_map(
     sketch = sketch_house(record, rng, style)
     sheet = sheet_image(sketch.ink, rng)
     photo = photograph(sheet, rng)
-    return HandDrawnMap(sketch, sheet, photo, import_drawing(photo, cells))
+    imported = import_drawing(photo, cells)
+    return HandDrawnMap(sketch, sheet, photo, imported, _laid_over(sketch, sheet, imported, cells))
+
+
+def _laid_over(
+    sketch: HouseSketch, sheet: np.ndarray, imported: ImportedDrawing, cells: int
+) -> OccupancyMap:
+    """The imported grid placed over the house: the sketch's warp to the sheet, then the sheet
+    to the grid's cells as the drawing spans them on the clean sheet (the grid runs edge to edge
+    of the ink)."""
+    x0, y0, x1, y1 = import_drawing(sheet, cells).crop
+    rows, cols = imported.grid.shape
+    x_world, x_px = sketch.x_knots
+    y_world, y_px = sketch.y_knots
+    x_cells = tuple(float(v) for v in (x_px - x0) * cols / (x1 - x0))
+    y_cells = tuple(float(v) for v in (y_px - y0) * rows / (y1 - y0))
+    west, north = (
+        float(np.interp(0.0, x_cells, x_world)),
+        float(np.interp(0.0, y_cells[::-1], y_world[::-1])),
+    )
+    east = float(np.interp(cols, x_cells, x_world))
+    spec = WarpedGridSpec(
+        west,
+        north,
+        (east - west) / cols,
+        rows,
+        cols,
+        x_knots=(tuple(float(v) for v in x_world), x_cells),
+        y_knots=(tuple(float(v) for v in y_world), y_cells),
+    )
+    return OccupancyMap(imported.grid, spec)

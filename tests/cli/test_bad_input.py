@@ -483,6 +483,15 @@ CASES = [
     ),
     ("import without --out", ["maps", "import", "blank.png"], "required: --out"),
     ("sketch a house with no layout", ["houses", "sketch", "nosuch", "--out", "s"], "no generated"),
+    # --- Task HD
+    ("HD with an MPP", ["evaluate", "--task", "HD", "--mpp", "0.4", "--out", "e"], "drop --mpp"),
+    ("HD with figures", ["evaluate", "--task", "HD", "--figures", "--out", "e"], "--figures"),
+    ("HD on a mesh file", ["evaluate", "--task", "HD", "--mesh", HOUSE, "--out", "e"], "generated"),
+    (
+        "HD with a map of ones own",
+        ["evaluate", "--task", "HD", "--metric-map", "placed.npy", "--out", "e"],
+        "no map of your own",
+    ),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),

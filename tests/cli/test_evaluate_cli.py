@@ -156,3 +156,42 @@ def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, cap
     named = json.loads(capsys.readouterr().out)["results"]
     assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(by_path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["results"] == named
+
+
+def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
+    """Task HD on one house: the drawing imported from its photo is the map CMN is handed, and
+    RMN's is it resized to the house's 0.15 m top-down shape over the navigable bounds (the
+    authors' RMN); both face the same episodes, whose goals the drawing marks."""
+    import argparse
+
+    from cmn_taichi.agents import robot_map
+    from cmn_taichi.cli.evaluate import HD_MPP, _given_map, _with_drawing
+    from cmn_taichi.config import EnvConfig
+    from cmn_taichi.grid import WarpedGridSpec
+    from cmn_taichi.maps.rescale import topdown_shape
+    from cmn_taichi.sim.world import load_world
+
+    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
+    args += ["--methods", "cmn,rmn", "--out", str(tmp_path / "hd"), "--json"]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["results"]["HD"]) == {"cmn", "rmn"}
+    assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
+    records = [
+        json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").read_text().splitlines()
+    ]
+    assert [r["start"] for r in records if r["method"] == "cmn"] == [
+        r["start"] for r in records if r["method"] == "rmn"
+    ]
+
+    world = _with_drawing(load_world("test_01"), seed=0)
+    drawing = world.coarse_map(HD_MPP)
+    assert isinstance(drawing.spec, WarpedGridSpec)
+    bounds = world.space.navigable_bounds()
+    given = _given_map(world, HD_MPP, "rmn", argparse.Namespace(task="HD"))
+    rmn = robot_map("rmn", given, EnvConfig(), topdown_shape(bounds, 0.15))
+    rows, cols = topdown_shape(bounds, 0.15)
+    assert rmn.grid.shape == (rows + 2, cols + 2)
+    assert rmn.spec.cell_size == 0.15
+    assert rmn.spec.origin_x == pytest.approx(bounds[0] - 0.15)
+    assert rmn.spec.origin_y == pytest.approx(bounds[3] + 0.15)

@@ -185,3 +185,28 @@ def test_houses_sketch_writes_the_drawing_its_photo_and_the_grid(tmp_path, capsy
     assert (again.grid == grid).mean() >= 0.97  # the JPEG, read back, imports alike
     assert main(args) == 2  # its files are not overwritten without --force
     assert "--force" in capsys.readouterr().err
+
+
+def test_a_house_drawing_is_laid_over_the_house_it_shows():
+    """The evaluator's placement of a drawing (the sketch's warp, then the sheet to the grid):
+    the house's navigable floor falls on the drawing's free cells, and the middles of the
+    rooms' walls on its occupied ones, but for where a door was drawn or a box overlaps."""
+    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.sim.world import load_world
+
+    record = _record("test_00")
+    drawn = hand_drawn_map(record, seed=0, cells=37).occupancy
+    world = load_world("test_00")
+    cells = world.navigable_cells
+    x, y = world.space.spec.cell_to_world(cells[:, 0], cells[:, 1])
+    rows, cols = drawn.spec.world_to_cell(x, y)
+    assert drawn.spec.contains(rows, cols).all()
+    assert (drawn.grid[rows, cols] == 0).mean() >= 0.85  # measured 0.89
+    walls = []
+    for room in record["rooms"]:
+        x0, y0, x1, y1 = room["bounds"]
+        half = record["wall_thickness"]["inner"] / 2
+        walls += [((x0 + x1) / 2, y0 - half), ((x0 + x1) / 2, y1 + half)]
+        walls += [(x0 - half, (y0 + y1) / 2), (x1 + half, (y0 + y1) / 2)]
+    rows, cols = drawn.spec.world_to_cell(*np.array(walls).T)
+    assert drawn.grid[rows, cols].mean() >= 0.8

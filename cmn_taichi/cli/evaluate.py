@@ -599,9 +599,10 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
             config.PanoramaCamera,
         )
     ]
-    from cmn_taichi.maps.sketch import SketchStyle
+    if args.task == "HD":  # how its drawings are made
+        from cmn_taichi.maps.sketch import SketchStyle
 
-    defaults.append(dataclasses.asdict(SketchStyle()))  # how Task HD's drawings are made
+        defaults.append(dataclasses.asdict(SketchStyle()))
     code = json.dumps([__version__, GENERATOR_VERSION, defaults], sort_keys=True, default=str)
     inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
     return inputs

@@ -1,7 +1,7 @@
 """Output files that appear whole or not at all: each is written to a temporary name in its own
 folder and renamed when complete, so an interrupted or failed write (a full disk, a quota)
 never leaves a truncated file where a finished one is expected; and the optional JSON records
-(sidecars, manifests) read back in one way."""
+(sidecars, manifests) and the images users give (photos, panoramas) read back in one way."""
 
 from __future__ import annotations
 
@@ -47,3 +47,24 @@ def write_atomically(path: str | Path, data: bytes | str) -> None:
     """Write ``data`` (text as UTF-8) to ``path`` whole or not at all."""
     with atomic_path(path) as partial:
         partial.write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+def read_rgb(path: str | Path):
+    """The image file ``path`` as (H, W, 3) uint8 RGB.
+
+    Raises:
+        CmnError: no such file, or not an image Pillow can decode.
+    """
+    import numpy as np
+    from PIL import Image, UnidentifiedImageError
+
+    from cmn_taichi.errors import CmnError
+
+    path = Path(path)
+    if not path.is_file():
+        raise CmnError(f"image not found: {path}")
+    try:  # Pillow, not OpenCV: its decoders report a broken file by raising, not on stderr
+        with Image.open(path) as image:
+            return np.asarray(image.convert("RGB"))
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise CmnError(f"cannot read image {path}: {exc}") from None

@@ -192,6 +192,38 @@ def parse_xy(text: str | None, option: str) -> tuple[float, float] | None:
     return (x, y)
 
 
+def parse_pose(text: str, option: str = "--pose") -> tuple[float, float, float]:
+    """``"X,Y,HEADING"`` -> (x [m], y [m], heading [rad]); HEADING is given in degrees."""
+    import math
+
+    try:
+        x, y, heading_deg = (float(p) for p in text.split(","))
+    except ValueError:
+        raise CmnError(
+            f"{option} must be X,Y,HEADING (metres, metres, degrees), got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) for v in (x, y, heading_deg)):
+        raise CmnError(f"{option} must be finite numbers, got {text!r}")
+    return x, y, math.radians(heading_deg)
+
+
+def heading_index(heading: float, option: str = "--pose") -> int:
+    """The robot's heading (0 east, 1 north, 2 west, 3 south) of ``heading`` [rad].
+
+    Raises:
+        CmnError: not one of the four headings.
+    """
+    import math
+
+    quarter = math.degrees(heading) / 90.0
+    if abs(quarter - round(quarter)) > 1e-6:
+        raise CmnError(
+            f"the robot faces one of four headings (0, 90, 180 or 270 degrees); {option} gives "
+            f"{math.degrees(heading):g}"
+        )
+    return int(round(quarter)) % 4
+
+
 def load_world_arg(
     args: argparse.Namespace,
     navigable: NavigableConfig = NavigableConfig(),

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,10 +19,12 @@ from cmn_taichi.cli.common import (
     check_output_folder,
     coarse_config,
     emit,
+    heading_index,
     integer,
     mesh_frame,
     metric_world,
     number,
+    parse_pose,
     parse_xy,
     use_own_coarse_map,
 )
@@ -179,7 +180,10 @@ def run(args: argparse.Namespace) -> int:
     init_taichi(args.arch)
     episodes = _episodes(args, world, coarse_map)
     env, runs = _run(args, world, mpp, episodes, checkpoint)
-    records = [_record(args, world, coarse_map, env, i, run) for i, run in enumerate(runs)]
+    from cmn_taichi.maps.coarse import NearestFreeCell
+
+    goal_cells = NearestFreeCell(coarse_map)(np.array([e.goal for e in episodes]))
+    records = [_record(args, world, goal_cells[i], env, i, run) for i, run in enumerate(runs)]
     written = _write(args, world, env, records, runs, files)
     seconds = time.perf_counter() - began
     lines = [_outcome(r) for r in records]
@@ -264,22 +268,6 @@ def _output_files(args: argparse.Namespace) -> list[dict[str, Path]]:
     return files
 
 
-def _parse_start(text: str | None) -> tuple[float, float, int] | None:
-    """``X,Y,HEADING`` (degrees, a multiple of 90) -> (x, y, heading index)."""
-    if text is None:
-        return None
-    try:
-        x, y, degrees = (float(v) for v in text.split(","))
-    except ValueError:
-        raise CmnError(f"--start must be X,Y,HEADING (m, m, degrees), got {text!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, degrees)):
-        raise CmnError(f"--start must be finite numbers, got {text!r}")
-    quarter = degrees / 90.0
-    if abs(quarter - round(quarter)) > 1e-6:
-        raise CmnError(f"--start HEADING must be 0, 90, 180 or 270 degrees, got {degrees:g}")
-    return x, y, int(round(quarter)) % 4
-
-
 def _goal_in_cell(world, coarse_map, text: str) -> tuple[float, float]:
     """The world point of ``--goal-cell ROW,COL``: the navigable point of that free cell
     nearest its centre."""
@@ -315,9 +303,10 @@ def _episodes(args: argparse.Namespace, world, coarse_map):
     from cmn_taichi.evaluation.seeds import episode_seed
     from cmn_taichi.sim.episodes import EpisodeSampler, Pose
 
-    start = _parse_start(args.start)
-    if start is not None:
-        start = Pose(*world.from_file_frame(start[0], start[1]), start[2])
+    start = None
+    if args.start is not None:
+        x, y, heading = parse_pose(args.start, "--start")
+        start = Pose(*world.from_file_frame(x, y), heading_index(heading, "--start"))
     goal = parse_xy(args.goal, "--goal")
     if goal is not None:
         goal = world.from_file_frame(*goal)
@@ -429,10 +418,10 @@ class _Progress:
 _HEADINGS = ("east", "north", "west", "south")
 
 
-def _record(args, world, coarse_map, env, index: int, run: _Run) -> dict:
-    """The JSON record of one episode, positions in the file's frame; estimates are cells of
-    the map the method was handed (``estimate_grid``: for RMN, the rescaled map)."""
-    from cmn_taichi.maps.coarse import NearestFreeCell
+def _record(args, world, goal_cell, env, index: int, run: _Run) -> dict:
+    """The JSON record of one episode, positions in the file's frame; ``goal_cell`` is on the
+    coarse map given, estimates are cells of the map the method was handed (``estimate_grid``:
+    for RMN, the rescaled map)."""
 
     def in_file(pose) -> list:
         x, y = world.to_file_frame(float(pose[0]), float(pose[1]))
@@ -440,7 +429,6 @@ def _record(args, world, coarse_map, env, index: int, run: _Run) -> dict:
 
     result = run.result
     episode = result.episode
-    goal_cell = NearestFreeCell(coarse_map)(np.array([episode.goal]))[0]
     return {
         "house": world.name,
         "task": args.task,

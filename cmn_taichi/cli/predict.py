@@ -124,15 +124,10 @@ def read_panorama(path: Path, order: list[int] | None = None) -> np.ndarray:
         CmnError: the image is missing or unreadable, or too small to hold four views.
     """
     import cv2
-    from PIL import Image, UnidentifiedImageError
 
-    if not path.is_file():
-        raise CmnError(f"image not found: {path}")
-    try:  # PIL, not OpenCV: its decoders report a broken file by raising, not on stderr
-        with Image.open(path) as image:
-            rgb = np.asarray(image.convert("RGB"))
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise CmnError(f"cannot read image {path}: {exc}") from None
+    from cmn_taichi.files import read_rgb
+
+    rgb = read_rgb(path)
     height, width = rgb.shape[:2]
     if width < 4 or height < 1:
         raise CmnError(f"{path} is {width} x {height}: too small for four views side by side")
@@ -149,19 +144,13 @@ def read_panorama(path: Path, order: list[int] | None = None) -> np.ndarray:
 
 def _rendered(args):
     """The panorama at --pose in the house, its label and a description."""
-    from cmn_taichi.cli.render import parse_pose
+    from cmn_taichi.cli.common import heading_index, parse_pose
     from cmn_taichi.config import PanoramaCamera
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.sim.sensors import GridSensor
 
     x, y, heading = parse_pose(args.pose)
-    quarter = math.degrees(heading) / 90.0
-    if abs(quarter - round(quarter)) > 1e-6:
-        raise CmnError(
-            f"the robot faces one of four headings (0, 90, 180 or 270 degrees), got "
-            f"{math.degrees(heading):g}"
-        )
-    index = int(round(quarter)) % 4
+    index = heading_index(heading)
     world = load_world_arg(args)
     wx, wy = world.from_file_frame(x, y)
     if not world.space.is_navigable(wx, wy):

@@ -18,9 +18,9 @@ from cmn_taichi.cli.common import (
     load_world_arg,
     mesh_frame,
     number,
+    parse_pose,
 )
 from cmn_taichi.config import PanoramaCamera
-from cmn_taichi.errors import CmnError
 from cmn_taichi.files import atomic_path
 from cmn_taichi.runtime import ARCHS
 
@@ -67,20 +67,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_json_flag(parser)
     add_force_flag(parser)
     parser.set_defaults(func=run)
-
-
-def parse_pose(text: str) -> tuple[float, float, float]:
-    """``"X,Y,HEADING"`` -> (x [m], y [m], heading [rad]); HEADING is given in degrees."""
-    parts = text.split(",")
-    try:
-        x, y, heading_deg = (float(p) for p in parts)
-    except ValueError:
-        raise CmnError(
-            f"--pose must be X,Y,HEADING (metres, metres, degrees), got {text!r}"
-        ) from None
-    if not all(math.isfinite(v) for v in (x, y, heading_deg)):
-        raise CmnError(f"--pose must be finite numbers, got {text!r}")
-    return x, y, math.radians(heading_deg)
 
 
 def run(args: argparse.Namespace) -> int:

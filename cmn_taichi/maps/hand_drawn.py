@@ -66,21 +66,17 @@ class ImportedDrawing:
 
 
 def read_image(path: str | Path) -> np.ndarray:
-    """An image file as (H, W, 3) uint8 RGB.
+    """A photo or scan of a drawing as (H, W, 3) uint8 RGB.
 
     Raises:
         CmnError: missing, not an image, or of an unsupported format.
     """
+    from cmn_taichi.files import read_rgb
+
     path = Path(path)
-    if not path.is_file():
-        raise CmnError(f"image not found: {path}")
-    if path.suffix.lower() not in IMAGE_SUFFIXES:
+    if path.is_file() and path.suffix.lower() not in IMAGE_SUFFIXES:
         raise CmnError(f"unsupported image format {path.suffix!r}; use {', '.join(IMAGE_SUFFIXES)}")
-    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # we say it in one line
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if bgr is None or bgr.size == 0:
-        raise CmnError(f"cannot read image {path}: not an image, or damaged")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    return read_rgb(path)
 
 
 def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:

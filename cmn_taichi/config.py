@@ -9,6 +9,8 @@ import numpy as np
 from cmn_taichi.errors import CmnError
 
 DEFAULT_MPPS = (0.3, 0.4, 0.5)  # coarse-map meters per pixel examined in the paper [m]
+HD_MPP = 0.3  # Task HD: a drawing is imported at cells of this size on average [m], and read
+# by this MPP's local-occupancy model
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,54 @@ class AgentConfig:
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
             raise CmnError(f"unknown likelihood {self.likelihood!r}; use soft or exact")
+
+
+@dataclass(frozen=True)
+class MCSEConfig:
+    """Monte-Carlo Scale Estimation (Behzadian et al., IROS 2015), our particle-filter baseline.
+
+    No public code exists, so every value is ours; ``scripts/sweep_mcse.py`` sweeps the
+    particle count and the scale walk on the validation houses. A particle is a position on
+    the map [cells] and the map's local scale s [m per cell]; the heading is the robot's own
+    (observed, as CMN takes it). A move_forward moves a particle by the step over its s.
+
+    Attributes:
+        particles: per episode. 4,000 is two to three per free cell of a test house's map at
+            MPP 0.3 (1,300-2,000 free cells), a few hundred per cell row of the scale prior.
+        scale_range: the prior of s, log-uniform [m per cell]. The robot is not told the MPP:
+            0.2-0.8 holds the paper's 0.3-0.5 and a drawing's local scales (tens of percent
+            off its mean) with margin; s is clipped to it as it drifts.
+        scale_walk: standard deviation of log s per forward step. A drawing's scale changes
+            from room to room (tens of percent over the 10-30 steps a room takes); 0.02 lets
+            it drift about 10 % over 25 steps.
+        along_noise: relative standard deviation of a step's length: diversity between
+            particles of one scale (the robot's own steps are exact, 0.15 m).
+        lateral_noise: standard deviation across the step [cells]: a tenth of a cell keeps
+            particles spread within the cell they move through.
+        resample_below: resample (low variance) when the effective sample size falls below
+            this fraction of the particles, the usual one half.
+        w_obs: the exponent of the likelihood in a particle's weight: CMN's w_obs (eq. 3), so
+            that both trust an observation equally.
+    """
+
+    particles: int = 4000
+    scale_range: tuple[float, float] = (0.2, 0.8)  # [m per cell]
+    scale_walk: float = 0.02  # std of log s per forward step
+    along_noise: float = 0.1  # relative std of the step length
+    lateral_noise: float = 0.1  # [cells]
+    resample_below: float = 0.5  # of the particle count
+    w_obs: float = AgentConfig.w_obs
+
+    def __post_init__(self) -> None:
+        low, high = self.scale_range
+        if self.particles < 1:
+            raise CmnError(f"MCSE needs at least one particle, got {self.particles}")
+        if not 0.0 < low <= high:
+            raise CmnError(f"the scale range must satisfy 0 < low <= high, got {low}, {high}")
+        if min(self.scale_walk, self.along_noise, self.lateral_noise) < 0.0:
+            raise CmnError("MCSE's noise levels must not be negative")
+        if not 0.0 <= self.resample_below <= 1.0:
+            raise CmnError(f"resample_below must lie in [0, 1], got {self.resample_below}")
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ the world (x, y) of the outer corner of its top-left cell.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -44,11 +44,21 @@ class GridSpec:
             self.origin_y,
         )
 
+    def world_to_grid(self, x, y):
+        """Grid coordinates (row, col) of world point(s) (x, y), in cells: cell (r, c) spans
+        [r, r + 1) x [c, c + 1)."""
+        row = (self.origin_y - np.asarray(y, dtype=np.float64)) / self.cell_size
+        col = (np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size
+        return row, col
+
     def world_to_cell(self, x, y):
         """Cell (row, col) holding world point(s) (x, y); may lie outside the grid."""
-        row = np.floor((self.origin_y - np.asarray(y, dtype=np.float64)) / self.cell_size)
-        col = np.floor((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)
-        return row.astype(np.int64), col.astype(np.int64)
+        row, col = self.world_to_grid(x, y)
+        return np.floor(row).astype(np.int64), np.floor(col).astype(np.int64)
+
+    def moved(self, dx: float, dy: float) -> GridSpec:
+        """The same grid moved by (dx, dy) [m] in the world."""
+        return replace(self, origin_x=self.origin_x + dx, origin_y=self.origin_y + dy)
 
     def cell_to_world(self, row, col):
         """World (x, y) of the centre(s) of cell(s) (row, col)."""
@@ -121,10 +131,19 @@ class WarpedGridSpec(GridSpec):
     x_knots: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
     y_knots: tuple[tuple[float, ...], tuple[float, ...]] = ((), ())
 
-    def world_to_cell(self, x, y):
-        col = np.floor(_interp(np.asarray(x, dtype=np.float64), *self.x_knots))
-        row = np.floor(_interp(np.asarray(y, dtype=np.float64), *self.y_knots))
-        return row.astype(np.int64), col.astype(np.int64)
+    def world_to_grid(self, x, y):
+        col = _interp(np.asarray(x, dtype=np.float64), *self.x_knots)
+        row = _interp(np.asarray(y, dtype=np.float64), *self.y_knots)
+        return row, col
+
+    def moved(self, dx: float, dy: float) -> WarpedGridSpec:
+        x_world, x_cells = self.x_knots
+        y_world, y_cells = self.y_knots
+        return replace(
+            super().moved(dx, dy),
+            x_knots=(tuple(v + dx for v in x_world), x_cells),
+            y_knots=(tuple(v + dy for v in y_world), y_cells),
+        )
 
     def cell_to_world(self, row, col):
         x = _interp(np.asarray(col, dtype=np.float64) + 0.5, self.x_knots[1], self.x_knots[0])

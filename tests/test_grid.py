@@ -53,3 +53,25 @@ def test_a_warped_grid_maps_the_world_stretch_by_stretch():
     back = spec.world_to_cell(*spec.cell_to_world(rows, cols))
     np.testing.assert_array_equal(back[0], rows)
     np.testing.assert_array_equal(back[1], cols)
+
+
+def test_a_moved_grid_maps_moved_points_to_the_same_cells():
+    from cmn_taichi.grid import GridSpec, WarpedGridSpec
+
+    plain = GridSpec(1.0, 6.0, 0.5, 10, 12)
+    warped = WarpedGridSpec(
+        0.0, 5.0, 0.35, 12, 20, x_knots=((0.0, 2.0, 7.0), (0.0, 5.0, 20.0)),
+        y_knots=((0.0, 5.0), (12.0, 0.0)),
+    )  # fmt: skip
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-1.0, 8.0, 200), rng.uniform(-1.0, 6.0, 200)
+    for spec in (plain, warped):
+        moved = spec.moved(3.5, -2.25)
+        assert type(moved) is type(spec)
+        for a, b in zip(
+            spec.world_to_cell(x, y), moved.world_to_cell(x + 3.5, y - 2.25), strict=True
+        ):
+            np.testing.assert_array_equal(a, b)
+        row, col = spec.world_to_grid(x, y)  # the continuous coordinates floor to the cells
+        np.testing.assert_array_equal(np.floor(row), spec.world_to_cell(x, y)[0])
+        np.testing.assert_array_equal(np.floor(col), spec.world_to_cell(x, y)[1])

@@ -1,5 +1,5 @@
 """Navigation agents behind one interface (``reset``, ``act``, ``state``; :mod:`.base`), all
-driven by the same evaluator. CMN and the RMN baselines are configurations of the
+driven by the same evaluator. CMN, the RMN baselines and MCSE are configurations of the
 :mod:`.navigator` (an occupancy source, a localizer and the planner); RND acts at random.
 
 A method is an agent and the map it is handed (:func:`robot_map`): the coarse map itself, or, for
@@ -12,10 +12,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from cmn_taichi.config import AgentConfig, EnvConfig
+from cmn_taichi.config import AgentConfig, EnvConfig, MCSEConfig
 from cmn_taichi.maps.coarse import OccupancyMap
 
-METHODS = ("cmn", "rmn", "rmn-matched", "rnd")
+METHODS = ("cmn", "rmn", "rmn-matched", "mcse", "rnd")
 METHOD_HELP = {
     "cmn": "the Coarse Map Navigator: a belief on the coarse map, noisy transition (eq. 1)",
     "rmn": "the authors' Rescaled Map Navigator: the coarse map resized bilinearly to cells of "
@@ -23,6 +23,8 @@ METHOD_HELP = {
     "match, w_obs = 1, p = 1",
     "rmn-matched": "our RMN ablation: nearest-neighbour rescaling, CMN's observation upsampled "
     "to the same ground, CMN's likelihood and weights, p = 1",
+    "mcse": "Monte-Carlo Scale Estimation (Behzadian et al. 2015): a particle filter over "
+    "position and the map's local scale, CMN's likelihood, the same planner",
     "rnd": "uniformly random actions",
 }
 
@@ -32,13 +34,14 @@ def make_agent(
     config: AgentConfig = AgentConfig(),
     env: EnvConfig = EnvConfig(),
     occupancy=None,
+    mcse: MCSEConfig = MCSEConfig(),
 ):
     """The agent of ``method`` (one of :data:`METHODS`); ``config`` holds CMN's parameters,
     which the RMN baselines take where the authors' code does not fix them. ``occupancy`` is
     where the local occupancy comes from (an :class:`~cmn_taichi.agents.occupancy.
     OccupancySource`; default the true crop, Task CG), a predictor for the map the method is
-    handed in Tasks CI and HD."""
-    from cmn_taichi.agents.localizer import GridLocalizer
+    handed in Tasks CI and HD. ``mcse`` holds MCSE's parameters."""
+    from cmn_taichi.agents.localizer import GridLocalizer, ParticleLocalizer
     from cmn_taichi.agents.navigator import Navigator
     from cmn_taichi.agents.occupancy import TrueLocalOccupancy
     from cmn_taichi.agents.random_agent import RandomAgent
@@ -53,6 +56,10 @@ def make_agent(
         if not isinstance(occupancy, TrueLocalOccupancy):
             raise ValueError("rmn-matched upsamples true crops; it has no image-based form")
         localizer = GridLocalizer(config, rescale_to=env.forward_step, noisy=False)
+        return Navigator(occupancy, localizer, config.tree_depth)
+    if method == "mcse":
+        exact = config.likelihood == "exact"
+        localizer = ParticleLocalizer(mcse, env.forward_step, exact)
         return Navigator(occupancy, localizer, config.tree_depth)
     if method == "rnd":
         return RandomAgent()

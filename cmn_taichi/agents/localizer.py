@@ -3,7 +3,8 @@
 A localizer keeps one belief per episode on the map it localizes on, moves it with the robots'
 actions (``predict``), corrects it with local occupancy (``correct``) and gives the location
 estimate, the belief's most probable cell (ties broken at random, paper IV-D).
-:class:`GridLocalizer` is the modified discrete Bayes filter; MCSE's particle filter is the next.
+:class:`GridLocalizer` is the modified discrete Bayes filter, :class:`ParticleLocalizer` MCSE's
+particle filter.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
-from cmn_taichi.config import AgentConfig
+from cmn_taichi.config import AgentConfig, MCSEConfig
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
 from cmn_taichi.maps.rescale import rescale_nearest
 
@@ -100,10 +101,7 @@ class GridLocalizer:
         self._belief = None
 
     def estimate(self, episode: int) -> tuple[int, int]:
-        belief = self.belief()[episode].ravel()
-        best = np.flatnonzero(belief == belief.max())
-        index = best[0] if best.size == 1 else self.rng.choice(best)
-        return tuple(int(v) for v in np.unravel_index(index, self.map.grid.shape))
+        return most_probable_cell(self.belief()[episode], self.rng)
 
     def restart(self, episodes: np.ndarray) -> None:
         self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
@@ -126,3 +124,57 @@ class GridLocalizer:
         """n coarse cells span n * MPP metres: that many rescaled cells, made odd."""
         factor = self.coarse_map.spec.cell_size / self.map.spec.cell_size
         return 2 * int(round(n * factor / 2)) + 1
+
+
+class ParticleLocalizer:
+    """Monte-Carlo Scale Estimation (Behzadian et al., IROS 2015): particles of a position and
+    the map's local scale, B sets per Taichi launch (:mod:`cmn_taichi.filter.particle_kernels`).
+
+    A move_forward moves each particle by the forward step over its own scale; the weights come
+    from CMN's likelihood at the particle's cell; the belief is the particles' weight per cell
+    and the estimate its most probable cell, as CMN's. Its map is the coarse map itself.
+    """
+
+    def __init__(self, config: MCSEConfig = MCSEConfig(), step: float = 0.15, exact: bool = False):
+        self.config, self.step, self.exact = config, step, exact
+
+    def reset(self, coarse_map: OccupancyMap, batch: int, rng: np.random.Generator) -> None:
+        from cmn_taichi.runtime import ensure_taichi
+
+        ensure_taichi()
+        from cmn_taichi.filter.particle_kernels import BatchParticleFilter
+
+        self.map, self.rng = coarse_map, rng
+        self.filter = BatchParticleFilter(coarse_map.grid, batch, rng, self.config, self.exact)
+        self._belief: np.ndarray | None = None
+
+    def cells(self, coarse_cells: np.ndarray) -> np.ndarray:
+        return np.asarray(coarse_cells, dtype=np.int64).reshape(-1, 2)
+
+    def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
+        self.filter.predict(headings, moved, self.step)
+        self._belief = None
+
+    def correct(self, local_occupancy: np.ndarray) -> None:
+        self.filter.correct(local_occupancy)
+        self._belief = None
+
+    def estimate(self, episode: int) -> tuple[int, int]:
+        return most_probable_cell(self.belief()[episode], self.rng)
+
+    def restart(self, episodes: np.ndarray) -> None:
+        self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
+        self._belief = None
+
+    def belief(self) -> np.ndarray:
+        if self._belief is None:
+            self._belief = self.filter.belief()
+        return self._belief
+
+
+def most_probable_cell(belief: np.ndarray, rng: np.random.Generator) -> tuple[int, int]:
+    """The (row, col) of a belief's largest value, ties broken at random (paper IV-D)."""
+    flat = belief.ravel()
+    best = np.flatnonzero(flat == flat.max())
+    index = best[0] if best.size == 1 else rng.choice(best)
+    return tuple(int(v) for v in np.unravel_index(index, belief.shape))

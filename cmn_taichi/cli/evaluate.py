@@ -26,6 +26,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import (
     DEFAULT_MPPS,
+    HD_MPP,
     LIKELIHOODS,
     SPL_REFERENCES,
     AgentConfig,
@@ -38,7 +39,6 @@ from cmn_taichi.runtime import ARCHS
 
 TASKS = ("CG", "CI", "HD")
 IMAGE_TASKS = ("CI", "HD")  # the local occupancy predicted from the panorama
-HD_MPP = 0.3  # a drawing is imported at cells of this size on average, and read by its model
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
@@ -186,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
     settings = _settings(args)
     houses = _houses(args)  # checks the input files before anything is written
     settings["inputs"] = _input_digests(args, [name for name, _ in houses])
-    folder = _RunFolder(args.out, settings, args.force)
+    folder = _RunFolder(args.out, settings, args.force, _method_parameters(methods))
     init_taichi(args.arch)  # warns where it falls back to the CPU
     new, frames = _run_missing(args, houses, methods, folder)
     _report(args, folder.records + new, [name for name, _ in houses], methods, settings, frames)
@@ -209,8 +209,6 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.task == "HD":
         if args.metric_map or args.coarse_map is not None:
             raise CmnError("Task HD draws the generated houses' maps; give no map of your own")
-        if args.figures:
-            raise CmnError("--figures does not draw Task HD's warped drawings yet")
         if coarse.method != "point" or coarse.anchor is not None:
             raise CmnError("the coarse-map options do not apply to Task HD's drawings")
     if args.task in IMAGE_TASKS:
@@ -332,6 +330,7 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
     """(name, a function loading its world) for the --mesh files, the --metric-map files or
     the split; the files are checked here, before anything is written."""
     from cmn_taichi.scene.houses import house_names
+    from cmn_taichi.sim.drawings import use_sketch
     from cmn_taichi.sim.world import load_world
 
     coarse = coarse_config(args)
@@ -343,7 +342,7 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
                 f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
             )
         return [
-            (name, lambda name=name: _with_drawing(load_world(name), args.seed)) for name in names
+            (name, lambda name=name: use_sketch(load_world(name), args.seed)[0]) for name in names
         ]
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
@@ -369,19 +368,6 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         (name, lambda name=name: load_world(name, coarse_config=coarse))
         for name in house_names(args.split)
     ]
-
-
-def _with_drawing(world, seed: int):
-    """``world`` with its hand-drawn map for Task HD (drawn from ``seed``, photographed,
-    imported at cells of about HD_MPP) handed to the robot in place of the coarse map."""
-    from cmn_taichi.maps.sketch import hand_drawn_map
-    from cmn_taichi.scene.houses import generate_house, house_seed
-
-    info = generate_house(house_seed(world.name), world.name).info
-    x_min, y_min, x_max, y_max = info["bounds"]
-    cells = int(round(max(x_max - x_min, y_max - y_min) / HD_MPP))
-    world.use_coarse_map(HD_MPP, hand_drawn_map(info, seed, cells).occupancy)
-    return world
 
 
 def _episode_set(world, mpp: float, args: argparse.Namespace):
@@ -454,22 +440,13 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
 
 
 def _given_map(world, mpp: float, method: str, args: argparse.Namespace):
-    """The map ``method`` is handed before :func:`robot_map`. In Task HD the drawing, and for
-    the authors' RMN, which resizes it to the house's top-down map over the navigable bounds,
-    the drawing placed there, framed by the one-cell border a coarse map has."""
-    import numpy as np
+    """The map ``method`` is handed before :func:`robot_map`: in Task HD, the authors' RMN
+    resizes the drawing to the house's top-down map (:func:`resized_for_rmn`)."""
+    from cmn_taichi.sim.drawings import resized_for_rmn
 
-    from cmn_taichi.grid import GridSpec
-    from cmn_taichi.maps.coarse import OccupancyMap
-
-    given = world.coarse_map(mpp)
-    if args.task != "HD" or method != "rmn":
-        return given
-    x_min, _, _, y_max = world.space.navigable_bounds()
-    rows, cols = given.grid.shape
-    cell = given.spec.cell_size
-    spec = GridSpec(x_min - cell, y_max + cell, cell, rows + 2, cols + 2)
-    return OccupancyMap(np.pad(given.grid, 1, constant_values=1), spec)
+    if args.task == "HD" and method == "rmn":
+        return resized_for_rmn(world, world.coarse_map(mpp))
+    return world.coarse_map(mpp)
 
 
 def _in_file_frame(world, record: dict) -> dict:
@@ -499,6 +476,16 @@ def _figures(args, env, method, mpp, results, trajectories, beliefs) -> None:
         )
 
 
+def _method_parameters(methods: list[str]) -> dict:
+    """The parameters of the chosen methods that have their own (MCSE's), by method: a folder
+    keeps them in run.json, so that methods can join a run without changing its settings."""
+    import dataclasses
+
+    from cmn_taichi.config import MCSEConfig
+
+    return {"mcse": dataclasses.asdict(MCSEConfig())} if "mcse" in methods else {}
+
+
 class _RunFolder:
     """The output folder of a run: the records of an earlier run there with the same settings
     and inputs (to resume), or none.
@@ -506,11 +493,14 @@ class _RunFolder:
     A folder holding a run with other settings or inputs is refused unless ``force``, and even
     then left as it is until the new run writes its first batch (:meth:`append`), so that a run
     that fails to start loses nothing; so is ``run.json``, so that a failed start leaves no run
-    behind to refuse the corrected command.
+    behind to refuse the corrected command. A method with parameters of its own (``methods``,
+    kept under run.json's ``methods``) joins an earlier run; one that ran there with other
+    parameters is refused, as other settings are.
     """
 
-    def __init__(self, out: Path, settings: dict, force: bool):
+    def __init__(self, out: Path, settings: dict, force: bool, methods: dict):
         self.out, self.settings, self.started = out, settings, False
+        self.methods = methods
         self.replace = False
         self.records: list[dict] = []
         run_file = out / RUN
@@ -520,7 +510,14 @@ class _RunFolder:
                 previous = json.loads(run_file.read_text())
             except (OSError, json.JSONDecodeError):
                 previous = None
-            if previous != settings:
+            earlier = previous.pop("methods", {}) if isinstance(previous, dict) else {}
+            changed = [m for m, p in methods.items() if earlier.get(m, p) != p]
+            if changed and previous == settings and not force:
+                raise CmnError(
+                    f"{out} holds {changed[0]} episodes run with other parameters; pass --force "
+                    "to replace the run, or choose another --out"
+                )
+            if previous != settings or changed:
                 if not force:
                     what = _what_differs(previous, settings)
                     raise CmnError(
@@ -531,6 +528,9 @@ class _RunFolder:
             else:
                 self.started = True
                 self.records = _read_records(out / RECORDS, settings["episodes"])
+                self.methods = {**earlier, **methods}
+                if self.methods != earlier:  # a method joins the run
+                    self._write_run()
         elif out.exists() and any(out.iterdir()) and not force:
             raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
 
@@ -542,9 +542,13 @@ class _RunFolder:
                 for name in (RECORDS, RESULTS, TABLE):
                     (self.out / name).unlink(missing_ok=True)
                 shutil.rmtree(self.out / FIGURES, ignore_errors=True)
-            write_atomically(self.out / RUN, json.dumps(self.settings, indent=2) + "\n")
+            self._write_run()
             self.started = True
         _append(self.out / RECORDS, batch)
+
+    def _write_run(self) -> None:
+        run = {**self.settings, "methods": self.methods} if self.methods else self.settings
+        write_atomically(self.out / RUN, json.dumps(run, indent=2) + "\n")
 
 
 def _what_differs(previous: dict | None, settings: dict) -> str:

@@ -28,14 +28,15 @@ from cmn_taichi.cli.common import (
     parse_xy,
     use_own_coarse_map,
 )
-from cmn_taichi.config import AgentConfig, EnvConfig, NavigableConfig
+from cmn_taichi.config import HD_MPP, AgentConfig, CoarseMapConfig, EnvConfig, NavigableConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.recorders import Step
 from cmn_taichi.evaluation.runner import EpisodeResult
 from cmn_taichi.runtime import ARCHS
 
-METHODS = ("cmn", "rmn", "rnd")  # MCSE joins with the hand-drawn maps
-TASKS = ("CG", "CI")  # Task HD joins with the hand-drawn maps
+METHODS = ("cmn", "rmn", "mcse", "rnd")
+TASKS = ("CG", "CI", "HD")
+IMAGE_TASKS = ("CI", "HD")  # the local occupancy predicted from the panorama
 DEFAULT_MPP = 0.3
 MAX_MPP = 2.0  # a coarser cell holds a whole room: no map to localise on
 MAX_EPISODES = 1000
@@ -43,6 +44,8 @@ MAX_TREE_DEPTH = 8
 
 
 def register(subparsers) -> None:
+    from cmn_taichi.maps.hand_drawn import MAX_CELLS, MIN_CELLS
+
     parser = subparsers.add_parser(
         "navigate",
         help="run the robot with a coarse map, step by step, and draw what it did",
@@ -51,7 +54,8 @@ def register(subparsers) -> None:
         "Writes, per episode, a JSON record of every step, a figure of the trajectory and the "
         "belief (like the paper's Fig. 5) and an animation (GIF, and MP4 where OpenCV can "
         "encode it) to --out. With no options: the bundled unseen house test_00, its coarse map "
-        "at MPP 0.3, Task CI with the bundled model, CMN, seed 0.",
+        "at MPP 0.3, Task CI with the bundled model, CMN, seed 0. With --hand-drawn, your "
+        "drawing of the house instead (Task HD).",
     )
     where = parser.add_argument_group("the house and its map")
     where.add_argument(
@@ -90,6 +94,23 @@ def register(subparsers) -> None:
         f"{DEFAULT_MPP}, or what --coarse-map's sidecar or yaml says)",
     )
     add_coarse_options(where)
+    where.add_argument(
+        "--hand-drawn",
+        type=Path,
+        default=None,
+        metavar="IMAGE",
+        help="a photo or scan of your drawing of the house (JPG/PNG, north up; a red mark is "
+        "the goal), imported as `maps import` does and stretched over the house's navigable "
+        "bounds for the evaluator: Task HD (default: none; Task HD without it draws a "
+        "generated house's map with `houses sketch`)",
+    )
+    where.add_argument(
+        "--cells",
+        type=integer(MIN_CELLS, MAX_CELLS, "a sketch holds no finer detail"),
+        default=None,
+        help=f"--hand-drawn: cells on the drawing's long side (default: cells of {HD_MPP:g} m "
+        "on average over the house)",
+    )
 
     what = parser.add_argument_group("the episode")
     what.add_argument(
@@ -97,16 +118,16 @@ def register(subparsers) -> None:
         choices=TASKS,
         default=None,
         help="CG: the true 3 x 3 crop of the map is observed; CI: the local occupancy is "
-        "predicted from the panorama (default CI; CG with --metric-map, which has nothing to "
-        "render)",
+        "predicted from the panorama; HD: CI with a hand-drawn map (default CI; HD with "
+        "--hand-drawn; CG with --metric-map, which has nothing to render)",
     )
     what.add_argument("--method", choices=METHODS, default="cmn", help="(default %(default)s)")
     what.add_argument(
         "--model",
         type=Path,
         default=None,
-        help="Task CI: the local-occupancy checkpoint for the map's MPP (RMN: for 0.15) "
-        "(default: the bundled one)",
+        help="Tasks CI and HD: the local-occupancy checkpoint for the map's MPP (Task HD: "
+        f"{HD_MPP:g}; RMN: 0.15) (default: the bundled one)",
     )
     what.add_argument(
         "--start",
@@ -203,11 +224,22 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.mesh is not None and args.metric_map is not None:
         raise CmnError("give --mesh or --metric-map, not both")
     if args.task is None:
-        args.task = "CG" if args.metric_map is not None else "CI"
-    if args.task == "CI" and args.metric_map is not None:
-        raise CmnError("Task CI renders panoramas: it needs a mesh, not a metric map (--task CG)")
-    if args.model is not None and (args.task != "CI" or args.method == "rnd"):
-        raise CmnError("--model serves Task CI with cmn or rmn (rnd is blind)")
+        args.task = "HD" if args.hand_drawn else "CG" if args.metric_map is not None else "CI"
+    if args.task in IMAGE_TASKS and args.metric_map is not None:
+        raise CmnError(
+            f"Task {args.task} renders panoramas: it needs a mesh, not a metric map (--task CG)"
+        )
+    if args.model is not None and (args.task not in IMAGE_TASKS or args.method == "rnd"):
+        raise CmnError("--model serves Tasks CI and HD with a method that sees (rnd is blind)")
+    if args.hand_drawn is not None and args.task != "HD":
+        raise CmnError("--hand-drawn hands the robot a drawing: that is Task HD")
+    if args.cells is not None and args.hand_drawn is None:
+        raise CmnError("--cells sizes a --hand-drawn drawing; give the drawing too")
+    if args.task == "HD":
+        if args.coarse_map is not None or args.mpp is not None:
+            raise CmnError("Task HD hands the robot a drawing; drop --coarse-map and --mpp")
+        if coarse_config(args) != CoarseMapConfig():
+            raise CmnError("the coarse-map options do not apply to Task HD's drawings")
     if args.goal is not None and args.goal_cell is not None:
         raise CmnError("give --goal or --goal-cell, not both")
     if args.map_origin is not None and args.coarse_map is None:
@@ -225,6 +257,9 @@ def _world(args: argparse.Namespace):
         world = metric_world(args.metric_map, args.inflate, coarse)
     else:
         world = load_world(args.mesh, up=args.up, units=args.units, coarse_config=coarse)
+    if args.task == "HD":
+        args.mpp = HD_MPP
+        return _with_drawing(args, world)
     if args.coarse_map is not None:
         if args.coarse_map.is_dir() or not args.coarse_map.exists():
             raise CmnError(f"coarse map file not found: {args.coarse_map}")
@@ -235,9 +270,34 @@ def _world(args: argparse.Namespace):
     return world
 
 
+def _with_drawing(args: argparse.Namespace, world):
+    """``world`` handed the --hand-drawn drawing, whose red mark is the goal unless one is
+    given; or, without one, the generated house's drawing (drawn from the seed)."""
+    from cmn_taichi.scene.houses import house_names
+    from cmn_taichi.sim.drawings import drawing_cells, use_drawing, use_sketch
+
+    if args.hand_drawn is None:
+        if world.name not in house_names("all") or args.mesh not in (None, world.name):
+            raise CmnError(
+                "Task HD without --hand-drawn draws a generated house's map (train_00 .. "
+                f"test_08), not {args.mesh}; give your drawing with --hand-drawn"
+            )
+        return use_sketch(world, args.seed)[0]
+    from cmn_taichi.maps.hand_drawn import import_drawing, read_image
+
+    photo = read_image(args.hand_drawn)
+    x_min, x_max, y_min, y_max = world.space.navigable_bounds()
+    cells = args.cells or drawing_cells(x_max - x_min, y_max - y_min)
+    imported = import_drawing(photo, cells)
+    use_drawing(world, imported.grid)
+    if "goal" in imported.marks and args.goal is None and args.goal_cell is None:
+        args.goal_cell = ",".join(str(v) for v in imported.marks["goal"])
+    return world
+
+
 def _checkpoint(args: argparse.Namespace, mpp: float):
-    """The local-occupancy model of Task CI (for RMN, of its 0.15 m cells), or None."""
-    if args.task != "CI" or args.method == "rnd":
+    """The local-occupancy model of Tasks CI and HD (for RMN, of its 0.15 m cells), or None."""
+    if args.task not in IMAGE_TASKS or args.method == "rnd":
         return None
     from cmn_taichi.perception.checkpoint import for_map
 
@@ -349,10 +409,15 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
     images = checkpoint is not None
     figures = not args.no_figures and world.mesh is not None
     observation = "panorama" if images else ("both" if figures else "grid")
+    given = world.coarse_map(mpp)
+    if args.task == "HD" and args.method == "rmn":
+        from cmn_taichi.sim.drawings import resized_for_rmn
+
+        given = resized_for_rmn(world, given)
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,
-        coarse_map=robot_map(args.method, world.coarse_map(mpp), config, shape),
+        coarse_map=robot_map(args.method, given, config, shape),
         observation=observation,
         config=config,
         autoreset_mode=AutoresetMode.DISABLED,
@@ -434,6 +499,7 @@ def _record(args, world, goal_cell, env, index: int, run: _Run) -> dict:
         "task": args.task,
         "method": args.method,
         "mpp": args.mpp,
+        "hand_drawn": None if args.hand_drawn is None else str(args.hand_drawn),
         "seed": args.seed,
         "episode": index,
         "start": in_file((episode.start.x, episode.start.y, episode.start.heading)),
@@ -488,7 +554,8 @@ def _pictures(args, world, env, record: dict, run: _Run, paths: dict) -> list[Pa
     estimates = None
     if belief_spec is not None:
         estimates = np.array([s.estimate for s in steps], dtype=np.int64).reshape(-1, 2)
-    title = f"{args.method.upper()} on {world.name}, Task {args.task}, MPP {args.mpp:g}"
+    given = "hand-drawn map" if args.task == "HD" else f"MPP {args.mpp:g}"
+    title = f"{args.method.upper()} on {world.name}, Task {args.task}, {given}"
     title += f", episode {record['episode']}"
     final_belief = steps[-1].belief if steps else None
     episode_figure(

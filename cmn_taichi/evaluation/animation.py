@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cmn_taichi.evaluation.figures import MapPanel
 from cmn_taichi.evaluation.recorders import Step
 from cmn_taichi.filter.headings import UNIT_VECTOR, map_to_egocentric
 from cmn_taichi.grid import GridSpec
@@ -72,12 +73,16 @@ def episode_frames(
         ax.set_xticks([])
         ax.set_yticks([])
 
-    ax_map.imshow(1 - robot_map.grid, extent=robot_map.spec.extent, cmap="gray", vmin=0, vmax=1)
+    panel = MapPanel(robot_map.spec)
+    ax_map.imshow(1 - robot_map.grid, extent=panel.extent, cmap="gray", vmin=0, vmax=1)
     spec = belief_spec if belief_spec is not None else robot_map.spec
+    belief_panel = MapPanel(spec)
     empty = np.ma.masked_all(spec.shape)
-    belief_image = ax_map.imshow(empty, extent=spec.extent, cmap="magma_r", alpha=0.75, vmin=0)
+    belief_image = ax_map.imshow(
+        empty, extent=belief_panel.extent, cmap="magma_r", alpha=0.75, vmin=0
+    )
     (path_line,) = ax_map.plot([], [], "-", color="tab:blue", lw=1.2)
-    ax_map.plot(goal[0], goal[1], "*", color="tab:red", ms=12)
+    ax_map.plot(*panel.points(*goal), "*", color="tab:red", ms=12)
     (leaves_other,) = ax_map.plot([], [], "o", color="tab:cyan", ms=3)
     (leaves_chosen,) = ax_map.plot([], [], "o", color="tab:orange", ms=5)
     (estimate_mark,) = ax_map.plot([], [], "s", mfc="none", mec="tab:cyan", ms=9, mew=2)
@@ -91,15 +96,17 @@ def episode_frames(
     fig.tight_layout()
 
     first_actions, displacements = tree_leaves(tree_depth)
-    xs = [s.pose[0] for s in steps] + [float(final_pose[0])]
-    ys = [s.pose[1] for s in steps] + [float(final_pose[1])]
-    arrow = 2.5 * robot_map.spec.cell_size
+    xs, ys = panel.points(
+        [s.pose[0] for s in steps] + [float(final_pose[0])],
+        [s.pose[1] for s in steps] + [float(final_pose[1])],
+    )
+    arrow = 2.5 * panel.cell
 
     def place_robot(k: int, heading: int) -> None:
         path_line.set_data(xs[: k + 1], ys[: k + 1])
         robot_mark.set_data([xs[k]], [ys[k]])
         dx, dy = UNIT_VECTOR[heading] * arrow
-        heading_line.set_data([xs[k], xs[k] + dx], [ys[k], ys[k] + dy])
+        heading_line.set_data([xs[k], xs[k] + dx], [ys[k], ys[k] + panel.north * dy])
 
     def frame() -> np.ndarray:
         fig.canvas.draw()
@@ -120,10 +127,10 @@ def episode_frames(
             belief_image.set_data(np.ma.masked_less_equal(belief, belief.max() * 1e-3))
             belief_image.set_clim(0, max(float(belief.max()), 1e-12))
         if step.estimate is not None:
-            ex, ey = spec.cell_to_world(*step.estimate)
+            ex, ey = belief_panel.cell_centres(*step.estimate)
             estimate_mark.set_data([ex], [ey])
-            leaf_x = ex + displacements[heading, :, 0] * spec.cell_size
-            leaf_y = ey + displacements[heading, :, 1] * spec.cell_size
+            leaf_x = ex + displacements[heading, :, 0] * belief_panel.cell
+            leaf_y = ey + displacements[heading, :, 1] * belief_panel.cell * belief_panel.north
             chosen = first_actions == step.action
             leaves_chosen.set_data(leaf_x[chosen], leaf_y[chosen])
             leaves_other.set_data(leaf_x[~chosen], leaf_y[~chosen])

@@ -8,8 +8,38 @@ from pathlib import Path
 import numpy as np
 
 from cmn_taichi.evaluation.runner import EpisodeResult
-from cmn_taichi.grid import GridSpec
+from cmn_taichi.grid import GridSpec, WarpedGridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
+
+
+class MapPanel:
+    """Where a panel of the robot's map draws things: in metres for a map laid over the world
+    at one scale; in the drawing's own cells (columns right, rows down) for a hand-drawn map,
+    which no one scale lays over the house (:class:`~cmn_taichi.grid.WarpedGridSpec`), with
+    world points carried through its warp."""
+
+    def __init__(self, spec: GridSpec):
+        self.spec, self.warped = spec, isinstance(spec, WarpedGridSpec)
+        self.extent = (0, spec.cols, spec.rows, 0) if self.warped else spec.extent
+        self.cell = 1.0 if self.warped else spec.cell_size  # a cell's side, in panel units
+        self.north = -1.0 if self.warped else 1.0  # the panel's y of a step north, per unit
+
+    def points(self, x, y):
+        """World point(s) (x, y) in the panel's coordinates."""
+        if not self.warped:
+            return np.asarray(x), np.asarray(y)
+        row, col = self.spec.world_to_grid(x, y)
+        return col, row
+
+    def cell_centres(self, row, col):
+        """The centre(s) of cell(s) (row, col) in the panel's coordinates."""
+        if not self.warped:
+            return self.spec.cell_to_world(row, col)
+        return np.asarray(col) + 0.5, np.asarray(row) + 0.5
+
+    def label(self, ax) -> None:
+        ax.set_xlabel("column" if self.warped else "x [m]")
+        ax.set_ylabel("row" if self.warped else "y [m]")
 
 
 def episode_figure(
@@ -40,24 +70,27 @@ def episode_figure(
         f"metric map, {'success' if result.success else 'failure'} in {result.steps} steps"
     )
 
-    right.imshow(1 - coarse_map.grid, extent=coarse_map.spec.extent, cmap="gray", vmin=0, vmax=1)
+    panel = MapPanel(coarse_map.spec)
+    right.imshow(1 - coarse_map.grid, extent=panel.extent, cmap="gray", vmin=0, vmax=1)
     if belief is not None and belief_spec is not None:
         shown = np.ma.masked_less_equal(belief, belief.max() * 1e-3)
-        right.imshow(shown, extent=belief_spec.extent, cmap="magma_r", alpha=0.75)
-    right.plot(xs, ys, "-", color="tab:blue", lw=1.0, alpha=0.6)
+        right.imshow(shown, extent=MapPanel(belief_spec).extent, cmap="magma_r", alpha=0.75)
+    right.plot(*panel.points(xs, ys), "-", color="tab:blue", lw=1.0, alpha=0.6)
     if estimates is not None and len(estimates) and belief_spec is not None:
-        ex, ey = belief_spec.cell_to_world(estimates[:, 0], estimates[:, 1])
+        ex, ey = MapPanel(belief_spec).cell_centres(estimates[:, 0], estimates[:, 1])
         dots = right.scatter(
             ex, ey, c=np.arange(len(ex)), cmap="viridis", s=14, zorder=3, label="estimate"
         )
         fig.colorbar(dots, ax=right, fraction=0.04, pad=0.02, label="step of the estimate")
-    right.set_title(f"final belief on the coarse map (MPP {coarse_map.spec.cell_size:g})")
-    for ax in (left, right):
-        ax.plot(start.x, start.y, "o", color="tab:green", ms=8, label="start")
-        ax.plot(goal[0], goal[1], "*", color="tab:red", ms=12, label="goal")
-        ax.set_xlabel("x [m]")
+    if panel.warped:
+        right.set_title("final belief on the hand-drawn map (its own cells)")
+    else:
+        right.set_title(f"final belief on the coarse map (MPP {coarse_map.spec.cell_size:g})")
+    for ax, where in ((left, MapPanel(metric.spec)), (right, panel)):
+        ax.plot(*where.points(start.x, start.y), "o", color="tab:green", ms=8, label="start")
+        ax.plot(*where.points(*goal), "*", color="tab:red", ms=12, label="goal")
+        where.label(ax)
         ax.set_aspect("equal")
-    left.set_ylabel("y [m]")
     left.legend(loc="lower right", fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()

@@ -307,69 +307,31 @@ def _as_f32(array):
     return np.ascontiguousarray(array, dtype=np.float32)
 
 
-class BatchBayesFilter:
-    """B beliefs over one coarse map, kept on the Taichi side across the steps of an episode
-    batch. Call :func:`cmn_taichi.runtime.init_taichi` first."""
+class MeasurementModel:
+    """Eq. 2 of B observations at every cell of one coarse map, kept on the Taichi side: the
+    grid filter weighs its cells with it, MCSE's particle filter its particles. Call
+    :func:`cmn_taichi.runtime.init_taichi` first."""
 
-    def __init__(
-        self,
-        coarse_map: np.ndarray,
-        batch: int,
-        w_obs: float = AgentConfig.w_obs,
-        w_trans: float = AgentConfig.w_trans,
-        exact: bool = False,
-    ):
+    def __init__(self, coarse_map: np.ndarray, batch: int, exact: bool = False):
         self.coarse_map = np.ascontiguousarray(coarse_map, dtype=np.uint8)
-        self.batch = batch
-        self.w_obs, self.w_trans, self.exact = float(w_obs), float(w_trans), exact
-        shape = (batch, *self.coarse_map.shape)
-        self._map = ti.ndarray(ti.u8, self.coarse_map.shape)
-        self._map.from_numpy(self.coarse_map)
+        self.exact = exact
+        self.map = ti.ndarray(ti.u8, self.coarse_map.shape)
+        self.map.from_numpy(self.coarse_map)
+        self.values = ti.ndarray(ti.f32, (batch, *self.coarse_map.shape))  # the last likelihoods
         self._padded_maps: dict[int, ti.Ndarray] = {}  # per observation size n
         self._patterns: np.ndarray | None = None  # predicted maps: crop patterns and codes
         self._codes: ti.Ndarray | None = None
-        self._belief = ti.ndarray(ti.f32, shape)
-        self._scratch = ti.ndarray(ti.f32, shape)
-        self._likelihood = ti.ndarray(ti.f32, shape)
-        self._row_sums = ti.ndarray(ti.f32, shape[:2])
-        self._totals = ti.ndarray(ti.f32, (batch,))
-        self.reset()
 
-    def reset(self, episodes: np.ndarray | None = None) -> None:
-        """Uniform belief over the free cells, for all episodes or the given ones."""
-        free_cells = np.float32(np.count_nonzero(self.coarse_map == 0))
-        _reset_uniform(self._belief, self._map, self._mask(episodes), np.float32(1.0) / free_cells)
-
-    def predict(self, headings, p) -> None:
-        """Eq. 1 for every episode; p = 0 leaves an episode's belief as it is (a turn).
-        ``headings`` and ``p`` are (B,) NumPy arrays or CPU torch tensors."""
-        headings = np.asarray(headings, dtype=np.int64)
-        noisy_transition(
-            self._belief,
-            self._scratch,
-            self._map,
-            _STEP_ROW[headings],
-            _STEP_COL[headings],
-            _as_f32(p),
-        )
-        self._belief, self._scratch = self._scratch, self._belief
-
-    def correct(self, local_occupancy) -> None:
-        """Eqs. 2 and 3 for every episode; ``local_occupancy`` is (B, n, n) in the map frame, a
-        NumPy array or a CPU torch tensor: n odd, the local grid itself; n even, a predicted
-        local map of the 3 x 3 crop (32 x 32), scored as the authors score it."""
+    def compute(self, local_occupancy) -> None:
+        """:attr:`values` for ``local_occupancy``, (B, n, n) in the map frame, a NumPy array or
+        a CPU torch tensor: n odd, the local grid itself; n even, a predicted local map of the
+        3 x 3 crop (32 x 32), scored as the authors score it."""
         local_occupancy = _as_f32(local_occupancy)
         n = local_occupancy.shape[-1]
         if n % 2 == 0:
             self._predicted_likelihood(np.asarray(local_occupancy))
         else:
-            padded = self.padded_map(n)
-            measurement_likelihood(local_occupancy, padded, self._likelihood, self.exact)
-        _weigh(
-            self._belief, self._likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans
-        )
-        _normalise(self._scratch, self._row_sums, self._belief, self._totals)
-        self._belief, self._scratch = self._scratch, self._belief
+            measurement_likelihood(local_occupancy, self.padded_map(n), self.values, self.exact)
 
     def padded_map(self, n: int) -> ti.Ndarray:
         """The coarse map with an occupied border of n // 2 cells, for n x n observations."""
@@ -387,23 +349,70 @@ class BatchBayesFilter:
             self._codes = ti.ndarray(ti.i32, codes.shape)
             self._codes.from_numpy(codes)
         table = pattern_scores(prediction, self._patterns)
-        _likelihood_from_table(table, self._codes, self._map, self._likelihood)
+        _likelihood_from_table(table, self._codes, self.map, self.values)
+
+
+class BatchBayesFilter:
+    """B beliefs over one coarse map, kept on the Taichi side across the steps of an episode
+    batch. Call :func:`cmn_taichi.runtime.init_taichi` first."""
+
+    def __init__(
+        self,
+        coarse_map: np.ndarray,
+        batch: int,
+        w_obs: float = AgentConfig.w_obs,
+        w_trans: float = AgentConfig.w_trans,
+        exact: bool = False,
+    ):
+        self.measurement = MeasurementModel(coarse_map, batch, exact)
+        self.coarse_map = self.measurement.coarse_map
+        self.batch = batch
+        self.w_obs, self.w_trans = float(w_obs), float(w_trans)
+        shape = (batch, *self.coarse_map.shape)
+        self._map = self.measurement.map
+        self._belief = ti.ndarray(ti.f32, shape)
+        self._scratch = ti.ndarray(ti.f32, shape)
+        self._row_sums = ti.ndarray(ti.f32, shape[:2])
+        self._totals = ti.ndarray(ti.f32, (batch,))
+        self.reset()
+
+    def reset(self, episodes: np.ndarray | None = None) -> None:
+        """Uniform belief over the free cells, for all episodes or the given ones."""
+        free_cells = np.float32(np.count_nonzero(self.coarse_map == 0))
+        uniform = np.float32(1.0) / free_cells
+        _reset_uniform(self._belief, self._map, mask(self.batch, episodes), uniform)
+
+    def predict(self, headings, p) -> None:
+        """Eq. 1 for every episode; p = 0 leaves an episode's belief as it is (a turn).
+        ``headings`` and ``p`` are (B,) NumPy arrays or CPU torch tensors."""
+        headings = np.asarray(headings, dtype=np.int64)
+        noisy_transition(
+            self._belief,
+            self._scratch,
+            self._map,
+            _STEP_ROW[headings],
+            _STEP_COL[headings],
+            _as_f32(p),
+        )
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def correct(self, local_occupancy) -> None:
+        """Eqs. 2 and 3 for every episode; ``local_occupancy`` as
+        :meth:`MeasurementModel.compute` takes it."""
+        self.measurement.compute(local_occupancy)
+        likelihood = self.measurement.values
+        _weigh(self._belief, likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans)
+        _normalise(self._scratch, self._row_sums, self._belief, self._totals)
+        self._belief, self._scratch = self._scratch, self._belief
 
     def reset_to_likelihood(self, episodes: np.ndarray) -> None:
         """Restart the given episodes' beliefs from their last measurement likelihood alone
         (the authors' move when the location estimate reaches the goal but the robot has not)."""
-        mask = self._mask(episodes)
-        if mask.any():
-            _reset_to_likelihood(self._likelihood, self._belief, mask, self._row_sums, self._totals)
-
-    def _mask(self, episodes: np.ndarray | None) -> np.ndarray:
-        """(B,) uint8, 1 for the given episodes (indices or a boolean mask), all if None."""
-        if episodes is None:
-            return np.ones(self.batch, dtype=np.uint8)
-        episodes = np.asarray(episodes)
-        mask = np.zeros(self.batch, dtype=np.uint8)
-        mask[episodes if episodes.dtype == bool else episodes.astype(np.int64)] = 1
-        return mask
+        chosen = mask(self.batch, episodes)
+        if chosen.any():
+            _reset_to_likelihood(
+                self.measurement.values, self._belief, chosen, self._row_sums, self._totals
+            )
 
     def belief(self) -> np.ndarray:
         """(B, H, W) float32 copy of the beliefs."""
@@ -411,4 +420,14 @@ class BatchBayesFilter:
 
     def likelihood(self) -> np.ndarray:
         """(B, H, W) float32 copy of the last measurement likelihoods."""
-        return self._likelihood.to_numpy()
+        return self.measurement.values.to_numpy()
+
+
+def mask(batch: int, episodes: np.ndarray | None) -> np.ndarray:
+    """(B,) uint8, 1 for the given episodes (indices or a boolean mask), all if None."""
+    if episodes is None:
+        return np.ones(batch, dtype=np.uint8)
+    episodes = np.asarray(episodes)
+    out = np.zeros(batch, dtype=np.uint8)
+    out[episodes if episodes.dtype == bool else episodes.astype(np.int64)] = 1
+    return out

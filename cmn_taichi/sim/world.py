@@ -123,7 +123,7 @@ class World:
         spec = occupancy.spec
         move = self.to_file_frame if to_file else self.from_file_frame
         x, y = move(spec.origin_x, spec.origin_y)
-        return OccupancyMap(occupancy.grid, replace(spec, origin_x=x, origin_y=y))
+        return OccupancyMap(occupancy.grid, spec.moved(x - spec.origin_x, y - spec.origin_y))
 
     def coarse_map(self, meters_per_cell: float) -> OccupancyMap:
         """The coarse-grid map at ``meters_per_cell`` (the paper's MPP), or the user's own map

@@ -234,6 +234,8 @@ def test_unknown_method():
 
 
 def test_batches_on_a_bundled_house_repeat_and_beat_random(taichi_cpu):
+    """CMN, MCSE and RND on eight episodes of a bundled house: the same seed gives the same
+    episodes, step for step, and the localizing methods reach the goals RND does not."""
     from gymnasium.vector import AutoresetMode
 
     from cmn_taichi.evaluation.runner import run_episodes
@@ -263,6 +265,12 @@ def test_batches_on_a_bundled_house_repeat_and_beat_random(taichi_cpu):
     assert sum(r[0] for r in cmn) == 8
     assert np.mean([r[3] for r in cmn]) >= 0.7
     assert sum(r[0] for r in rnd) <= 2
+    # MCSE, the same way: 7 or 8 of 8 and a mean SPL of 0.76-0.88 over episode seeds 0-2 x
+    # agent seeds 1-2 (this one: 8, 0.88)
+    mcse = run("mcse", 1)
+    assert mcse == run("mcse", 1)
+    assert sum(r[0] for r in mcse) >= 7
+    assert np.mean([r[3] for r in mcse]) >= 0.6
 
 
 def test_rmn_matched_places_every_goal_on_a_free_rescaled_cell(taichi_cpu):

@@ -447,7 +447,7 @@ CASES = [
         "predicts the local occupancy of MPP 0.3",
     ),
     ("navigate with a corrupt model", ["navigate", "--model", "exists.pt"], "exists.pt"),
-    ("navigate with an unknown method", ["navigate", "--method", "mcse"], "invalid choice"),
+    ("navigate with an unknown method", ["navigate", "--method", "mcl"], "invalid choice"),
     ("navigate an unknown task", ["navigate", "--task", "XY"], "invalid choice"),
     (
         "navigate CI on a metric map",
@@ -485,13 +485,28 @@ CASES = [
     ("sketch a house with no layout", ["houses", "sketch", "nosuch", "--out", "s"], "no generated"),
     # --- Task HD
     ("HD with an MPP", ["evaluate", "--task", "HD", "--mpp", "0.4", "--out", "e"], "drop --mpp"),
-    ("HD with figures", ["evaluate", "--task", "HD", "--figures", "--out", "e"], "--figures"),
     ("HD on a mesh file", ["evaluate", "--task", "HD", "--mesh", HOUSE, "--out", "e"], "generated"),
     (
         "HD with a map of ones own",
         ["evaluate", "--task", "HD", "--metric-map", "placed.npy", "--out", "e"],
         "no map of your own",
     ),
+    ("navigate a missing drawing", ["navigate", "--hand-drawn", "missing.jpg"], "not found"),
+    ("navigate a broken drawing", ["navigate", "--hand-drawn", "garbage.png"], "cannot read"),
+    ("navigate a blank drawing", ["navigate", "--hand-drawn", "blank.png"], "no drawing found"),
+    (
+        "navigate a drawing in Task CI",
+        ["navigate", "--hand-drawn", "blank.png", "--task", "CI"],
+        "that is Task HD",
+    ),
+    ("navigate with cells but no drawing", ["navigate", "--cells", "30"], "give the drawing"),
+    ("navigate HD at an MPP", ["navigate", "--task", "HD", "--mpp", "0.4"], "drop --coarse-map"),
+    (
+        "navigate HD with a coarse option",
+        ["navigate", "--task", "HD", "--coarse-method", "area"],
+        "do not apply",
+    ),
+    ("navigate HD on a mesh file", ["navigate", "--task", "HD", "--mesh", HOUSE], "--hand-drawn"),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),

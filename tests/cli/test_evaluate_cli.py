@@ -159,39 +159,59 @@ def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, cap
 
 
 def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
-    """Task HD on one house: the drawing imported from its photo is the map CMN is handed, and
-    RMN's is it resized to the house's 0.15 m top-down shape over the navigable bounds (the
-    authors' RMN); both face the same episodes, whose goals the drawing marks."""
-    import argparse
-
+    """Task HD on one house: the drawing imported from its photo is the map CMN and MCSE are
+    handed, and RMN's is it resized to the house's 0.15 m top-down shape over the navigable
+    bounds (the authors' RMN); all face the same episodes, whose goals the drawing marks."""
     from cmn_taichi.agents import robot_map
-    from cmn_taichi.cli.evaluate import HD_MPP, _given_map, _with_drawing
-    from cmn_taichi.config import EnvConfig
+    from cmn_taichi.config import HD_MPP, EnvConfig
     from cmn_taichi.grid import WarpedGridSpec
     from cmn_taichi.maps.rescale import topdown_shape
+    from cmn_taichi.sim.drawings import resized_for_rmn, use_sketch
     from cmn_taichi.sim.world import load_world
 
     args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
-    args += ["--methods", "cmn,rmn", "--out", str(tmp_path / "hd"), "--json"]
-    assert main(args) == 0
+    args += ["--methods", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
+    assert main([*args, "--figures"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert set(report["results"]["HD"]) == {"cmn", "rmn"}
+    assert set(report["results"]["HD"]) == {"cmn", "rmn", "mcse"}
+    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_*.png"))) == 6
     assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
     records = [
         json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").read_text().splitlines()
     ]
-    assert [r["start"] for r in records if r["method"] == "cmn"] == [
-        r["start"] for r in records if r["method"] == "rmn"
-    ]
+    starts = {m: [r["start"] for r in records if r["method"] == m] for m in ("cmn", "rmn", "mcse")}
+    assert starts["cmn"] == starts["rmn"] == starts["mcse"]
 
-    world = _with_drawing(load_world("test_01"), seed=0)
+    world, _ = use_sketch(load_world("test_01"), seed=0)
     drawing = world.coarse_map(HD_MPP)
     assert isinstance(drawing.spec, WarpedGridSpec)
     bounds = world.space.navigable_bounds()
-    given = _given_map(world, HD_MPP, "rmn", argparse.Namespace(task="HD"))
+    given = resized_for_rmn(world, drawing)
     rmn = robot_map("rmn", given, EnvConfig(), topdown_shape(bounds, 0.15))
     rows, cols = topdown_shape(bounds, 0.15)
     assert rmn.grid.shape == (rows + 2, cols + 2)
     assert rmn.spec.cell_size == 0.15
     assert rmn.spec.origin_x == pytest.approx(bounds[0] - 0.15)
     assert rmn.spec.origin_y == pytest.approx(bounds[3] + 0.15)
+
+
+def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, capsys, taichi_cpu):
+    out = tmp_path / "run"
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0
+    records = (out / "episodes.jsonl").read_text()
+    assert "methods" not in json.loads((out / "run.json").read_text())
+    capsys.readouterr()
+    joined = [*SMALL[:4], "--methods", "cmn,mcse,rnd", *SMALL[6:]]
+    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["results"]["CG"]) == {"cmn", "mcse", "rnd"}
+    assert (out / "episodes.jsonl").read_text().startswith(records)  # kept, not rerun
+    run = json.loads((out / "run.json").read_text())
+    assert run["methods"]["mcse"]["particles"] == 4000
+    assert "| MCSE |" in (out / "table.md").read_text()
+    # the same folder with MCSE's parameters changed (here, by editing what it recorded)
+    run["methods"]["mcse"]["particles"] = 10
+    (out / "run.json").write_text(json.dumps(run))
+    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out)]) == 2
+    assert "mcse episodes run with other parameters" in capsys.readouterr().err
+    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0  # without MCSE

@@ -100,6 +100,17 @@ def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, tai
     again = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "n2"))["episodes"]
     assert again == navigated  # the same episodes, step by step, from the same seed
 
+    # Task HD: the same drawing and the same episodes as evaluate's (RND: blind, and quick)
+    hd = ["--task", "HD", "--mesh", "test_01", "--episodes", "2", "--seed", "2"]
+    quick = ["--method", "rnd", "--no-figures", "--json", "--out", str(tmp_path / "hd_n")]
+    navigated = _navigate(capsys, *hd, *quick)["episodes"]
+    assert main(["evaluate", *hd, "--methods", "rnd", "--out", str(tmp_path / "hd_e")]) == 0
+    capsys.readouterr()
+    evaluated = [json.loads(line) for line in (tmp_path / "hd_e" / "episodes.jsonl").open()]
+    assert [{k: r[k] for k in keys} for r in navigated] == [
+        {k: r[k] for k in keys} for r in evaluated
+    ]
+
 
 def _write_flat(folder, suffix: str, up: str):
     """The two-room flat written as another tool would: trimesh for .glb and .obj, Open3D for
@@ -222,3 +233,33 @@ def test_a_given_start_and_goal_cell_and_outputs_replaced_only_when_asked(
     _navigate(capsys, *args, *QUICK, "--seed", "1", "--overwrite", "--out", str(out))
     assert json.loads((out / "episode_000.json").read_text())["seed"] == 1
     assert (out / "notes.txt").read_text() == "mine\n"  # what is not ours stays
+
+
+def test_a_hand_drawn_map_with_its_goal_marked(tmp_path, capsys, taichi_cpu):
+    """Task HD with a user's drawing: the house's coarse map drawn on paper with a red goal
+    mark in one cell. The mark is the goal cell, and the goal lies in the house where that
+    cell is. (RND, which is blind, runs the episode quickly.)"""
+    import cv2
+
+    from cmn_taichi.maps.sketch import sheet_image
+
+    world = load_world("test_01")
+    coarse = world.coarse_map(0.3)
+    free = coarse.grid == 0
+    inner = free[1:-1, 1:-1] & free[:-2, 1:-1] & free[2:, 1:-1] & free[1:-1, :-2] & free[1:-1, 2:]
+    row, col = (int(v) + 1 for v in np.argwhere(inner)[len(np.argwhere(inner)) // 2])
+    px, margin = 20, 3
+    ink = np.pad(np.kron(coarse.grid, np.ones((px, px), np.uint8)).astype(bool), margin * px)
+    mark = {"goal": ((margin + col + 0.5) * px, (margin + row + 0.5) * px)}
+    sheet = sheet_image(ink, np.random.default_rng(0), mark)
+    drawing = tmp_path / "drawing.png"
+    cv2.imwrite(str(drawing), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+    x, y = coarse.spec.cell_to_world(row, col)  # free at its centre: a point-sampled map
+    cells = str(max(coarse.grid.shape))
+    args = ["--mesh", "test_01", "--hand-drawn", str(drawing), "--cells", cells]
+    args += ["--method", "rnd", "--no-figures", "--json", "--out", str(tmp_path)]
+    (record,) = _navigate(capsys, *args)["episodes"]
+    assert record["task"] == "HD" and record["hand_drawn"] == str(drawing)
+    assert record["goal_cell"] == [row, col]
+    assert np.hypot(record["goal"][0] - x, record["goal"][1] - y) <= 0.3
+    _replayed(record, world)

@@ -40,7 +40,7 @@ def test_measurement_likelihood_any_odd_n_matches_numpy_without_warnings(taichi_
     batch = 3
     taichi_filter = kernels.BatchBayesFilter(coarse_map, batch)
     local = {n: rng.random((batch, n, n)).astype(np.float32) for n in ODD_SIZES}
-    padded = {n: taichi_filter.padded_map(n) for n in ODD_SIZES}
+    padded = {n: taichi_filter.measurement.padded_map(n) for n in ODD_SIZES}
     out = ti.ndarray(ti.f32, (batch, *coarse_map.shape))
     runtime = ti.lang.impl.get_runtime()
     compiled = {}
@@ -192,7 +192,7 @@ def test_exact_match_likelihood_matches_numpy(taichi_cpu, n):
         + [(rng.random((n, n)) < 0.4).astype(np.float32) for _ in range(2)]
     )
     out = ti.ndarray(ti.f32, (4, *coarse_map.shape))
-    kernels.measurement_likelihood(local, taichi_filter.padded_map(n), out, exact=True)
+    kernels.measurement_likelihood(local, taichi_filter.measurement.padded_map(n), out, exact=True)
     for b in range(4):
         expected = bayes.measurement_likelihood(local[b], coarse_map, exact=True)
         np.testing.assert_allclose(out.to_numpy()[b], expected, rtol=1e-6)

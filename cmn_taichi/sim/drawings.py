@@ -1,0 +1,73 @@
+"""Task HD's worlds: a house handed a hand-drawn map in place of its coarse map, laid over the
+house (a :class:`~cmn_taichi.grid.WarpedGridSpec`) for what the evaluator must know and the
+robot does not: where the goal is on the drawing, and how to draw the episode on it.
+
+A generated house's drawing is synthesised (:func:`cmn_taichi.maps.sketch.hand_drawn_map`) and
+placed by the warp it was drawn with; a user's drawing of a house is placed by stretching the
+drawing's free space over the house's navigable bounds, one scale per axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cmn_taichi.config import HD_MPP
+from cmn_taichi.errors import CmnError
+from cmn_taichi.grid import GridSpec, WarpedGridSpec
+from cmn_taichi.maps.coarse import OccupancyMap
+
+
+def drawing_cells(width: float, depth: float) -> int:
+    """The cells on a drawing's long side that make its cells HD_MPP on average, for a house
+    ``width`` by ``depth`` metres."""
+    return max(1, int(round(max(width, depth) / HD_MPP)))
+
+
+def use_sketch(world, seed: int):
+    """``world`` (a generated house) with its hand-drawn map, drawn from ``seed``,
+    photographed and imported at cells of about HD_MPP, handed to the robot in place of the
+    coarse map; the world, and the :class:`~cmn_taichi.maps.sketch.HandDrawnMap`."""
+    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.scene.houses import generate_house, house_seed
+
+    info = generate_house(house_seed(world.name), world.name).info
+    x_min, y_min, x_max, y_max = info["bounds"]
+    drawn = hand_drawn_map(info, seed, drawing_cells(x_max - x_min, y_max - y_min))
+    world.use_coarse_map(HD_MPP, drawn.occupancy)
+    return world, drawn
+
+
+def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
+    """Hand ``world``'s robot a user's imported drawing (1 = occupied), its free space stretched
+    over the house's navigable bounds, one scale per axis (north up); the drawing as placed."""
+    free_rows, free_cols = np.nonzero(np.asarray(grid) == 0)
+    if free_rows.size == 0:
+        raise CmnError("the drawing has no free space to navigate")
+    x_min, x_max, y_min, y_max = world.space.navigable_bounds()
+    top, bottom = int(free_rows.min()), int(free_rows.max()) + 1
+    west, east = int(free_cols.min()), int(free_cols.max()) + 1
+    rows, cols = grid.shape
+    x_scale, y_scale = (x_max - x_min) / (east - west), (y_max - y_min) / (bottom - top)
+    spec = WarpedGridSpec(
+        x_min - west * x_scale,
+        y_max + top * y_scale,
+        float(np.sqrt(x_scale * y_scale)),
+        rows,
+        cols,
+        x_knots=((float(x_min), float(x_max)), (float(west), float(east))),
+        y_knots=((float(y_min), float(y_max)), (float(bottom), float(top))),
+    )
+    placed = OccupancyMap(np.asarray(grid, dtype=np.uint8), spec)
+    world.use_coarse_map(HD_MPP, world.map_in_file_frame(placed))
+    return world.coarse_map(HD_MPP)
+
+
+def resized_for_rmn(world, drawing: OccupancyMap) -> OccupancyMap:
+    """The drawing as the authors' RMN is handed it before it resizes it to the house's
+    top-down map over the navigable bounds: placed on those bounds and framed by the one-cell
+    border a coarse map has."""
+    x_min, _, _, y_max = world.space.navigable_bounds()
+    rows, cols = drawing.grid.shape
+    cell = drawing.spec.cell_size
+    spec = GridSpec(x_min - cell, y_max + cell, cell, rows + 2, cols + 2)
+    return OccupancyMap(np.pad(drawing.grid, 1, constant_values=1), spec)

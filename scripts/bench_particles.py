@@ -35,10 +35,13 @@ def best_time(fn, repeats: int) -> float:
     return min(times)
 
 
-def numpy_step(state, coarse_map, headings, noise, local, u, config) -> None:
-    """The reference's step, episode after episode, in place on ``state``."""
+def numpy_step(state, coarse_map, headings, local, rng, config) -> None:
+    """The reference's step, episode after episode, in place on ``state``; its noise drawn as
+    the filter draws it, from ``rng``."""
     from cmn_taichi.filter import bayes, particles
 
+    noise = rng.standard_normal((len(headings), config.particles, 3), np.float32)
+    u = rng.random(len(headings), dtype=np.float32)
     for b in range(len(headings)):
         rows, cols, scales = particles.move(
             state["rows"][b], state["cols"][b], state["scales"][b], coarse_map, headings[b],
@@ -66,8 +69,6 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
     headings = rng.integers(0, 4, batch)
     moved = np.ones(batch, dtype=bool)
     local = (rng.random((batch, 3, 3)) < 0.4).astype(np.float32)
-    noise = rng.standard_normal((batch, config.particles, 3), np.float32)
-    u = rng.random(batch, dtype=np.float32)
     particles = BatchParticleFilter(coarse_map, batch, np.random.default_rng(0), config)
     state = particles.particles()
     grid = BatchBayesFilter(coarse_map, batch)
@@ -85,7 +86,7 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
 
     return {
         "numpy": best_time(
-            lambda: numpy_step(state, coarse_map, headings, noise, local, u, config), repeats
+            lambda: numpy_step(state, coarse_map, headings, local, rng, config), repeats
         ),
         "taichi": best_time(taichi_step, repeats),
         "cmn_grid_filter": best_time(grid_step, repeats),

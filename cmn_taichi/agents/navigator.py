@@ -1,6 +1,6 @@
 """The navigator of paper IV: an occupancy source, a localizer and the planner. The location
 estimate's shortest path to the goal gives the heuristic vector, the lookahead tree the action.
-CMN and RMN (and MCSE to come) are configurations of it (:func:`cmn_taichi.agents.make_agent`)."""
+CMN, RMN and MCSE are configurations of it (:func:`cmn_taichi.agents.make_agent`)."""
 
 from __future__ import annotations
 

@@ -160,8 +160,9 @@ class MCSEConfig:
     (observed, as CMN takes it). A move_forward moves a particle by the step over its s.
 
     Attributes:
-        particles: per episode. 4,000 is two to three per free cell of a test house's map at
-            MPP 0.3 (1,300-2,000 free cells), a few hundred per cell row of the scale prior.
+        particles: per episode. 4,000 is 6 to 17 per free cell of a test house's map at MPP
+            0.3 (235-651 free cells), so that every cell starts with particles of several
+            scales.
         scale_range: the prior of s, log-uniform [m per cell]. The robot is not told the MPP:
             0.2-0.8 holds the paper's 0.3-0.5 and a drawing's local scales (tens of percent
             off its mean) with margin; s is clipped to it as it drifts.

@@ -203,8 +203,8 @@ MUTANTS = (
     Mutant(
         "world to cell rounds instead of flooring",
         "cmn_taichi/grid.py",
-        "col = np.floor((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)",
-        "col = np.round((np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size)",
+        "return np.floor(row).astype(np.int64), np.floor(col).astype(np.int64)",
+        "return np.floor(row).astype(np.int64), np.round(col).astype(np.int64)",
         ("tests/test_grid.py", "tests/maps"),
     ),
     # --- meshes, runs and data

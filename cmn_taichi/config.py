@@ -9,6 +9,7 @@ import numpy as np
 from cmn_taichi.errors import CmnError
 
 DEFAULT_MPPS = (0.3, 0.4, 0.5)  # coarse-map meters per pixel examined in the paper [m]
+IMAGE_TASKS = ("CI", "HD")  # the tasks whose local occupancy is predicted from the panorama
 HD_MPP = 0.3  # Task HD: a drawing is imported at cells of this size on average [m], and read
 # by this MPP's local-occupancy model
 

@@ -15,24 +15,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 import numpy as np  # noqa: E402
+from bench_filter import best_time  # noqa: E402  (the scripts folder is on the path)
 
 THREADS = 2
 BATCHES = (1, 16, 64)
-
-
-def best_time(fn, repeats: int) -> float:
-    fn()  # warm-up (compilation for Taichi)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def numpy_step(state, coarse_map, headings, local, rng, config) -> None:

@@ -43,7 +43,25 @@ class Localizer(Protocol):
         """(B, H, W) the beliefs over the cells of :attr:`map`."""
 
 
-class GridLocalizer:
+class _BatchFilterLocalizer:
+    """What both localizers do alike, on their batched filter (``self.filter``): the estimate,
+    a restart from the last likelihood, and the belief, copied from the Taichi side once per
+    filter update (``predict`` and ``correct`` clear ``self._belief``)."""
+
+    def estimate(self, episode: int) -> tuple[int, int]:
+        return most_probable_cell(self.belief()[episode], self.rng)
+
+    def restart(self, episodes: np.ndarray) -> None:
+        self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
+        self._belief = None
+
+    def belief(self) -> np.ndarray:
+        if self._belief is None:
+            self._belief = self.filter.belief()
+        return self._belief
+
+
+class GridLocalizer(_BatchFilterLocalizer):
     """The modified discrete Bayes filter on a grid map, B beliefs per Taichi launch.
 
     CMN (``rescale_to=None, noisy=True``) keeps its belief directly on the coarse map and moves
@@ -100,18 +118,6 @@ class GridLocalizer:
         self.filter.correct(local_occupancy)
         self._belief = None
 
-    def estimate(self, episode: int) -> tuple[int, int]:
-        return most_probable_cell(self.belief()[episode], self.rng)
-
-    def restart(self, episodes: np.ndarray) -> None:
-        self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
-        self._belief = None
-
-    def belief(self) -> np.ndarray:
-        if self._belief is None:  # one copy from the Taichi side per filter update
-            self._belief = self.filter.belief()
-        return self._belief
-
     def _upsampled(self, local_occupancy: np.ndarray) -> np.ndarray:
         """(B, n, n) observed coarse cells -> (B, m, m) rescaled ones, each taking the observed
         cell under its centre (symmetric about the robot's cell, unlike OpenCV's nearest)."""
@@ -126,7 +132,7 @@ class GridLocalizer:
         return 2 * int(round(n * factor / 2)) + 1
 
 
-class ParticleLocalizer:
+class ParticleLocalizer(_BatchFilterLocalizer):
     """Monte-Carlo Scale Estimation (Behzadian et al., IROS 2015): particles of a position and
     the map's local scale, B sets per Taichi launch (:mod:`cmn_taichi.filter.particle_kernels`).
 
@@ -158,18 +164,6 @@ class ParticleLocalizer:
     def correct(self, local_occupancy: np.ndarray) -> None:
         self.filter.correct(local_occupancy)
         self._belief = None
-
-    def estimate(self, episode: int) -> tuple[int, int]:
-        return most_probable_cell(self.belief()[episode], self.rng)
-
-    def restart(self, episodes: np.ndarray) -> None:
-        self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
-        self._belief = None
-
-    def belief(self) -> np.ndarray:
-        if self._belief is None:
-            self._belief = self.filter.belief()
-        return self._belief
 
 
 def most_probable_cell(belief: np.ndarray, rng: np.random.Generator) -> tuple[int, int]:

@@ -27,6 +27,7 @@ from cmn_taichi.cli.common import (
 from cmn_taichi.config import (
     DEFAULT_MPPS,
     HD_MPP,
+    IMAGE_TASKS,
     LIKELIHOODS,
     SPL_REFERENCES,
     AgentConfig,
@@ -38,7 +39,6 @@ from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
 TASKS = ("CG", "CI", "HD")
-IMAGE_TASKS = ("CI", "HD")  # the local occupancy predicted from the panorama
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
@@ -341,9 +341,7 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
             raise CmnError(
                 f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
             )
-        return [
-            (name, lambda name=name: use_sketch(load_world(name), args.seed)[0]) for name in names
-        ]
+        return [(name, lambda name=name: use_sketch(load_world(name), args.seed)) for name in names]
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
 
@@ -401,6 +399,7 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     from cmn_taichi.evaluation.runner import run_episodes
     from cmn_taichi.evaluation.seeds import agent_seed
     from cmn_taichi.maps.rescale import topdown_shape
+    from cmn_taichi.sim.drawings import given_map
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
     config = _env_config(args)
@@ -412,7 +411,7 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,
-        coarse_map=robot_map(method, _given_map(world, mpp, method, args), config, shape),
+        coarse_map=robot_map(method, given_map(world, mpp, method, args.task), config, shape),
         observation="panorama" if images else "grid",
         config=config,
         autoreset_mode=AutoresetMode.DISABLED,
@@ -437,16 +436,6 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
     if args.figures:
         _figures(args, env, method, mpp, results, *recorders)
     return records
-
-
-def _given_map(world, mpp: float, method: str, args: argparse.Namespace):
-    """The map ``method`` is handed before :func:`robot_map`: in Task HD, the authors' RMN
-    resizes the drawing to the house's top-down map (:func:`resized_for_rmn`)."""
-    from cmn_taichi.sim.drawings import resized_for_rmn
-
-    if args.task == "HD" and method == "rmn":
-        return resized_for_rmn(world, world.coarse_map(mpp))
-    return world.coarse_map(mpp)
 
 
 def _in_file_frame(world, record: dict) -> dict:

@@ -28,7 +28,14 @@ from cmn_taichi.cli.common import (
     parse_xy,
     use_own_coarse_map,
 )
-from cmn_taichi.config import HD_MPP, AgentConfig, CoarseMapConfig, EnvConfig, NavigableConfig
+from cmn_taichi.config import (
+    HD_MPP,
+    IMAGE_TASKS,
+    AgentConfig,
+    CoarseMapConfig,
+    EnvConfig,
+    NavigableConfig,
+)
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.recorders import Step
 from cmn_taichi.evaluation.runner import EpisodeResult
@@ -36,7 +43,6 @@ from cmn_taichi.runtime import ARCHS
 
 METHODS = ("cmn", "rmn", "mcse", "rnd")
 TASKS = ("CG", "CI", "HD")
-IMAGE_TASKS = ("CI", "HD")  # the local occupancy predicted from the panorama
 DEFAULT_MPP = 0.3
 MAX_MPP = 2.0  # a coarser cell holds a whole room: no map to localise on
 MAX_EPISODES = 1000
@@ -282,7 +288,7 @@ def _with_drawing(args: argparse.Namespace, world):
                 "Task HD without --hand-drawn draws a generated house's map (train_00 .. "
                 f"test_08), not {args.mesh}; give your drawing with --hand-drawn"
             )
-        return use_sketch(world, args.seed)[0]
+        return use_sketch(world, args.seed)
     from cmn_taichi.maps.hand_drawn import import_drawing, read_image
 
     photo = read_image(args.hand_drawn)
@@ -400,6 +406,7 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
     from cmn_taichi.evaluation.runner import run_episodes
     from cmn_taichi.evaluation.seeds import agent_seed
     from cmn_taichi.maps.rescale import topdown_shape
+    from cmn_taichi.sim.drawings import given_map
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
     config = EnvConfig()
@@ -409,11 +416,7 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
     images = checkpoint is not None
     figures = not args.no_figures and world.mesh is not None
     observation = "panorama" if images else ("both" if figures else "grid")
-    given = world.coarse_map(mpp)
-    if args.task == "HD" and args.method == "rmn":
-        from cmn_taichi.sim.drawings import resized_for_rmn
-
-        given = resized_for_rmn(world, given)
+    given = given_map(world, mpp, args.method, args.task)
     env = CoarseMapNavVectorEnv(
         len(episodes),
         world,

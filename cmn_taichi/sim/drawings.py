@@ -26,7 +26,7 @@ def drawing_cells(width: float, depth: float) -> int:
 def use_sketch(world, seed: int):
     """``world`` (a generated house) with its hand-drawn map, drawn from ``seed``,
     photographed and imported at cells of about HD_MPP, handed to the robot in place of the
-    coarse map; the world, and the :class:`~cmn_taichi.maps.sketch.HandDrawnMap`."""
+    coarse map; the world."""
     from cmn_taichi.maps.sketch import hand_drawn_map
     from cmn_taichi.scene.houses import generate_house, house_seed
 
@@ -34,7 +34,7 @@ def use_sketch(world, seed: int):
     x_min, y_min, x_max, y_max = info["bounds"]
     drawn = hand_drawn_map(info, seed, drawing_cells(x_max - x_min, y_max - y_min))
     world.use_coarse_map(HD_MPP, drawn.occupancy)
-    return world, drawn
+    return world
 
 
 def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
@@ -60,6 +60,15 @@ def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
     placed = OccupancyMap(np.asarray(grid, dtype=np.uint8), spec)
     world.use_coarse_map(HD_MPP, world.map_in_file_frame(placed))
     return world.coarse_map(HD_MPP)
+
+
+def given_map(world, mpp: float, method: str, task: str) -> OccupancyMap:
+    """The map ``method`` is handed in ``task`` before
+    :func:`cmn_taichi.agents.robot_map`: the world's coarse map (in Task HD, the drawing), but
+    for the authors' RMN in Task HD, the drawing as it resizes it (:func:`resized_for_rmn`)."""
+    if task == "HD" and method == "rmn":
+        return resized_for_rmn(world, world.coarse_map(mpp))
+    return world.coarse_map(mpp)
 
 
 def resized_for_rmn(world, drawing: OccupancyMap) -> OccupancyMap:

@@ -182,7 +182,7 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
     starts = {m: [r["start"] for r in records if r["method"] == m] for m in ("cmn", "rmn", "mcse")}
     assert starts["cmn"] == starts["rmn"] == starts["mcse"]
 
-    world, _ = use_sketch(load_world("test_01"), seed=0)
+    world = use_sketch(load_world("test_01"), seed=0)
     drawing = world.coarse_map(HD_MPP)
     assert isinstance(drawing.spec, WarpedGridSpec)
     bounds = world.space.navigable_bounds()

@@ -21,8 +21,8 @@ os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 import numpy as np  # noqa: E402
 
+from cmn_taichi.actions import STEP  # noqa: E402
 from cmn_taichi.filter import bayes  # noqa: E402
-from cmn_taichi.filter.headings import STEP  # noqa: E402
 
 THREADS = 2
 N = 3  # local occupancy grid side [cells]

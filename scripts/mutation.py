@@ -44,7 +44,7 @@ MUTANTS = (
     # --- the bugs of issue 13
     Mutant(
         "crop turned the wrong way for heading west",
-        "cmn_taichi/filter/headings.py",
+        "cmn_taichi/actions.py",
         "return _rotate(local, heading, lambda h: NORTH - h)",
         "return _rotate(local, heading, lambda h: 1 if h == WEST else NORTH - h)",
         SIM,
@@ -116,7 +116,7 @@ MUTANTS = (
     ),
     Mutant(
         "north and south swapped in the step table",
-        "cmn_taichi/filter/headings.py",
+        "cmn_taichi/actions.py",
         "STEP = np.array([(0, 1), (-1, 0), (0, -1), (1, 0)], dtype=np.int64)",
         "STEP = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)], dtype=np.int64)",
         FILTER,
@@ -174,7 +174,7 @@ MUTANTS = (
     ),
     Mutant(
         "egocentric prediction turned into the map frame the wrong way",
-        "cmn_taichi/filter/headings.py",
+        "cmn_taichi/actions.py",
         "return _rotate(local, heading, lambda h: h - NORTH)",
         "return _rotate(local, heading, lambda h: NORTH - h)",
         FILTER,

@@ -31,12 +31,8 @@ def main() -> int:
     args = parser.parse_args()
 
     from cmn_taichi.errors import CmnError
-    from cmn_taichi.perception.labels import (
-        accuracy,
-        occupied_iou,
-        trivial_predictors,
-        upsample_labels,
-    )
+    from cmn_taichi.filter.upsampling import upsample_labels
+    from cmn_taichi.perception.labels import accuracy, occupied_iou, trivial_predictors
 
     try:
         train, train_labels = labels_of(args.train)

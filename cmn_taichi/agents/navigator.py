@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmn_taichi.actions import ACTIONS, MOVE_FORWARD
 from cmn_taichi.agents.base import AgentState
 from cmn_taichi.agents.localizer import Localizer
 from cmn_taichi.agents.occupancy import OccupancySource
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.planning.planner import GoalPlanner
-from cmn_taichi.planning.tree_planner import ACTIONS, MOVE_FORWARD
 
 
 class Navigator:

@@ -12,7 +12,8 @@ from typing import Protocol
 
 import numpy as np
 
-from cmn_taichi.filter.headings import egocentric_to_map
+from cmn_taichi.actions import egocentric_to_map
+from cmn_taichi.filter.upsampling import PREDICTION_SIZE
 
 
 class OccupancySource(Protocol):
@@ -40,7 +41,6 @@ class PredictedLocalOccupancy:
         self.last: np.ndarray | None = None
 
     def __call__(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
-        from cmn_taichi.perception.labels import PREDICTION_SIZE
         from cmn_taichi.perception.model import predict
 
         panoramas = observations["panorama"]

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmn_taichi.actions import ACTIONS
 from cmn_taichi.agents.base import AgentState
 from cmn_taichi.maps.coarse import OccupancyMap
-from cmn_taichi.planning.tree_planner import ACTIONS
 
 
 class RandomAgent:

@@ -192,9 +192,9 @@ def run_list(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.grid import GridSpec
     from cmn_taichi.maps.figures import house_figure
+    from cmn_taichi.render.topdown import top_down_view
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
-    from cmn_taichi.scene.topdown import top_down_view
     from cmn_taichi.sim.world import load_world
 
     check_writable(args.out, args.force, (".png",))

@@ -463,7 +463,7 @@ class _Progress:
             print(f"start at ({x:.2f}, {y:.2f}) facing {_HEADINGS[int(heading)]}", flush=True)
 
     def record(self, observations, info, agent, actions, stepped, ended) -> None:
-        from cmn_taichi.planning.tree_planner import ACTION_NAMES
+        from cmn_taichi.actions import ACTION_NAMES
 
         if self.bar is not None:
             self.bar.update(len(ended))

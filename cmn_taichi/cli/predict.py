@@ -81,8 +81,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         panorama, label, where, data = _rendered(args)
 
+    from cmn_taichi.filter.upsampling import upsample_labels
     from cmn_taichi.perception.figures import prediction_figure
-    from cmn_taichi.perception.labels import accuracy, upsample_labels
+    from cmn_taichi.perception.labels import accuracy
     from cmn_taichi.perception.model import predict
 
     prediction = predict(checkpoint.model, panorama[None])[0]

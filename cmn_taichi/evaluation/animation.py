@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
+from cmn_taichi.actions import ACTION_NAMES, UNIT_VECTOR, map_to_egocentric
 from cmn_taichi.evaluation.figures import MapPanel
 from cmn_taichi.evaluation.recorders import Step
-from cmn_taichi.filter.headings import UNIT_VECTOR, map_to_egocentric
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
-from cmn_taichi.planning.tree_planner import ACTION_NAMES, tree_leaves
+from cmn_taichi.planning.tree_planner import tree_leaves
 
 FRAME_SIZE = (8.0, 4.5)  # inches, at FRAME_DPI: 800 x 450 pixels
 FRAME_DPI = 100

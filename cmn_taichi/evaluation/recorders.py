@@ -91,7 +91,7 @@ class Step:
     local_occupancy: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        from cmn_taichi.planning.tree_planner import ACTION_NAMES
+        from cmn_taichi.actions import ACTION_NAMES
 
         return {
             "pose": [float(self.pose[0]), float(self.pose[1]), int(self.pose[2])],

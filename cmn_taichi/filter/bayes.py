@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmn_taichi.actions import STEP
 from cmn_taichi.config import AgentConfig
-from cmn_taichi.filter.headings import STEP
+from cmn_taichi.filter.upsampling import upsample_labels
 
 LOG_FLOOR = 1e-12  # keeps log(0) finite: a cell that matches nothing keeps a tiny weight
 EXACT_TOLERANCE = 1e-6  # mean absolute difference below which a crop equals the observation
@@ -77,8 +78,6 @@ def predicted_likelihood(prediction: np.ndarray, coarse_map: np.ndarray) -> np.n
         prediction: (s, s) predicted occupancy probabilities in the map frame, s even (32).
         coarse_map: (H, W) 1 = occupied; the outside of the map counts as occupied.
     """
-    from cmn_taichi.perception.labels import upsample_labels
-
     n = PREDICTED_CROP
     padded = np.pad(coarse_map, n // 2, constant_values=1)
     predicted = np.round(prediction)

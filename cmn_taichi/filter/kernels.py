@@ -17,6 +17,7 @@ import sys
 import numpy as np
 import taichi as ti
 
+from cmn_taichi.actions import STEP
 from cmn_taichi.config import AgentConfig
 from cmn_taichi.filter.bayes import (
     EXACT_MATCH,
@@ -25,7 +26,7 @@ from cmn_taichi.filter.bayes import (
     MISMATCH,
     PREDICTED_CROP,
 )
-from cmn_taichi.filter.headings import STEP
+from cmn_taichi.filter.upsampling import upsample_labels
 
 _STEP_ROW = STEP[:, 0].astype(np.int32)
 _STEP_COL = STEP[:, 1].astype(np.int32)
@@ -177,8 +178,6 @@ def crop_codes(padded_map: np.ndarray, n: int = PREDICTED_CROP) -> np.ndarray:
 def crop_patterns(size: int, n: int = PREDICTED_CROP) -> np.ndarray:
     """(2^(n^2), size^2) float32: every n x n crop, by code, upsampled to size x size as the
     labels are and rounded to 0 / 1."""
-    from cmn_taichi.perception.labels import upsample_labels
-
     codes = np.arange(2 ** (n * n))
     crops = (codes[:, None] >> np.arange(n * n)) & 1
     upsampled = upsample_labels(crops.reshape(-1, n, n), size)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmn_taichi.actions import STEP
 from cmn_taichi.filter.bayes import LOG_FLOOR
-from cmn_taichi.filter.headings import STEP
 
 INSET = 1e-3  # a placed particle's margin from its cell's edges [cells]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 
 from cmn_taichi.errors import CmnError
-from cmn_taichi.perception.labels import PREDICTION_SIZE
+from cmn_taichi.filter.upsampling import PREDICTION_SIZE
 from cmn_taichi.perception.model import INPUT_SIZE, VIEWS, build
 
 FORMAT = "cmn_taichi.local_occupancy/1"

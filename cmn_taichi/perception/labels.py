@@ -1,32 +1,16 @@
 """Local-occupancy labels as the predictor sees them, and the scores of a prediction.
 
-The label of a sample is its 3 x 3 coarse-map crop; the authors' predictor outputs a 32 x 32 map,
-so the crop is upsampled bilinearly to that size (pixel centres aligned, edges reflected, as
-scikit-image's ``resize`` does). A prediction is scored as the authors score it (eq. 2 on the
-rounded maps): ``accuracy = 1 - sum |round(pred) - round(label)| / 32^2``, and by the
-intersection over union of the occupied pixels over a whole set of samples.
+The label of a sample is its 3 x 3 coarse-map crop upsampled to the predictor's 32 x 32 map
+(:func:`cmn_taichi.filter.upsampling.upsample_labels`). A prediction is scored as the authors
+score it (eq. 2 on the rounded maps), ``accuracy = 1 - sum |round(pred) - round(label)| / 32^2``,
+and by the intersection over union of the occupied pixels over a whole set of samples.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
-PREDICTION_SIZE = 32
-"""Side of the predicted local map [pixels] (the authors' decoder output)."""
-
-
-def upsample_labels(labels: np.ndarray, size: int = PREDICTION_SIZE) -> np.ndarray:
-    """(..., n, n) crops -> (..., size, size) float32 maps, bilinear with centres aligned."""
-    labels = np.asarray(labels, dtype=np.float64)
-    n = labels.shape[-1]
-    centres = (np.arange(size) + 0.5) * n / size - 0.5
-    rows, cols = np.meshgrid(centres, centres, indexing="ij")
-    flat = labels.reshape(-1, n, n)
-    out = np.stack(
-        [ndimage.map_coordinates(crop, [rows, cols], order=1, mode="mirror") for crop in flat]
-    )
-    return out.reshape(*labels.shape[:-2], size, size).astype(np.float32)
+from cmn_taichi.filter.upsampling import upsample_labels
 
 
 def accuracy(predictions: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -25,8 +25,9 @@ import torch
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import atomic_path
+from cmn_taichi.filter.upsampling import upsample_labels
 from cmn_taichi.perception import checkpoint
-from cmn_taichi.perception.labels import accuracy, occupied_iou, upsample_labels
+from cmn_taichi.perception.labels import accuracy, occupied_iou
 
 
 @dataclass(frozen=True)

@@ -7,11 +7,7 @@ import itertools
 
 import numpy as np
 
-from cmn_taichi.filter.headings import UNIT_VECTOR
-
-MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
-ACTIONS = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)
-ACTION_NAMES = ("move_forward", "turn_left", "turn_right")
+from cmn_taichi.actions import ACTIONS, MOVE_FORWARD, TURN_LEFT, UNIT_VECTOR
 
 
 def heuristic_vector(cell, next_cell) -> np.ndarray:

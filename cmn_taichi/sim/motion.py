@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmn_taichi.actions import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, UNIT_VECTOR
 from cmn_taichi.config import EnvConfig
-from cmn_taichi.filter.headings import UNIT_VECTOR
-from cmn_taichi.planning.tree_planner import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
 from cmn_taichi.scene.navigable import NavigableSpace
 
 

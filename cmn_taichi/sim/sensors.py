@@ -11,8 +11,8 @@ from typing import Protocol
 import numpy as np
 from gymnasium import spaces
 
+from cmn_taichi.actions import map_to_egocentric
 from cmn_taichi.config import EnvConfig, PanoramaCamera
-from cmn_taichi.filter.headings import map_to_egocentric
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.world import World
 

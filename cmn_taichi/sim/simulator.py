@@ -13,9 +13,9 @@ from collections.abc import Sequence
 import numpy as np
 from gymnasium import spaces
 
+from cmn_taichi.actions import MOVE_FORWARD
 from cmn_taichi.config import EnvConfig, PanoramaCamera
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
-from cmn_taichi.planning.tree_planner import MOVE_FORWARD
 from cmn_taichi.sim.episodes import Episode, EpisodeSampler
 from cmn_taichi.sim.sensors import GridSensor, HeadingSensor, PanoramaSensor, Sensor
 from cmn_taichi.sim.world import World

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from cmn_taichi.actions import EAST, map_to_egocentric
 from cmn_taichi.agents import make_agent
 from cmn_taichi.agents.localizer import GridLocalizer
-from cmn_taichi.filter.headings import EAST, map_to_egocentric
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.maps.rescale import rescale_bilinear, rescale_nearest
@@ -153,8 +153,8 @@ class _EstimateAt:
 
 
 def test_an_estimate_at_the_goal_restarts_only_that_belief():
+    from cmn_taichi.actions import ACTIONS, MOVE_FORWARD
     from cmn_taichi.agents.navigator import Navigator
-    from cmn_taichi.planning.tree_planner import ACTIONS, MOVE_FORWARD
 
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     goal = (1, 5)

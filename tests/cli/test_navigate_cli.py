@@ -27,7 +27,7 @@ def _replayed(record: dict, world) -> None:
     """The record is an episode the motion model could have produced: it starts at its start,
     every step moves from one recorded pose to the next by its action, every pose is on
     navigable space, and the outcome follows from where it ended."""
-    from cmn_taichi.planning.tree_planner import ACTION_NAMES
+    from cmn_taichi.actions import ACTION_NAMES
     from cmn_taichi.sim.motion import Motion
 
     motion = Motion(world.space)

@@ -111,7 +111,7 @@ def test_image_episodes_repeat_from_their_seed_and_follow_the_predictions(settin
     b = int(np.argmax([r.steps for r in first]))
     panorama = frames.frames[b]["panorama"][-2]  # seen before the last action
     heading = int(trajectory.trajectories[b][-2, 2])
-    from cmn_taichi.filter.headings import egocentric_to_map
+    from cmn_taichi.actions import egocentric_to_map
 
     expected = egocentric_to_map(predict(model, panorama[None])[0], heading)
     np.testing.assert_allclose(agent.state().local_occupancy[b], expected, atol=1e-6)

@@ -4,15 +4,8 @@ reference: ``test_kernels.py``)."""
 import numpy as np
 import pytest
 
+from cmn_taichi.actions import EAST, NORTH, SOUTH, WEST, egocentric_to_map, map_to_egocentric
 from cmn_taichi.filter import bayes
-from cmn_taichi.filter.headings import (
-    EAST,
-    NORTH,
-    SOUTH,
-    WEST,
-    egocentric_to_map,
-    map_to_egocentric,
-)
 
 CORRIDOR = np.array(
     [

@@ -207,7 +207,7 @@ def test_predicted_maps_score_as_the_authors_cell_by_cell(taichi_cpu):
     upsampled to 32 x 32, both maps rounded, one cell at a time; a prediction that is a cell's
     own upsampled crop scores 1 there, and a corrected belief follows eq. 3."""
     from cmn_taichi.filter.kernels import BatchBayesFilter
-    from cmn_taichi.perception.labels import upsample_labels
+    from cmn_taichi.filter.upsampling import upsample_labels
 
     rng = np.random.default_rng(21)
     coarse_map = _random_map(rng, (11, 75))  # wider than a chunk of columns

@@ -1,29 +1,9 @@
-"""Labels upsampled as scikit-image resizes, and the authors' score and IoU worked by hand."""
+"""The authors' score and IoU of a prediction, and the trivial predictors, worked by hand."""
 
 import numpy as np
 import pytest
 
-from cmn_taichi.perception.labels import (
-    accuracy,
-    occupied_iou,
-    trivial_predictors,
-    upsample_labels,
-)
-
-
-def test_labels_upsample_as_scikit_image_resizes():
-    skimage = pytest.importorskip("skimage.transform")
-    rng = np.random.default_rng(0)
-    crops = (rng.random((5, 3, 3)) < 0.5).astype(np.uint8)
-    up = upsample_labels(crops)
-    assert up.shape == (5, 32, 32) and up.dtype == np.float32
-    for crop, mine in zip(crops, up, strict=True):
-        np.testing.assert_allclose(mine, skimage.resize(crop.astype(float), (32, 32)), atol=1e-6)
-    # a wall along the forward row: the top third of the map, rounded
-    wall = np.zeros((3, 3))
-    wall[0] = 1
-    rounded = np.round(upsample_labels(wall))
-    assert rounded[:10].all() and not rounded[12:].any()
+from cmn_taichi.perception.labels import accuracy, occupied_iou, trivial_predictors
 
 
 def test_the_score_and_the_iou_worked_by_hand():

@@ -7,16 +7,9 @@ import pytest
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from cmn_taichi.filter.headings import EAST, NORTH, SOUTH, WEST
+from cmn_taichi.actions import EAST, MOVE_FORWARD, NORTH, SOUTH, TURN_LEFT, TURN_RIGHT, WEST
 from cmn_taichi.planning.shortest_path import ShortestPaths
-from cmn_taichi.planning.tree_planner import (
-    MOVE_FORWARD,
-    TURN_LEFT,
-    TURN_RIGHT,
-    heuristic_vector,
-    leaf_displacement,
-    plan_action,
-)
+from cmn_taichi.planning.tree_planner import heuristic_vector, leaf_displacement, plan_action
 
 
 def _scipy_cost_to_go(free: np.ndarray, goal) -> np.ndarray:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from grid_worlds import episode, room, simulator
 
-from cmn_taichi.filter.headings import EAST
+from cmn_taichi.actions import EAST
 from cmn_taichi.sim.episodes import Episode, Pose
 from cmn_taichi.sim.measures import measure_all
 

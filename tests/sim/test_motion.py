@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 from grid_worlds import CELL, episode, room, simulator
 
-from cmn_taichi.filter.headings import EAST, NORTH, SOUTH
-from cmn_taichi.planning.tree_planner import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT
+from cmn_taichi.actions import EAST, MOVE_FORWARD, NORTH, SOUTH, TURN_LEFT, TURN_RIGHT
 
 ONE = np.array([0])
 

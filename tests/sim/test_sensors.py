@@ -4,7 +4,7 @@ the panorama sensor against the renderer."""
 import numpy as np
 import pytest
 
-from cmn_taichi.filter.headings import EAST, NORTH, SOUTH, WEST
+from cmn_taichi.actions import EAST, NORTH, SOUTH, WEST
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.sensors import GridSensor, HeadingSensor

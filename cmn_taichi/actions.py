@@ -1,4 +1,5 @@
-"""The four discrete headings and how egocentric grids turn into the map frame.
+"""The robot's three actions and four headings (paper V-A), and how a local grid turns between
+the robot's frame and the map's: the base that the simulator, the filters and the planner share.
 
 Headings count counter-clockwise from east: 0 = east, 1 = north, 2 = west, 3 = south. On a grid
 (row 0 north, column 0 west) a step along heading h moves by ``STEP[h] = (d_row, d_col)``.
@@ -8,6 +9,10 @@ An egocentric local grid has the robot's forward direction at its top row.
 from __future__ import annotations
 
 import numpy as np
+
+MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
+ACTIONS = (MOVE_FORWARD, TURN_LEFT, TURN_RIGHT)
+ACTION_NAMES = ("move_forward", "turn_left", "turn_right")
 
 EAST, NORTH, WEST, SOUTH = 0, 1, 2, 3
 STEP = np.array([(0, 1), (-1, 0), (0, -1), (1, 0)], dtype=np.int64)  # (d_row, d_col) per heading

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from cmn_taichi.grid import GridSpec
+from cmn_taichi.render.raycast import RayCaster
 from cmn_taichi.scene.mesh import TriangleMesh
 
 SECTION_COLOR = np.array([0.18, 0.18, 0.2], dtype=np.float32)  # solids the cut passes through
@@ -28,8 +29,6 @@ def top_down_view(mesh: TriangleMesh, spec: GridSpec, cut_height: float) -> np.n
     Returns:
         (rows, cols, 3) uint8 RGB image.
     """
-    from cmn_taichi.render.raycast import RayCaster  # after init_taichi (imports taichi)
-
     caster = RayCaster(mesh.triangles())
     normals_z = mesh.face_normals()[:, 2]
     rows, cols = np.indices(spec.shape)

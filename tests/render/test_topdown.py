@@ -5,8 +5,8 @@ import trimesh
 from helpers import box
 
 from cmn_taichi.grid import GridSpec
+from cmn_taichi.render.topdown import BACKGROUND, SECTION_COLOR, top_down_view
 from cmn_taichi.scene.loading import mesh_from_scene
-from cmn_taichi.scene.topdown import BACKGROUND, SECTION_COLOR, top_down_view
 
 
 def _coloured(mesh: trimesh.Trimesh, rgb) -> trimesh.Trimesh:

@@ -9,6 +9,7 @@ import numpy as np
 from cmn_taichi.errors import CmnError
 
 DEFAULT_MPPS = (0.3, 0.4, 0.5)  # coarse-map meters per pixel examined in the paper [m]
+TASKS = ("CG", "CI", "HD")  # the paper's tasks (Table I)
 IMAGE_TASKS = ("CI", "HD")  # the tasks whose local occupancy is predicted from the panorama
 HD_MPP = 0.3  # Task HD: a drawing is imported at cells of this size on average [m], and read
 # by this MPP's local-occupancy model
@@ -176,8 +177,9 @@ class MCSEConfig:
             particles spread within the cell they move through.
         resample_below: resample (low variance) when the effective sample size falls below
             this fraction of the particles, the usual one half.
-        w_obs: the exponent of the likelihood in a particle's weight: CMN's w_obs (eq. 3), so
-            that both trust an observation equally.
+
+    The exponent of the likelihood in a particle's weight is CMN's own w_obs
+    (:attr:`AgentConfig.w_obs`, eq. 3), so that both trust an observation equally.
     """
 
     particles: int = 4000
@@ -186,7 +188,6 @@ class MCSEConfig:
     along_noise: float = 0.1  # relative std of the step length
     lateral_noise: float = 0.1  # [cells]
     resample_below: float = 0.5  # of the particle count
-    w_obs: float = AgentConfig.w_obs
 
     def __post_init__(self) -> None:
         low, high = self.scale_range
@@ -198,6 +199,16 @@ class MCSEConfig:
             raise CmnError("MCSE's noise levels must not be negative")
         if not 0.0 <= self.resample_below <= 1.0:
             raise CmnError(f"resample_below must lie in [0, 1], got {self.resample_below}")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything a run of a method is configured by besides its house, task and map: the
+    episode rules, the navigators' parameters and each method's own (MCSE's)."""
+
+    env: EnvConfig = EnvConfig()
+    agent: AgentConfig = AgentConfig()
+    mcse: MCSEConfig = MCSEConfig()
 
 
 @dataclass(frozen=True)

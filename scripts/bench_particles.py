@@ -25,23 +25,25 @@ THREADS = 2
 BATCHES = (1, 16, 64)
 
 
-def numpy_step(state, coarse_map, headings, local, rng, config) -> None:
+def numpy_step(state, coarse_map, headings, local, rngs, config) -> None:
     """The reference's step, episode after episode, in place on ``state``; its noise drawn as
-    the filter draws it, from ``rng``."""
+    the filter draws it, from each episode's generator in ``rngs``."""
+    from cmn_taichi.config import AgentConfig
     from cmn_taichi.filter import bayes, particles
 
-    noise = rng.standard_normal((len(headings), config.particles, 3), np.float32)
-    u = rng.random(len(headings), dtype=np.float32)
+    w_obs = AgentConfig.w_obs  # MCSE's weights are tempered by CMN's w_obs
     for b in range(len(headings)):
+        noise = rngs[b].standard_normal((config.particles, 3), np.float32)
         rows, cols, scales = particles.move(
             state["rows"][b], state["cols"][b], state["scales"][b], coarse_map, headings[b],
-            0.15, noise[b], config.scale_walk, config.along_noise, config.lateral_noise,
+            0.15, noise, config.scale_walk, config.along_noise, config.lateral_noise,
             config.scale_range,
         )  # fmt: skip
         likelihood = bayes.measurement_likelihood(local[b], coarse_map)
-        weights = particles.weigh(state["weights"][b], rows, cols, likelihood, config.w_obs)
+        weights = particles.weigh(state["weights"][b], rows, cols, likelihood, w_obs)
         if particles.effective_sample_size(weights) < config.resample_below * len(weights):
-            chosen = particles.low_variance_resample(weights, float(u[b]))
+            u = rngs[b].random(dtype=np.float32)
+            chosen = particles.low_variance_resample(weights, float(u))
             rows, cols, scales = rows[chosen], cols[chosen], scales[chosen]
             weights = np.full_like(weights, 1.0 / len(weights))
         state["rows"][b], state["cols"][b], state["scales"][b] = rows, cols, scales
@@ -59,8 +61,10 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
     headings = rng.integers(0, 4, batch)
     moved = np.ones(batch, dtype=bool)
     local = (rng.random((batch, 3, 3)) < 0.4).astype(np.float32)
-    particles = BatchParticleFilter(coarse_map, batch, np.random.default_rng(0), config)
+    particles = BatchParticleFilter(coarse_map, batch, config)
+    particles.reset(np.arange(batch), [np.random.default_rng([0, b]) for b in range(batch)])
     state = particles.particles()
+    streams = [np.random.default_rng([1, b]) for b in range(batch)]
     grid = BatchBayesFilter(coarse_map, batch)
     p = rng.random(batch)
 
@@ -76,7 +80,7 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
 
     return {
         "numpy": best_time(
-            lambda: numpy_step(state, coarse_map, headings, local, rng, config), repeats
+            lambda: numpy_step(state, coarse_map, headings, local, streams, config), repeats
         ),
         "taichi": best_time(taichi_step, repeats),
         "cmn_grid_filter": best_time(grid_step, repeats),

@@ -49,8 +49,8 @@ def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) ->
     """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes."""
     from gymnasium.vector import AutoresetMode
 
-    from cmn_taichi.agents import make_agent
     from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
+    from cmn_taichi.evaluation.methods import make_agent
     from cmn_taichi.sim.episodes import EpisodeSampler
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
@@ -65,11 +65,14 @@ def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) ->
         autoreset_mode=AutoresetMode.DISABLED,
     )
     agent = make_agent("cmn", occupancy=PredictedLocalOccupancy(checkpoint.model))
+    slots = np.arange(batch)
     stages = Stages()
 
     def run(count: int, timed: bool) -> tuple[float, int]:
         observations, info = env.reset(options={"episodes": list(episodes)})
-        agent.reset(env.coarse_map, info["goal_cell"], np.random.default_rng(seed))
+        agent.reset(env.coarse_map, batch)
+        rngs = [np.random.default_rng([seed, b]) for b in slots]
+        agent.start(slots, info["goal_cell"], rngs)
         if timed:  # the planner is made anew by each reset
             stages.wrap(agent.planner, "next_cell", "plan")
             stages.wrap(agent.planner, "actions", "plan")

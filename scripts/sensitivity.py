@@ -38,39 +38,18 @@ def variants():
 
 def evaluate_house(name: str, style, episodes: int, seed: int) -> dict:
     """SR per method and MPP on one house built to ``style``, and its navigable area."""
-    from gymnasium.vector import AutoresetMode
-
-    from cmn_taichi.agents import make_agent, robot_map
-    from cmn_taichi.config import EnvConfig
-    from cmn_taichi.evaluation.runner import run_episodes
-    from cmn_taichi.evaluation.seeds import agent_seed, episode_seed
-    from cmn_taichi.maps.rescale import topdown_shape
+    from cmn_taichi.evaluation.runs import build_run, episode_set
     from cmn_taichi.scene.houses import generate_house, house_seed
     from cmn_taichi.scene.loading import mesh_from_scene
-    from cmn_taichi.sim.episodes import EpisodeSampler
-    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
     from cmn_taichi.sim.world import World
 
     house = generate_house(house_seed(name), name, style)
     world = World(name, mesh_from_scene(house.scene, up="z", source=name))
-    config = EnvConfig()
     out = {"area": float(world.space.navigable.sum() * world.space.spec.cell_size**2)}
-    shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
     for mpp in MPPS:
-        coarse = world.coarse_map(mpp)
-        rng = np.random.default_rng(episode_seed(seed, name, mpp))
-        episode_set = EpisodeSampler(world, coarse, config).sample_many(episodes, rng)
+        chosen = episode_set(world, "CG", mpp, episodes, seed)
         for method in METHODS:
-            env = CoarseMapNavVectorEnv(
-                episodes,
-                world,
-                coarse_map=robot_map(method, coarse, config, shape),
-                autoreset_mode=AutoresetMode.DISABLED,
-            )
-            agent = make_agent(method, env=config)
-            results = run_episodes(
-                env, episode_set, agent, np.random.default_rng(agent_seed(seed, name, mpp, method))
-            )
+            results = build_run(world, "CG", method, mpp, episodes=chosen, seed=seed).run()
             out[f"{method} {mpp:g}"] = float(np.mean([r.success for r in results]))
     return out
 

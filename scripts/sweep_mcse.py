@@ -28,40 +28,17 @@ SCALE_WALKS = (0.0, 0.02, 0.05)
 
 def success_rate(config, worlds, episodes: int, task: str, seed: int = 0) -> dict:
     """SR per MPP of MCSE with ``config``, averaged over ``worlds`` (paper V-B)."""
-    from gymnasium.vector import AutoresetMode
+    from cmn_taichi.config import RunConfig
+    from cmn_taichi.evaluation.runs import build_run, episode_set
 
-    from cmn_taichi.agents import make_agent
-    from cmn_taichi.config import EnvConfig
-    from cmn_taichi.evaluation.runner import run_episodes
-    from cmn_taichi.evaluation.seeds import agent_seed, episode_seed
-    from cmn_taichi.sim.episodes import EpisodeSampler
-    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
-
-    env_config = EnvConfig()
+    configs = RunConfig(mcse=config)
     rates = {}
     for mpp in MPPS:
         per_house = []
         for world in worlds:
-            coarse = world.coarse_map(mpp)
-            rng = np.random.default_rng(episode_seed(seed, world.name, mpp))
-            chosen = EpisodeSampler(world, coarse, env_config).sample_many(episodes, rng)
-            env = CoarseMapNavVectorEnv(
-                episodes,
-                world,
-                coarse_map=coarse,
-                observation="panorama" if task == "CI" else "grid",
-                autoreset_mode=AutoresetMode.DISABLED,
-            )
-            occupancy = None
-            if task == "CI":
-                from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
-                from cmn_taichi.perception.checkpoint import for_map
-
-                occupancy = PredictedLocalOccupancy(for_map(mpp).model)
-            agent = make_agent("mcse", occupancy=occupancy, mcse=config)
-            agent_rng = np.random.default_rng(agent_seed(seed, world.name, mpp, "mcse"))
-            results = run_episodes(env, chosen, agent, agent_rng)
-            per_house.append(np.mean([r.success for r in results]))
+            chosen = episode_set(world, task, mpp, episodes, seed, configs)
+            run = build_run(world, task, "mcse", mpp, configs, episodes=chosen, seed=seed)
+            per_house.append(np.mean([r.success for r in run.run()]))
         rates[f"{mpp:g}"] = float(np.mean(per_house))
     return rates
 

@@ -1,14 +1,17 @@
 """Localizers: where a batch of robots are on their map (paper IV-C).
 
-A localizer keeps one belief per episode on the map it localizes on, moves it with the robots'
-actions (``predict``), corrects it with local occupancy (``correct``) and gives the location
-estimate, the belief's most probable cell (ties broken at random, paper IV-D).
+A localizer keeps one belief per slot on the map it localizes on, starts it uniform when an
+episode begins in the slot (``start``), moves it with the robots' actions (``predict``), corrects
+it with local occupancy (``correct``) and gives the location estimate, the belief's most probable
+cell (ties broken at random, paper IV-D). Each episode's random draws come from its own
+generator, handed over at ``start``.
 :class:`GridLocalizer` is the modified discrete Bayes filter, :class:`ParticleLocalizer` MCSE's
 particle filter.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Protocol
 
 import numpy as np
@@ -21,8 +24,12 @@ from cmn_taichi.maps.rescale import rescale_nearest
 class Localizer(Protocol):
     map: OccupancyMap  # the map the beliefs live on
 
-    def reset(self, coarse_map: OccupancyMap, batch: int, rng: np.random.Generator) -> None:
-        """Uniform beliefs for ``batch`` episodes on ``coarse_map`` (the start is unknown)."""
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
+        """``batch`` slots on ``coarse_map``."""
+
+    def start(self, slots: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Uniform beliefs in ``slots`` (the start is unknown), whose episodes draw from
+        ``rngs``."""
 
     def cells(self, coarse_cells: np.ndarray) -> np.ndarray:
         """(B, 2) cells of the coarse map as cells of :attr:`map`."""
@@ -44,12 +51,17 @@ class Localizer(Protocol):
 
 
 class _BatchFilterLocalizer:
-    """What both localizers do alike, on their batched filter (``self.filter``): the estimate,
-    a restart from the last likelihood, and the belief, copied from the Taichi side once per
-    filter update (``predict`` and ``correct`` clear ``self._belief``)."""
+    """What both localizers do alike, on their batched filter (``self.filter``): the episodes'
+    generators (``self.rngs``, by slot), the estimate, a restart from the last likelihood, and
+    the belief, copied from the Taichi side once per filter update (``predict`` and ``correct``
+    clear ``self._belief``)."""
+
+    rngs: list[np.random.Generator | None]
 
     def estimate(self, episode: int) -> tuple[int, int]:
-        return most_probable_cell(self.belief()[episode], self.rng)
+        rng = self.rngs[episode]
+        assert rng is not None, f"slot {episode} runs no episode"
+        return most_probable_cell(self.belief()[episode], rng)
 
     def restart(self, episodes: np.ndarray) -> None:
         self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
@@ -80,13 +92,14 @@ class GridLocalizer(_BatchFilterLocalizer):
     ):
         self.config, self.rescale_to, self.noisy = config, rescale_to, noisy
 
-    def reset(self, coarse_map: OccupancyMap, batch: int, rng: np.random.Generator) -> None:
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
         from cmn_taichi.runtime import ensure_taichi
 
         ensure_taichi()
         from cmn_taichi.filter.kernels import BatchBayesFilter
 
-        self.coarse_map, self.batch, self.rng = coarse_map, batch, rng
+        self.coarse_map, self.batch = coarse_map, batch
+        self.rngs = [None] * batch
         self.map = coarse_map
         if self.rescale_to is not None:
             self.map = rescale_nearest(coarse_map, self.rescale_to)
@@ -99,6 +112,12 @@ class GridLocalizer(_BatchFilterLocalizer):
         )
         self._belief: np.ndarray | None = None
 
+    def start(self, slots: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        for slot, rng in zip(slots, rngs, strict=True):
+            self.rngs[slot] = rng
+        self.filter.reset(np.asarray(slots, dtype=np.int64))
+        self._belief = None
+
     def cells(self, coarse_cells: np.ndarray) -> np.ndarray:
         coarse_cells = np.asarray(coarse_cells, dtype=np.int64).reshape(-1, 2)
         if self.map is self.coarse_map:
@@ -108,8 +127,10 @@ class GridLocalizer(_BatchFilterLocalizer):
         return NearestFreeCell(self.map)(np.column_stack([x, y]))
 
     def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
-        p = self.rng.uniform(0.0, 1.0, self.batch) if self.noisy else np.ones(self.batch)
-        self.filter.predict(headings, np.where(moved, p, 0.0))
+        p = np.zeros(self.batch)
+        for b in np.flatnonzero(moved):  # eq. 1's p, drawn anew at every step of each episode
+            p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0
+        self.filter.predict(headings, p)
         self._belief = None
 
     def correct(self, local_occupancy: np.ndarray) -> None:
@@ -141,18 +162,33 @@ class ParticleLocalizer(_BatchFilterLocalizer):
     and the estimate its most probable cell, as CMN's. Its map is the coarse map itself.
     """
 
-    def __init__(self, config: MCSEConfig = MCSEConfig(), step: float = 0.15, exact: bool = False):
-        self.config, self.step, self.exact = config, step, exact
+    def __init__(
+        self,
+        config: MCSEConfig = MCSEConfig(),
+        step: float = 0.15,
+        w_obs: float = AgentConfig.w_obs,
+        exact: bool = False,
+    ):
+        self.config, self.step, self.w_obs, self.exact = config, step, w_obs, exact
 
-    def reset(self, coarse_map: OccupancyMap, batch: int, rng: np.random.Generator) -> None:
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
         from cmn_taichi.runtime import ensure_taichi
 
         ensure_taichi()
         from cmn_taichi.filter.particle_kernels import BatchParticleFilter
 
-        self.map, self.rng = coarse_map, rng
-        self.filter = BatchParticleFilter(coarse_map.grid, batch, rng, self.config, self.exact)
+        self.map = coarse_map
+        self.rngs = [None] * batch
+        self.filter = BatchParticleFilter(
+            coarse_map.grid, batch, self.config, self.w_obs, self.exact
+        )
         self._belief: np.ndarray | None = None
+
+    def start(self, slots: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        for slot, rng in zip(slots, rngs, strict=True):
+            self.rngs[slot] = rng
+        self.filter.reset(np.asarray(slots, dtype=np.int64), rngs)
+        self._belief = None
 
     def cells(self, coarse_cells: np.ndarray) -> np.ndarray:
         return np.asarray(coarse_cells, dtype=np.int64).reshape(-1, 2)

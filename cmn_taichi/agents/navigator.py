@@ -1,8 +1,10 @@
 """The navigator of paper IV: an occupancy source, a localizer and the planner. The location
 estimate's shortest path to the goal gives the heuristic vector, the lookahead tree the action.
-CMN, RMN and MCSE are configurations of it (:func:`cmn_taichi.agents.make_agent`)."""
+CMN, RMN and MCSE are configurations of it (:mod:`cmn_taichi.evaluation.methods`)."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -15,20 +17,30 @@ from cmn_taichi.planning.planner import GoalPlanner
 
 
 class Navigator:
-    """Localize, then plan towards the goal from the location estimate, for B episodes."""
+    """Localize, then plan towards the goal from the location estimate, for B slots."""
 
     def __init__(self, occupancy: OccupancySource, localizer: Localizer, tree_depth: int = 2):
         self.occupancy, self.localizer, self.tree_depth = occupancy, localizer, tree_depth
 
-    def reset(self, coarse_map: OccupancyMap, goal_cells: np.ndarray, rng: np.random.Generator):
-        self.rng, self.batch = rng, len(goal_cells)
-        self.localizer.reset(coarse_map, self.batch, rng)
-        self.planner = GoalPlanner(
-            self.localizer.map.grid, self.localizer.cells(goal_cells), self.tree_depth
-        )
-        self.last_actions = np.full(self.batch, -1)
-        self.estimates = np.full((self.batch, 2), -1, dtype=np.int64)
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
+        self.batch = batch
+        self.localizer.reset(coarse_map, batch)
+        self.planner = GoalPlanner(self.localizer.map.grid, batch, self.tree_depth)
+        self.rngs: list[np.random.Generator | None] = [None] * batch
+        self.last_actions = np.full(batch, -1)
+        self.estimates = np.full((batch, 2), -1, dtype=np.int64)
         self.local_occupancy: np.ndarray | None = None
+
+    def start(
+        self, slots: np.ndarray, goal_cells: np.ndarray, rngs: Sequence[np.random.Generator]
+    ) -> None:
+        slots = np.asarray(slots, dtype=np.int64)
+        for slot, rng in zip(slots, rngs, strict=True):
+            self.rngs[slot] = rng
+        self.localizer.start(slots, rngs)
+        self.planner.set_goals(slots, self.localizer.cells(goal_cells))
+        self.last_actions[slots] = -1
+        self.estimates[slots] = -1
 
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
         headings = np.asarray(observations["heading"])
@@ -48,7 +60,7 @@ class Navigator:
                 # The estimate is at the goal cell, yet the robot is not at the goal: start the
                 # belief afresh from the observation and move at random (the authors' code).
                 lost.append(b)
-                actions[b] = self.rng.choice(ACTIONS)
+                actions[b] = self.rngs[b].choice(ACTIONS)
             else:
                 planned.append(b)
                 next_cells.append(next_cell)
@@ -57,7 +69,7 @@ class Navigator:
                 self.estimates[planned], np.array(next_cells), headings[planned]
             )
         self.localizer.restart(np.array(lost, dtype=np.int64))
-        self.last_actions = actions
+        self.last_actions = np.where(active, actions, -1)
         return actions
 
     def state(self) -> AgentState:

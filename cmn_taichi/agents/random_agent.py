@@ -2,19 +2,31 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from cmn_taichi.actions import ACTIONS
+from cmn_taichi.actions import ACTIONS, MOVE_FORWARD
 from cmn_taichi.agents.base import AgentState
 from cmn_taichi.maps.coarse import OccupancyMap
 
 
 class RandomAgent:
-    def reset(self, coarse_map: OccupancyMap, goal_cells: np.ndarray, rng: np.random.Generator):
-        self.batch, self.rng = len(goal_cells), rng
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
+        self.batch = batch
+        self.rngs: list[np.random.Generator | None] = [None] * batch
+
+    def start(
+        self, slots: np.ndarray, goal_cells: np.ndarray, rngs: Sequence[np.random.Generator]
+    ) -> None:
+        for slot, rng in zip(slots, rngs, strict=True):
+            self.rngs[slot] = rng
 
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
-        return self.rng.choice(ACTIONS, size=self.batch)
+        actions = np.full(self.batch, MOVE_FORWARD)
+        for b in np.flatnonzero(active):  # one draw per step of each running episode
+            actions[b] = self.rngs[b].choice(ACTIONS)
+        return actions
 
     def state(self) -> AgentState:
         return AgentState()

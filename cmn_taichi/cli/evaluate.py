@@ -7,7 +7,6 @@ import json
 import shutil
 from pathlib import Path
 
-from cmn_taichi.agents import METHOD_HELP
 from cmn_taichi.cli.common import (
     add_coarse_options,
     add_force_flag,
@@ -30,15 +29,17 @@ from cmn_taichi.config import (
     IMAGE_TASKS,
     LIKELIHOODS,
     SPL_REFERENCES,
+    TASKS,
     AgentConfig,
     EnvConfig,
     EvaluationConfig,
+    RunConfig,
 )
 from cmn_taichi.errors import CmnError
+from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
-TASKS = ("CG", "CI", "HD")
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES = (
@@ -79,7 +80,7 @@ def register(subparsers) -> None:
         "--methods",
         default="cmn,rmn,rnd",
         help="comma-separated, from: "
-        + "; ".join(f"{name}: {text}" for name, text in METHOD_HELP.items())
+        + "; ".join(f"{name}: {spec.help}" for name, spec in METHODS.items())
         + " (default %(default)s)",
     )
     parser.add_argument(
@@ -186,7 +187,8 @@ def run(args: argparse.Namespace) -> int:
     settings = _settings(args)
     houses = _houses(args)  # checks the input files before anything is written
     settings["inputs"] = _input_digests(args, [name for name, _ in houses])
-    folder = _RunFolder(args.out, settings, args.force, _method_parameters(methods))
+    parameters = {m: METHODS[m].own_parameters(_configs(args)) for m in methods}
+    folder = _RunFolder(args.out, settings, args.force, {m: p for m, p in parameters.items() if p})
     init_taichi(args.arch)  # warns where it falls back to the CPU
     new, frames = _run_missing(args, houses, methods, folder)
     _report(args, folder.records + new, [name for name, _ in houses], methods, settings, frames)
@@ -211,11 +213,15 @@ def _settings(args: argparse.Namespace) -> dict:
             raise CmnError("Task HD draws the generated houses' maps; give no map of your own")
         if coarse.method != "point" or coarse.anchor is not None:
             raise CmnError("the coarse-map options do not apply to Task HD's drawings")
+    for name in _methods(args.methods):
+        if args.task not in METHODS[name].tasks:
+            raise CmnError(
+                f"{name} has no Task {args.task} form (it runs Task "
+                f"{', '.join(METHODS[name].tasks)}); drop it"
+            )
     if args.task in IMAGE_TASKS:
         if args.metric_map:
             raise CmnError(f"Task {args.task} renders panoramas: it needs a mesh, not a metric map")
-        if "rmn-matched" in _methods(args.methods):
-            raise CmnError("rmn-matched upsamples true crops and has no Task CI form; drop it")
         if args.likelihood != AgentConfig.likelihood:
             raise CmnError(
                 "--likelihood scores grid observations; a prediction is scored by the authors' "
@@ -254,6 +260,7 @@ def _run_missing(
     from tqdm import tqdm
 
     from cmn_taichi.evaluation.report import mpp_key
+    from cmn_taichi.evaluation.runs import episode_set
 
     done = {(r["method"], r["mpp"], r["house"]) for r in folder.records}
     new: list[dict] = []
@@ -280,7 +287,8 @@ def _run_missing(
             for mpp, mpp_methods in todo.items():
                 if not mpp_methods:
                     continue
-                episodes = _episode_set(world, mpp, args)  # faced by every method
+                configs = _configs(args)
+                episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
                 for method in mpp_methods:
                     batch = _run_method(world, mpp, episodes, method, args)
                     new += batch
@@ -315,8 +323,6 @@ def _report(
 
 
 def _methods(text: str) -> list[str]:
-    from cmn_taichi.agents import METHODS
-
     methods = list(dict.fromkeys(m.strip().lower() for m in text.split(",") if m.strip()))
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
@@ -368,73 +374,40 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
     ]
 
 
-def _episode_set(world, mpp: float, args: argparse.Namespace):
-    """The episodes of one (house, MPP), drawn from their own seed."""
-    import numpy as np
-
-    from cmn_taichi.evaluation.seeds import episode_seed
-    from cmn_taichi.sim.episodes import EpisodeSampler
-
-    coarse_map = world.coarse_map(mpp)
-    rng = np.random.default_rng(episode_seed(args.seed, world.name, mpp))
-    return EpisodeSampler(world, coarse_map, _env_config(args)).sample_many(args.episodes, rng)
-
-
-def _env_config(args: argparse.Namespace):
-    from cmn_taichi.config import EnvConfig
-
-    return EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference)
+def _configs(args: argparse.Namespace) -> RunConfig:
+    """The episode rules and navigators' parameters of the options."""
+    return RunConfig(
+        env=EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference),
+        agent=AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood),
+    )
 
 
 def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespace) -> list[dict]:
     """One method on one episode set, all episodes in lockstep in one vector env: its records,
     and its figures with --figures."""
-    import numpy as np
-    from gymnasium.vector import AutoresetMode
-
-    from cmn_taichi.agents import make_agent, robot_map
-    from cmn_taichi.config import AgentConfig
     from cmn_taichi.evaluation.recorders import BeliefRecorder, TrajectoryRecorder
     from cmn_taichi.evaluation.report import mpp_key
-    from cmn_taichi.evaluation.runner import run_episodes
-    from cmn_taichi.evaluation.seeds import agent_seed
-    from cmn_taichi.maps.rescale import topdown_shape
-    from cmn_taichi.sim.drawings import given_map
-    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
+    from cmn_taichi.evaluation.runs import build_run
 
-    config = _env_config(args)
-    # the authors' RMN takes its shape from the house's top-down map, for maps made here
-    shape = None
-    if args.coarse_map is None:
-        shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
-    images = args.task in IMAGE_TASKS and method != "rnd"  # the random policy is blind
-    env = CoarseMapNavVectorEnv(
-        len(episodes),
+    run = build_run(
         world,
-        coarse_map=robot_map(method, given_map(world, mpp, method, args.task), config, shape),
-        observation="panorama" if images else "grid",
-        config=config,
-        autoreset_mode=AutoresetMode.DISABLED,
+        args.task,
+        method,
+        mpp,
+        _configs(args),
+        episodes=episodes,
+        seed=args.seed,
+        models=args.models,
     )
-    agent_config = AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood)
-    occupancy = None
-    if images:
-        from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
-        from cmn_taichi.perception.checkpoint import for_map
-
-        model_mpp = config.forward_step if method == "rmn" else mpp
-        occupancy = PredictedLocalOccupancy(for_map(model_mpp, args.models).model)
-    agent = make_agent(method, agent_config, config, occupancy)
-    rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, method))
     recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
-    results = run_episodes(env, episodes, agent, rng, recorders)
+    results = run.run(recorders)
     common = {"task": args.task, "method": method, "mpp": mpp_key(mpp), "house": world.name}
     records = [
         {**common, "episode": i, **_in_file_frame(world, r.to_dict())}
         for i, r in enumerate(results)
     ]
     if args.figures:
-        _figures(args, env, method, mpp, results, *recorders)
+        _figures(args, run.env, method, mpp, results, *recorders)
     return records
 
 
@@ -463,16 +436,6 @@ def _figures(args, env, method, mpp, results, trajectories, beliefs) -> None:
             f"{method.upper()} on {world.name}, MPP {mpp:g}, episode {index}",
             folder / f"{world.name}_{mpp_key(mpp)}_{method}_{index:03d}.png",
         )
-
-
-def _method_parameters(methods: list[str]) -> dict:
-    """The parameters of the chosen methods that have their own (MCSE's), by method: a folder
-    keeps them in run.json, so that methods can join a run without changing its settings."""
-    import dataclasses
-
-    from cmn_taichi.config import MCSEConfig
-
-    return {"mcse": dataclasses.asdict(MCSEConfig())} if "mcse" in methods else {}
 
 
 class _RunFolder:
@@ -558,6 +521,7 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
     import hashlib
 
     from cmn_taichi import __version__, config
+    from cmn_taichi.evaluation.seeds import STREAMS_VERSION
     from cmn_taichi.scene.catalog import resolve_house
     from cmn_taichi.scene.houses import GENERATOR_VERSION, house_seed
 
@@ -596,7 +560,9 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
         from cmn_taichi.maps.sketch import SketchStyle
 
         defaults.append(dataclasses.asdict(SketchStyle()))
-    code = json.dumps([__version__, GENERATOR_VERSION, defaults], sort_keys=True, default=str)
+    code = json.dumps(
+        [__version__, GENERATOR_VERSION, STREAMS_VERSION, defaults], sort_keys=True, default=str
+    )
     inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
     return inputs
 
@@ -608,10 +574,9 @@ def _model_paths(args: argparse.Namespace) -> dict[float, Path]:
 
     if args.task not in IMAGE_TASKS:
         return {}
-    methods = _methods(args.methods)
-    mpps = list(args.mpp) if any(m not in ("rmn", "rnd") for m in methods) else []
-    if "rmn" in methods:
-        mpps.append(_env_config(args).forward_step)
+    seeing = [METHODS[m] for m in _methods(args.methods) if METHODS[m].sees_images]
+    configs = _configs(args)
+    mpps = [spec.model_mpp(mpp, configs) for spec in seeing for mpp in args.mpp]
     paths = {mpp: find(mpp, args.models) for mpp in dict.fromkeys(mpps)}
     for mpp, path in paths.items():
         load_checked(path, mpp)  # a checkpoint for another MPP is refused before any work

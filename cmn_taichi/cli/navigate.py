@@ -8,9 +8,11 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cmn_taichi.actions import ACTION_NAMES
 from cmn_taichi.cli.common import (
     add_coarse_options,
     add_json_flag,
@@ -31,18 +33,20 @@ from cmn_taichi.cli.common import (
 from cmn_taichi.config import (
     HD_MPP,
     IMAGE_TASKS,
+    TASKS,
     AgentConfig,
     CoarseMapConfig,
-    EnvConfig,
     NavigableConfig,
+    RunConfig,
 )
 from cmn_taichi.errors import CmnError
-from cmn_taichi.evaluation.recorders import Step
-from cmn_taichi.evaluation.runner import EpisodeResult
+from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.runtime import ARCHS
 
-METHODS = ("cmn", "rmn", "mcse", "rnd")
-TASKS = ("CG", "CI", "HD")
+if TYPE_CHECKING:
+    from cmn_taichi.evaluation.recorders import Step
+    from cmn_taichi.evaluation.runner import EpisodeResult
+
 DEFAULT_MPP = 0.3
 MAX_MPP = 2.0  # a coarser cell holds a whole room: no map to localise on
 MAX_EPISODES = 1000
@@ -127,7 +131,15 @@ def register(subparsers) -> None:
         "predicted from the panorama; HD: CI with a hand-drawn map (default CI; HD with "
         "--hand-drawn; CG with --metric-map, which has nothing to render)",
     )
-    what.add_argument("--method", choices=METHODS, default="cmn", help="(default %(default)s)")
+    what.add_argument(
+        "--method",
+        choices=[name for name, spec in METHODS.items() if "CI" in spec.tasks],
+        default="cmn",
+        help="; ".join(
+            f"{name}: {spec.help}" for name, spec in METHODS.items() if "CI" in spec.tasks
+        )
+        + " (default %(default)s)",
+    )
     what.add_argument(
         "--model",
         type=Path,
@@ -192,6 +204,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cmn_taichi.evaluation.runs import task_map
     from cmn_taichi.runtime import init_taichi
 
     began = time.perf_counter()
@@ -199,14 +212,14 @@ def run(args: argparse.Namespace) -> int:
     files = _output_files(args)  # existing outputs are refused here, before any work
     world = _world(args)
     mpp = args.mpp
-    coarse_map = world.coarse_map(mpp)
-    checkpoint = _checkpoint(args, mpp)  # a checkpoint of another MPP is refused here
+    coarse_map = task_map(world, args.task, mpp)
+    _check_model(args, mpp)  # a checkpoint of another MPP is refused here
     frame, frame_text = mesh_frame(world.mesh) if world.mesh is not None else ({}, "")
     if frame_text and not args.json:
         print(f"{world.name}: {frame_text}")
     init_taichi(args.arch)
     episodes = _episodes(args, world, coarse_map)
-    env, runs = _run(args, world, mpp, episodes, checkpoint)
+    env, runs = _run(args, world, mpp, episodes)
     from cmn_taichi.maps.coarse import NearestFreeCell
 
     goal_cells = NearestFreeCell(coarse_map)(np.array([e.goal for e in episodes]))
@@ -235,7 +248,8 @@ def _check_options(args: argparse.Namespace) -> None:
         raise CmnError(
             f"Task {args.task} renders panoramas: it needs a mesh, not a metric map (--task CG)"
         )
-    if args.model is not None and (args.task not in IMAGE_TASKS or args.method == "rnd"):
+    sees = METHODS[args.method].sees_images
+    if args.model is not None and (args.task not in IMAGE_TASKS or not sees):
         raise CmnError("--model serves Tasks CI and HD with a method that sees (rnd is blind)")
     if args.hand_drawn is not None and args.task != "HD":
         raise CmnError("--hand-drawn hands the robot a drawing: that is Task HD")
@@ -301,14 +315,16 @@ def _with_drawing(args: argparse.Namespace, world):
     return world
 
 
-def _checkpoint(args: argparse.Namespace, mpp: float):
-    """The local-occupancy model of Tasks CI and HD (for RMN, of its 0.15 m cells), or None."""
-    if args.task not in IMAGE_TASKS or args.method == "rnd":
-        return None
-    from cmn_taichi.perception.checkpoint import for_map
+def _check_model(args: argparse.Namespace, mpp: float) -> None:
+    """Refuse a missing local-occupancy model of Tasks CI and HD, or one of another MPP (for
+    RMN, of its 0.15 m cells), before any work."""
+    spec = METHODS[args.method]
+    if args.task not in IMAGE_TASKS or not spec.sees_images:
+        return
+    from cmn_taichi.perception.checkpoint import find, load_checked
 
-    model_mpp = EnvConfig().forward_step if args.method == "rmn" else mpp
-    return for_map(model_mpp, args.model)
+    model_mpp = spec.model_mpp(mpp, RunConfig())
+    load_checked(find(model_mpp, args.model), model_mpp)
 
 
 def _output_files(args: argparse.Namespace) -> list[dict[str, Path]]:
@@ -379,7 +395,7 @@ def _episodes(args: argparse.Namespace, world, coarse_map):
     elif args.goal_cell is not None:
         goal = _goal_in_cell(world, coarse_map, args.goal_cell)
     rng = np.random.default_rng(episode_seed(args.seed, world.name, args.mpp))
-    sampler = EpisodeSampler(world, coarse_map, EnvConfig())
+    sampler = EpisodeSampler(world, coarse_map, RunConfig().env)
     return [sampler.sample(rng, start, goal) for _ in range(args.episodes)]
 
 
@@ -393,45 +409,28 @@ class _Run:
     panoramas: np.ndarray | None  # (T + 1, 4, h, w, 3) seen before each step and after the last
 
 
-def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_Run]]:
+def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     """Run the episodes in lockstep: the env they ran in, and each as it ran."""
-    from gymnasium.vector import AutoresetMode
-
-    from cmn_taichi.agents import make_agent, robot_map
     from cmn_taichi.evaluation.recorders import (
         FrameRecorder,
         StepRecorder,
         TrajectoryRecorder,
     )
-    from cmn_taichi.evaluation.runner import run_episodes
-    from cmn_taichi.evaluation.seeds import agent_seed
-    from cmn_taichi.maps.rescale import topdown_shape
-    from cmn_taichi.sim.drawings import given_map
-    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
+    from cmn_taichi.evaluation.runs import build_run
 
-    config = EnvConfig()
-    shape = None
-    if args.coarse_map is None:  # the authors' RMN takes its shape from the house's top-down map
-        shape = topdown_shape(world.space.navigable_bounds(), config.forward_step)
-    images = checkpoint is not None
     figures = not args.no_figures and world.mesh is not None
-    observation = "panorama" if images else ("both" if figures else "grid")
-    given = given_map(world, mpp, args.method, args.task)
-    env = CoarseMapNavVectorEnv(
-        len(episodes),
+    configs = RunConfig(agent=AgentConfig(tree_depth=args.tree_depth))
+    run = build_run(
         world,
-        coarse_map=robot_map(args.method, given, config, shape),
-        observation=observation,
-        config=config,
-        autoreset_mode=AutoresetMode.DISABLED,
+        args.task,
+        args.method,
+        mpp,
+        configs,
+        episodes=episodes,
+        seed=args.seed,
+        models=args.model,
+        panoramas=figures,
     )
-    occupancy = None
-    if images:
-        from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
-
-        occupancy = PredictedLocalOccupancy(checkpoint.model)
-    agent = make_agent(args.method, AgentConfig(tree_depth=args.tree_depth), config, occupancy)
-    rng = np.random.default_rng(agent_seed(args.seed, world.name, mpp, args.method))
     steps = StepRecorder(arrays=not args.no_figures)
     trajectories = TrajectoryRecorder()
     recorders = [steps, trajectories, _Progress(world, steps, len(episodes), args.json)]
@@ -439,14 +438,15 @@ def _run(args, world, mpp: float, episodes, checkpoint) -> tuple[object, list[_R
     if figures:
         frames = FrameRecorder(("panorama",))
         recorders.append(frames)
-    results = run_episodes(env, episodes, agent, rng, recorders)
+    results = run.run(recorders)
     panoramas = [f["panorama"] for f in frames.frames] if frames else [None] * len(episodes)
     runs = zip(results, steps.steps, trajectories.trajectories, panoramas, strict=True)
-    return env, [_Run(*run) for run in runs]
+    return run.env, [_Run(*run) for run in runs]
 
 
 class _Progress:
-    """A line per step for one episode; a progress bar of finished episodes for several."""
+    """A line per step for one episode; a progress bar of finished episodes for several (a
+    recorder, after ``steps``, which it reads)."""
 
     def __init__(self, world, steps, episodes: int, quiet: bool):
         from tqdm import tqdm
@@ -456,21 +456,22 @@ class _Progress:
         if episodes > 1:
             self.bar = tqdm(total=episodes, desc="navigate", unit="episode", disable=quiet)
 
-    def reset(self, observations, info, agent) -> None:
+    def reset(self, count: int) -> None:
+        pass
+
+    def begin(self, episodes, slots, observations, info, agent) -> None:
         if self.bar is None and not self.quiet:
-            x, y, heading = info["pose"][0]
+            x, y, heading = info["pose"][slots[0]]
             x, y = self.world.to_file_frame(x, y)
             print(f"start at ({x:.2f}, {y:.2f}) facing {_HEADINGS[int(heading)]}", flush=True)
 
-    def record(self, observations, info, agent, actions, stepped, ended) -> None:
-        from cmn_taichi.actions import ACTION_NAMES
-
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
         if self.bar is not None:
-            self.bar.update(len(ended))
-            if len(ended) and self.bar.n == self.bar.total:
+            self.bar.update(int(np.sum(ended)))
+            if np.any(ended) and self.bar.n == self.bar.total:
                 self.bar.close()
             return
-        if self.quiet or not len(stepped):
+        if self.quiet or not len(episodes):
             return
         step = self.steps.steps[0][-1]
         belief = ""

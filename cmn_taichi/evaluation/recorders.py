@@ -1,10 +1,13 @@
 """Recorders: what an episode leaves behind besides its measures (trajectories, beliefs, every
 step, frames), for ``evaluate --figures`` and ``navigate``'s records and pictures alike.
 
-The runner calls ``reset`` once with the first observations, then ``record`` after every step
-with the (B,) ``actions`` just taken, the episodes that took them (``stepped``) and those that
-just ended (``ended``). At that point the agent's state is still the one it chose the actions
-in, and ``observations`` and ``info`` are those after the step.
+Recorders keep what they record by episode (its index in the run), not by the slot of the batch
+it ran in: a slot takes a new episode when one ends. The runner calls ``reset`` with the number
+of episodes, ``begin`` when episodes start in slots (with the observations and info after the
+reset), and ``record`` after every step with the episodes that took it, their slots, the (B,)
+``actions`` just taken and which of those episodes just ended. At that point the agent's state
+is still the one it chose the actions in, and ``observations`` and ``info`` are those after the
+step (stacked over slots).
 """
 
 from __future__ import annotations
@@ -14,33 +17,47 @@ from typing import Protocol
 
 import numpy as np
 
+from cmn_taichi.actions import ACTION_NAMES
 from cmn_taichi.agents.base import Agent
 
 
 class Recorder(Protocol):
-    def reset(self, observations: dict, info: dict, agent: Agent) -> None: ...
+    def reset(self, count: int) -> None:
+        """A run of ``count`` episodes begins."""
+
+    def begin(
+        self, episodes: np.ndarray, slots: np.ndarray, observations: dict, info: dict, agent: Agent
+    ) -> None:
+        """Episodes ``episodes[k]`` began in ``slots[k]``."""
 
     def record(
         self,
+        episodes: np.ndarray,
+        slots: np.ndarray,
         observations: dict,
         info: dict,
         agent: Agent,
         actions: np.ndarray,
-        stepped: np.ndarray,
         ended: np.ndarray,
-    ) -> None: ...
+    ) -> None:
+        """Episodes ``episodes[k]`` in ``slots[k]`` took ``actions[slots[k]]``; ``ended[k]``
+        says whether that ended them."""
 
 
 class TrajectoryRecorder:
-    """Every episode's poses: ``trajectories[b]`` is a (T + 1, 3) array of x [m], y [m],
+    """Every episode's poses: ``trajectories[e]`` is a (T + 1, 3) array of x [m], y [m],
     heading, from the start to the last step."""
 
-    def reset(self, observations: dict, info: dict, agent: Agent) -> None:
-        self._poses = [[pose] for pose in info["pose"]]
+    def reset(self, count: int) -> None:
+        self._poses: list[list[np.ndarray]] = [[] for _ in range(count)]
 
-    def record(self, observations, info, agent, actions, stepped, ended) -> None:
-        for b in stepped:
-            self._poses[b].append(info["pose"][b])
+    def begin(self, episodes, slots, observations, info, agent) -> None:
+        for e, b in zip(episodes, slots, strict=True):
+            self._poses[e] = [info["pose"][b]]
+
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
+        for e, b in zip(episodes, slots, strict=True):
+            self._poses[e].append(info["pose"][b])
 
     @property
     def trajectories(self) -> list[np.ndarray]:
@@ -50,19 +67,22 @@ class TrajectoryRecorder:
 class BeliefRecorder:
     """The agent's belief at each episode's end; None for agents that keep no belief."""
 
-    def reset(self, observations: dict, info: dict, agent: Agent) -> None:
-        self.final: list[np.ndarray | None] = [None] * len(info["pose"])
+    def reset(self, count: int) -> None:
+        self.final: list[np.ndarray | None] = [None] * count
         self.spec = None
 
-    def record(self, observations, info, agent, actions, stepped, ended) -> None:
-        if not ended.size:
+    def begin(self, episodes, slots, observations, info, agent) -> None:
+        pass
+
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
+        if not np.any(ended):
             return
         state = agent.state()
         if state.belief is None:
             return
         self.spec = state.belief_spec
-        for b in ended:
-            self.final[b] = state.belief[b].copy()
+        for e, b in zip(episodes[ended], slots[ended], strict=True):
+            self.final[e] = state.belief[b].copy()
 
 
 @dataclass
@@ -91,8 +111,6 @@ class Step:
     local_occupancy: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        from cmn_taichi.actions import ACTION_NAMES
-
         return {
             "pose": [float(self.pose[0]), float(self.pose[1]), int(self.pose[2])],
             "action": ACTION_NAMES[self.action],
@@ -109,17 +127,22 @@ class StepRecorder:
     def __init__(self, arrays: bool = False):
         self.arrays = arrays
 
-    def reset(self, observations: dict, info: dict, agent: Agent) -> None:
-        self.steps: list[list[Step]] = [[] for _ in info["pose"]]
+    def reset(self, count: int) -> None:
+        self.steps: list[list[Step]] = [[] for _ in range(count)]
         self.spec = None
-        self._poses = np.array(info["pose"], dtype=np.float64)
+        self._poses: dict[int, np.ndarray] = {}  # where each running episode's robot stands
 
-    def record(self, observations, info, agent, actions, stepped, ended) -> None:
+    def begin(self, episodes, slots, observations, info, agent) -> None:
+        for e, b in zip(episodes, slots, strict=True):
+            self.steps[e] = []
+            self._poses[e] = np.array(info["pose"][b], dtype=np.float64)
+
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
         state = agent.state()
         if state.belief is not None:
             self.spec = state.belief_spec
-        for b in stepped:
-            x, y, heading = self._poses[b]
+        for e, b in zip(episodes, slots, strict=True):
+            x, y, heading = self._poses[e]
             step = Step((x, y, int(heading)), int(actions[b]), float(info["distance_to_goal"][b]))
             if state.belief is not None:
                 step.estimate = tuple(int(v) for v in state.estimates[b])
@@ -128,26 +151,27 @@ class StepRecorder:
                     step.belief = state.belief[b].copy()
             if self.arrays and state.local_occupancy is not None:
                 step.local_occupancy = np.array(state.local_occupancy[b])
-            self.steps[b].append(step)
-        self._poses = np.array(info["pose"], dtype=np.float64)
+            self.steps[e].append(step)
+            self._poses[e] = np.array(info["pose"][b], dtype=np.float64)
 
 
 class FrameRecorder:
     """Every episode's observations of ``keys`` after each step (e.g. its panoramas), for
-    animations; ``frames[b][key]`` is a (T + 1, ...) array."""
+    animations; ``frames[e][key]`` is a (T + 1, ...) array."""
 
     def __init__(self, keys: tuple[str, ...] = ("panorama",)):
         self.keys = keys
 
-    def reset(self, observations: dict, info: dict, agent: Agent) -> None:
-        self._frames = [
-            {key: [observations[key][b]] for key in self.keys if key in observations}
-            for b in range(len(info["pose"]))
-        ]
+    def reset(self, count: int) -> None:
+        self._frames: list[dict[str, list[np.ndarray]]] = [{} for _ in range(count)]
 
-    def record(self, observations, info, agent, actions, stepped, ended) -> None:
-        for b in stepped:
-            for key, frames in self._frames[b].items():
+    def begin(self, episodes, slots, observations, info, agent) -> None:
+        for e, b in zip(episodes, slots, strict=True):
+            self._frames[e] = {k: [observations[k][b]] for k in self.keys if k in observations}
+
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
+        for e, b in zip(episodes, slots, strict=True):
+            for key, frames in self._frames[e].items():
                 frames.append(observations[key][b])
 
     @property

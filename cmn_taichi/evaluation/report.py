@@ -4,13 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-METHOD_LABELS = {
-    "rnd": "RND",
-    "rmn": "RMN",
-    "rmn-matched": "RMN, matched (ours)",
-    "mcse": "MCSE",
-    "cmn": "CMN",
-}
+from cmn_taichi.evaluation.methods import METHODS
+
 TASK_TITLES = {
     "CG": "Task CG: coarse-grid maps with grid observations",
     "CI": "Task CI: coarse-grid maps with image observations",
@@ -71,5 +66,6 @@ def markdown_table(results: dict, task: str, methods: list[str], mpps: list[str]
                 if entry is None
                 else [f"{100 * entry['sr']:.1f}%", f"{100 * entry['spl']:.1f}%"]
             )
-        lines.append(f"| {METHOD_LABELS.get(method, method)} | " + " | ".join(cells) + " |")
+        label = METHODS[method].label if method in METHODS else method
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -4,15 +4,17 @@ resampling and the per-cell belief run parallel over episodes and serially over 
 particles, so that their sums come out the same from run to run (no float atomics).
 
 The maths is :mod:`cmn_taichi.filter.particles`; tests hold the two together. Every random
-draw comes from the caller's NumPy generator, so that a seed fixes an episode. The likelihood
+draw comes from the episode's own NumPy generator, so that its seed fixes an episode. The likelihood
 is CMN's own (:class:`cmn_taichi.filter.kernels.MeasurementModel`), read at each particle's cell.
 (No ``from __future__ import annotations`` here: Taichi reads the annotations as objects.)
 """
 
+from collections.abc import Sequence
+
 import numpy as np
 import taichi as ti
 
-from cmn_taichi.config import MCSEConfig
+from cmn_taichi.config import AgentConfig, MCSEConfig
 from cmn_taichi.filter.bayes import LOG_FLOOR
 from cmn_taichi.filter.kernels import _STEP_COL, _STEP_ROW, CHUNK, MeasurementModel, mask
 from cmn_taichi.filter.particles import INSET
@@ -179,20 +181,23 @@ def _belief(
 
 class BatchParticleFilter:
     """B sets of MCSE particles on one coarse map, kept on the Taichi side across the steps of
-    an episode batch; every draw from ``rng``. Call :func:`cmn_taichi.runtime.init_taichi`
-    first."""
+    an episode batch. Each episode's draws come from its own generator (handed over by
+    :meth:`reset`), and only its own state decides how many it takes, so that an episode's
+    particles are the same whatever else runs in the batch. Call
+    :func:`cmn_taichi.runtime.init_taichi` first."""
 
     def __init__(
         self,
         coarse_map: np.ndarray,
         batch: int,
-        rng: np.random.Generator,
         config: MCSEConfig = MCSEConfig(),
+        w_obs: float = AgentConfig.w_obs,
         exact: bool = False,
     ):
         self.measurement = MeasurementModel(coarse_map, batch, exact)
         self.coarse_map = self.measurement.coarse_map
-        self.batch, self.rng, self.config = batch, rng, config
+        self.batch, self.config, self.w_obs = batch, config, float(w_obs)
+        self.rngs: list[np.random.Generator | None] = [None] * batch
         self.free_cells = np.flatnonzero(self.coarse_map.ravel() == 0).astype(np.int32)
         if self.free_cells.size == 0:
             raise ValueError("MCSE needs a map with a free cell")
@@ -203,13 +208,15 @@ class BatchParticleFilter:
         self._spare = [ti.ndarray(ti.f32, shape) for _ in range(3)]  # resampling's output
         self._ess = ti.ndarray(ti.f32, (batch,))
         self._belief = ti.ndarray(ti.f32, (batch, *self.coarse_map.shape))
-        self.reset()
 
-    def reset(self, episodes: np.ndarray | None = None) -> None:
-        """Particles spread uniformly over the free cells, for all episodes or the given ones."""
-        cells = self.free_cells[
-            self.rng.integers(0, self.free_cells.size, (self.batch, self.config.particles))
-        ]
+    def reset(self, episodes: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Particles spread uniformly over the free cells for ``episodes`` (K,), whose draws
+        come from ``rngs`` (K) from now on."""
+        episodes = np.asarray(episodes, dtype=np.int64)
+        cells = np.zeros((self.batch, self.config.particles), dtype=np.int32)
+        for b, rng in zip(episodes, rngs, strict=True):
+            self.rngs[b] = rng
+            cells[b] = self.free_cells[rng.integers(0, self.free_cells.size, cells.shape[1])]
         self._place(cells, mask(self.batch, episodes))
 
     def reset_to_likelihood(self, episodes: np.ndarray) -> None:
@@ -222,16 +229,18 @@ class BatchParticleFilter:
         cells = np.zeros((self.batch, self.config.particles), dtype=np.int32)
         for b in np.flatnonzero(chosen):
             p = np.where(likelihood[b] > 0, np.maximum(likelihood[b], LOG_FLOOR), 0.0)
-            p = p**self.config.w_obs
+            p = p**self.w_obs
             if p.sum() > 0:
-                cells[b] = self.rng.choice(p.size, self.config.particles, p=p / p.sum())
+                cells[b] = self._rng(b).choice(p.size, self.config.particles, p=p / p.sum())
             else:
                 chosen[b] = 0
         self._place(cells, chosen)
 
     def _place(self, cells: np.ndarray, chosen: np.ndarray) -> None:
         low, high = np.log(self.config.scale_range)
-        uniforms = self.rng.random((self.batch, self.config.particles, 3), dtype=np.float32)
+        uniforms = np.zeros((self.batch, self.config.particles, 3), dtype=np.float32)
+        for b in np.flatnonzero(chosen):
+            uniforms[b] = self._rng(b).random(uniforms.shape[1:], dtype=np.float32)
         _place(
             self._rows,
             self._cols,
@@ -248,7 +257,10 @@ class BatchParticleFilter:
     def predict(self, headings: np.ndarray, moved: np.ndarray, step: float) -> None:
         """The episodes ``moved`` (B,) took a move_forward of ``step`` metres along ``headings``."""
         headings = np.asarray(headings, dtype=np.int64)
-        noise = self.rng.standard_normal((self.batch, self.config.particles, 3), np.float32)
+        moved = np.asarray(moved, dtype=bool)
+        noise = np.zeros((self.batch, self.config.particles, 3), dtype=np.float32)
+        for b in np.flatnonzero(moved):
+            noise[b] = self._rng(b).standard_normal(noise.shape[1:], np.float32)
         c = self.config
         _move(
             self._rows,
@@ -257,7 +269,7 @@ class BatchParticleFilter:
             self.measurement.map,
             _STEP_ROW[headings],
             _STEP_COL[headings],
-            np.asarray(moved, dtype=np.uint8),
+            moved.astype(np.uint8),
             noise,
             step,
             c.scale_walk,
@@ -277,12 +289,15 @@ class BatchParticleFilter:
             self._rows,
             self._cols,
             self.measurement.values,
-            self.config.w_obs,
+            self.w_obs,
             self._ess,
         )
-        u = self.rng.random(self.batch, dtype=np.float32)  # drawn every step: one rng stream
         low = self._ess.to_numpy() < self.config.resample_below * self.config.particles
+        low &= np.array([rng is not None for rng in self.rngs])  # slots that hold an episode
         if low.any():
+            u = np.zeros(self.batch, dtype=np.float32)
+            for b in np.flatnonzero(low):
+                u[b] = self._rng(b).random(dtype=np.float32)
             spare = self._spare
             _resample(
                 self._weights, self._rows, self._cols, self._scales, *spare, u, low.astype(np.uint8)
@@ -290,6 +305,12 @@ class BatchParticleFilter:
             old = [self._rows, self._cols, self._scales]
             self._rows, self._cols, self._scales = spare
             self._spare = old
+
+    def _rng(self, b: int) -> np.random.Generator:
+        rng = self.rngs[b]
+        if rng is None:
+            raise ValueError(f"slot {b} holds no episode; reset it first")
+        return rng
 
     def particles(self) -> dict[str, np.ndarray]:
         """(B, N) copies of the particles: rows, cols [cells], scales [m per cell], weights."""

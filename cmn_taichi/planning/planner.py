@@ -1,4 +1,4 @@
-"""The planner of paper IV-D for a batch of episodes on one map: the shortest path from the
+"""The planner of paper IV-D for a batch of slots on one map: the shortest path from the
 location estimate to the goal gives the heuristic vector, the lookahead tree the action."""
 
 from __future__ import annotations
@@ -10,21 +10,29 @@ from cmn_taichi.planning.tree_planner import heuristic_vector, plan_actions
 
 
 class GoalPlanner:
-    """Actions towards one goal cell per episode on ``grid`` (1 = occupied)."""
+    """Actions towards one goal cell per slot on ``grid`` (1 = occupied), for ``batch`` slots
+    whose goals are set as their episodes begin (:meth:`set_goals`)."""
 
-    def __init__(self, grid: np.ndarray, goal_cells: np.ndarray, tree_depth: int = 2):
-        self.tree_depth = tree_depth
-        paths: dict[tuple[int, int], ShortestPaths] = {}  # episodes often share a goal
-        self.paths = []
-        for goal in (tuple(int(v) for v in g) for g in goal_cells):
-            if goal not in paths:
-                paths[goal] = ShortestPaths(grid, goal)
-            self.paths.append(paths[goal])
+    def __init__(self, grid: np.ndarray, batch: int, tree_depth: int = 2):
+        self.grid, self.tree_depth = grid, tree_depth
+        self._by_goal: dict[tuple[int, int], ShortestPaths] = {}  # episodes often share a goal
+        self.paths: list[ShortestPaths | None] = [None] * batch
 
-    def next_cell(self, episode: int, estimate: tuple[int, int]) -> tuple[int, int] | None:
-        """The next cell on a shortest path from ``estimate`` to ``episode``'s goal; None at the
+    def set_goals(self, slots: np.ndarray, goal_cells: np.ndarray) -> None:
+        """The episodes beginning in ``slots`` (K,) head for ``goal_cells`` (K, 2)."""
+        for slot, cell in zip(slots, goal_cells, strict=True):
+            goal = (int(cell[0]), int(cell[1]))
+            if goal not in self._by_goal:
+                self._by_goal[goal] = ShortestPaths(self.grid, goal)
+            self.paths[slot] = self._by_goal[goal]
+
+    def next_cell(self, slot: int, estimate: tuple[int, int]) -> tuple[int, int] | None:
+        """The next cell on a shortest path from ``estimate`` to ``slot``'s goal; None at the
         goal cell, or where no path leads to it."""
-        return self.paths[episode].next_cell(estimate)
+        paths = self.paths[slot]
+        if paths is None:
+            raise ValueError(f"slot {slot} has no goal; set it first")
+        return paths.next_cell(estimate)
 
     def actions(self, estimates: np.ndarray, next_cells: np.ndarray, headings: np.ndarray):
         """(B,) the tree planner's actions of robots believed at (B, 2) ``estimates``, facing

@@ -24,16 +24,15 @@ def drawing_cells(width: float, depth: float) -> int:
 
 
 def use_sketch(world, seed: int):
-    """``world`` (a generated house) with its hand-drawn map, drawn from ``seed``,
-    photographed and imported at cells of about HD_MPP, handed to the robot in place of the
-    coarse map; the world."""
+    """``world`` (a generated house) handed its hand-drawn map (:meth:`World.use_drawing`),
+    drawn from ``seed``, photographed and imported at cells of about HD_MPP; the world."""
     from cmn_taichi.maps.sketch import hand_drawn_map
     from cmn_taichi.scene.houses import generate_house, house_seed
 
     info = generate_house(house_seed(world.name), world.name).info
     x_min, y_min, x_max, y_max = info["bounds"]
     drawn = hand_drawn_map(info, seed, drawing_cells(x_max - x_min, y_max - y_min))
-    world.use_coarse_map(HD_MPP, drawn.occupancy)
+    world.use_drawing(drawn.occupancy)
     return world
 
 
@@ -58,17 +57,8 @@ def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
         y_knots=((float(y_min), float(y_max)), (float(bottom), float(top))),
     )
     placed = OccupancyMap(np.asarray(grid, dtype=np.uint8), spec)
-    world.use_coarse_map(HD_MPP, world.map_in_file_frame(placed))
-    return world.coarse_map(HD_MPP)
-
-
-def given_map(world, mpp: float, method: str, task: str) -> OccupancyMap:
-    """The map ``method`` is handed in ``task`` before
-    :func:`cmn_taichi.agents.robot_map`: the world's coarse map (in Task HD, the drawing), but
-    for the authors' RMN in Task HD, the drawing as it resizes it (:func:`resized_for_rmn`)."""
-    if task == "HD" and method == "rmn":
-        return resized_for_rmn(world, world.coarse_map(mpp))
-    return world.coarse_map(mpp)
+    world.use_drawing(world.map_in_file_frame(placed))
+    return world.drawing
 
 
 def resized_for_rmn(world, drawing: OccupancyMap) -> OccupancyMap:

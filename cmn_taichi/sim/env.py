@@ -1,6 +1,45 @@
 """``CoarseMapNavEnv``: one navigation episode as a Gymnasium ``Env``, on the same simulator as
-the vector environment (:mod:`.vector_env`), whose module docstring describes observations,
-info and reward."""
+the vector environment (:mod:`.vector_env`).
+
+## Description
+
+A robot is dropped at an unknown place in a house it has never seen and given the house's coarse
+map with the goal marked (paper V); it knows its heading, not where it is.
+
+## Action Space
+
+``Discrete(3)``: 0 ``move_forward`` (0.15 m), 1 ``turn_left`` (90 degrees), 2 ``turn_right``.
+
+## Observation Space
+
+A ``Dict``: ``heading`` (an int, 0 east, 1 north, 2 west, 3 south) and as configured ``grid``
+(the Task CG crop, egocentric) and / or ``panorama`` (front, left, back, right views), as in
+the vector environment. ``info`` holds ``goal_cell``, the ``pose`` and the measures.
+
+## Rewards
+
+1 on the step that reaches the goal, 0 otherwise.
+
+## Starting State
+
+``reset(seed=...)`` draws an episode (start and goal uniform on navigable space, joined on the
+map) from the environment's generator, or starts ``options["episode"]``.
+
+## Episode End
+
+Terminated on success, within 0.4 m of the goal after a step; truncated at the horizon (500
+steps). Stepping an ended episode raises ``ResetNeeded``.
+
+## Arguments
+
+``house``, ``mpp`` or ``coarse_map``, ``observation``, ``config``, ``camera``, ``depth`` as in
+the vector environment, and ``render_mode`` (``rgb_array``: the panorama's four views side by
+side).
+
+## Version History
+
+- v0: the paper's protocol (Tasks CG, CI and HD).
+"""
 
 from __future__ import annotations
 
@@ -19,13 +58,9 @@ from cmn_taichi.sim.world import World
 _ONLY = np.zeros(1, np.int64)  # the simulator's one slot
 
 
-class CoarseMapNavEnv(gym.Env):
-    """A robot dropped at an unknown place in ``house``, given its coarse map at ``mpp``.
-
-    ``reset(seed=...)`` draws an episode from the environment's generator, or starts
-    ``options["episode"]``. ``render()`` (``render_mode="rgb_array"``) returns the four views of
-    the panorama side by side.
-    """
+class CoarseMapNavEnv(gym.Env[dict[str, np.ndarray | int], np.int64]):
+    """A robot dropped at an unknown place in ``house``, given its coarse map at ``mpp`` (see
+    the module's documentation)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
@@ -48,14 +83,17 @@ class CoarseMapNavEnv(gym.Env):
         self.action_space = spaces.Discrete(3)
         self._started = False
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | np.integer | None = None, options: dict | None = None):
         """Start an episode.
 
         Returns:
             (observation, info)
         """
-        super().reset(seed=seed)
-        episode = (options or {}).get("episode")
+        super().reset(seed=None if seed is None else int(seed))
+        options = dict(options or {})
+        episode = options.pop("episode", None)
+        if options:
+            raise ValueError(f"unknown reset options: {', '.join(options)}")
         if episode is None:
             episode = self.sim.sampler.sample(self.np_random)
         self.sim.start(_ONLY, [episode])

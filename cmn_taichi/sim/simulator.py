@@ -47,11 +47,13 @@ def make_sensors(
 class Simulator:
     """B episodes on ``coarse_map`` of ``world``.
 
-    Attributes (all (B, ...) arrays, row b for episode b):
+    Attributes (all (B, ...) arrays, row b for the episode in slot b):
+        episodes: the episode each slot runs (None before its first).
         xy: positions [m]; headings: 0 east, 1 north, 2 west, 3 south.
         goals: goal positions [m]; shortest_path_lengths: l of SPL [m].
         steps: actions taken; forward_actions: move_forward actions issued.
-        success: reached the goal; done: the episode is over (success or horizon).
+        success: reached the goal; done: the episode is over (success or horizon), or the slot
+            has run none yet.
     """
 
     def __init__(
@@ -71,6 +73,7 @@ class Simulator:
         self.motion = self.sampler.motion  # one motion model for drawing and stepping episodes
         self._nearest_free = NearestFreeCell(coarse_map)
         b = num_episodes
+        self.episodes: list[Episode | None] = [None] * b
         self.xy = np.zeros((b, 2))
         self.headings = np.zeros(b, np.int64)
         self.goals = np.zeros((b, 2))
@@ -78,7 +81,7 @@ class Simulator:
         self.steps = np.zeros(b, np.int64)
         self.forward_actions = np.zeros(b, np.int64)
         self.success = np.zeros(b, bool)
-        self.done = np.zeros(b, bool)
+        self.done = np.ones(b, bool)
 
     def observation_space(self) -> spaces.Dict:
         """The space of one episode's observation."""
@@ -98,6 +101,7 @@ class Simulator:
                 raise ValueError(
                     f"episode start ({episode.start.x:.2f}, {episode.start.y:.2f}) is not navigable"
                 )
+            self.episodes[b] = episode
             self.xy[b] = episode.start.x, episode.start.y
             self.headings[b] = episode.start.heading
             self.goals[b] = episode.goal

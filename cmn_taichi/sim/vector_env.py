@@ -1,12 +1,64 @@
 """``CoarseMapNavVectorEnv``: B navigation episodes stepped in lockstep, as a Gymnasium
 ``VectorEnv``; every sensor serves the whole batch in one call (one ray-caster launch for all
-panoramas).
+panoramas). The single-episode :class:`~cmn_taichi.sim.env.CoarseMapNavEnv` stands on the same
+simulator.
 
-Observations are dicts: ``heading`` (known to the robot), and ``grid`` (the Task CG crop) and /
-or ``panorama`` (and ``depth``) as configured. ``info`` holds the goal as marked on the robot's map
-(``goal_cell``, row and column of the coarse map), and what the robot must not see: its ``pose``
-(x [m], y [m], heading) and the measures (``distance_to_goal``, ``success``, ``path_length``,
-``spl``). The reward is 1 on success and 0 otherwise.
+## Description
+
+A robot is dropped at an unknown place in a house it has never seen and given the house's coarse
+map (or a drawing) with the goal marked (paper V). It moves in the real house; it knows its
+heading, not where it is. Each of the B slots runs one episode at a time.
+
+## Action Space
+
+``MultiDiscrete([3] * B)``: one action per slot, 0 ``move_forward`` (0.15 m), 1 ``turn_left``
+(90 degrees), 2 ``turn_right``. A blocked step slides along the obstacle (``EnvConfig.sliding``).
+
+## Observation Space
+
+A ``Dict`` batched over slots: ``heading`` (``Discrete(4)``: 0 east, 1 north, 2 west, 3 south),
+and as configured ``grid`` (the Task CG crop of the coarse map around the robot's true cell,
+egocentric, ``Box(0, 1, (n, n), uint8)``) and / or ``panorama`` (front, left, back, right views,
+``Box(0, 255, (4, H, W, 3), uint8)``, with ``depth`` on request).
+
+``info`` holds the goal as marked on the robot's map (``goal_cell``, row and column of the map),
+``episode_started`` (which slots began an episode in this call: all slots reset, and under
+``NextStep`` those replaced), and what the robot must not see: its ``pose`` (x [m], y [m],
+heading) and the measures (``distance_to_goal``, ``success``, ``path_length``, ``spl``).
+
+## Rewards
+
+1 on the step that reaches the goal, 0 otherwise (the paper's measures are SR and SPL, in
+``info``).
+
+## Starting State
+
+``reset(seed=s)`` draws the episode of slot i from the seed s + i, as Gymnasium's
+``SyncVectorEnv`` seeds its sub-environments (start and goal uniform on navigable space, joined
+on the map: :class:`~cmn_taichi.sim.episodes.EpisodeSampler`); ``options={"episodes": [...]}``
+starts given episodes instead, and ``options={"reset_mask": mask}`` resets only the slots of a
+boolean mask.
+
+## Episode End
+
+Terminated on success: within ``EnvConfig.goal_radius`` (0.4 m) of the goal after a step (there
+is no stop action). Truncated at the horizon (500 steps) without it. With ``autoreset_mode``
+``NextStep`` (the default) a slot whose episode ended starts a new one on the next step, whose
+action is ignored; with ``Disabled`` it stays over (its actions are ignored, its observation and
+measures keep their last values, and it costs nothing) until reset with a mask, which is how an
+evaluation runs a fixed set (:func:`cmn_taichi.evaluation.runner.run_episodes`).
+
+## Arguments
+
+``num_envs`` slots; ``house`` (a bundled house name, a mesh file or a
+:class:`~cmn_taichi.sim.world.World`); ``mpp`` (the coarse map's metres per cell) or
+``coarse_map`` (the map to hand the robot); ``observation`` (``grid``, ``panorama`` or
+``both``); ``config`` (:class:`~cmn_taichi.config.EnvConfig`), ``camera``, ``depth``;
+``autoreset_mode``.
+
+## Version History
+
+- v0: the paper's protocol (Tasks CG, CI and HD).
 """
 
 from __future__ import annotations
@@ -44,18 +96,8 @@ def make_simulator(
     return Simulator(world, coarse_map, num_envs, sensors, config)
 
 
-class CoarseMapNavVectorEnv(VectorEnv):
-    """``num_envs`` episodes in one house on one coarse map.
-
-    ``reset(seed=s)`` draws episode i from the seed s + i, as Gymnasium's ``SyncVectorEnv``
-    seeds its sub-environments; ``options={"episodes": [...]}`` starts given episodes instead,
-    and ``options={"reset_mask": mask}`` resets only the masked ones.
-
-    ``autoreset_mode`` is Gymnasium's: with ``NEXT_STEP`` (the default) an episode that ended is
-    replaced by a new one on the next step, whose action is ignored; with ``DISABLED`` it stays
-    over (its actions are ignored, its observation and measures keep their last values, and it
-    costs nothing) until reset with a mask, which is how an evaluation runs a fixed set.
-    """
+class CoarseMapNavVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
+    """``num_envs`` episodes in one house on one coarse map (see the module's documentation)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -86,6 +128,7 @@ class CoarseMapNavVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._observations: dict[str, np.ndarray] | None = None
         self._autoreset = np.zeros(num_envs, bool)
+        self._started = np.zeros(num_envs, bool)
 
     @property
     def world(self) -> World:
@@ -96,7 +139,12 @@ class CoarseMapNavVectorEnv(VectorEnv):
         """The coarse map the robots are given; ``info["goal_cell"]`` marks each goal on it."""
         return self.sim.coarse_map
 
-    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+    def reset(
+        self,
+        *,
+        seed: int | np.integer | list[int | None] | None = None,
+        options: dict | None = None,
+    ):
         """Start episodes: all of them, or those of ``options["reset_mask"]``.
 
         Returns:
@@ -104,9 +152,11 @@ class CoarseMapNavVectorEnv(VectorEnv):
         """
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.dtype != bool or mask.shape != (self.num_envs,) or not mask.any():
+                raise ValueError(f"reset_mask must be {self.num_envs} booleans, some True")
         indices = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        if mask is not None and (np.shape(mask) != (self.num_envs,) or not indices.size):
-            raise ValueError(f"reset_mask must be ({self.num_envs},) booleans, some True")
         self._seed(seed, indices)
         episodes = options.pop("episodes", None)
         if options:
@@ -117,6 +167,8 @@ class CoarseMapNavVectorEnv(VectorEnv):
             raise ValueError(f"{len(episodes)} episodes given for {len(indices)} environments")
         self.sim.start(indices, list(episodes))
         self._autoreset[indices] = False
+        self._started[:] = False
+        self._started[indices] = True
         fresh = self.sim.observe(indices)
         if self._observations is None:
             self._observations = {
@@ -157,6 +209,8 @@ class CoarseMapNavVectorEnv(VectorEnv):
         if replaced.size:
             self.sim.start(replaced, [self.sim.sampler.sample(self._rng(b)) for b in replaced])
             self._autoreset[replaced] = False
+        self._started[:] = False
+        self._started[replaced] = True
         if stepping.size:
             success, cut_off = self.sim.step(stepping, actions[stepping])
             terminated[stepping], truncated[stepping] = success, cut_off
@@ -172,12 +226,15 @@ class CoarseMapNavVectorEnv(VectorEnv):
     def _seed(self, seed, indices: np.ndarray) -> None:
         if seed is None:
             return
-        seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
+        if isinstance(seed, (int, np.integer)):
+            seeds: list = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
         if len(seeds) != self.num_envs:
             raise ValueError(f"give {self.num_envs} seeds, got {len(seeds)}")
         for b in indices:
             if seeds[b] is not None:
-                self._rngs[b] = seeding.np_random(seeds[b])[0]
+                self._rngs[b] = seeding.np_random(int(seeds[b]))[0]
 
     def _rng(self, b: int) -> np.random.Generator:
         if self._rngs[b] is None:
@@ -191,5 +248,6 @@ class CoarseMapNavVectorEnv(VectorEnv):
         return {
             "pose": self.sim.poses(),
             "goal_cell": self.sim.goal_cells(),
+            "episode_started": self._started.copy(),
             **measure_all(self.sim),
         }

@@ -37,6 +37,9 @@ class World:
             (:meth:`from_navigable_space`), which has no renderer.
         navigable_config: how navigable space is cut out of the mesh.
         coarse_config: how coarse maps are made from the metric map.
+
+    A world may also hold a hand-drawn map of the house (:meth:`use_drawing`, Task HD), kept
+    apart from its coarse maps.
     """
 
     name: str
@@ -44,6 +47,8 @@ class World:
     navigable_config: NavigableConfig = NavigableConfig()
     coarse_config: CoarseMapConfig = CoarseMapConfig()
     _coarse_maps: dict[float, OccupancyMap] = field(default_factory=dict, init=False, repr=False)
+    _own_maps: set[float] = field(default_factory=set, init=False, repr=False)
+    _drawing: OccupancyMap | None = field(default=None, init=False, repr=False)
     _renderers: dict[PanoramaCamera, object] = field(default_factory=dict, init=False, repr=False)
 
     @classmethod
@@ -142,6 +147,28 @@ class World:
         """Hand the robot ``coarse_map`` (made elsewhere, placed in the file's frame) instead of
         the one made here."""
         self._coarse_maps[meters_per_cell] = self.map_in_file_frame(coarse_map, to_file=False)
+        self._own_maps.add(meters_per_cell)
+
+    def has_own_coarse_map(self, meters_per_cell: float) -> bool:
+        """Whether the coarse map at ``meters_per_cell`` was given (:meth:`use_coarse_map`)
+        rather than made here."""
+        return meters_per_cell in self._own_maps
+
+    def use_drawing(self, drawing: OccupancyMap) -> None:
+        """Hand the robot ``drawing``, a hand-drawn map of the house placed in the file's frame
+        (Task HD); the coarse maps stay as they are."""
+        self._drawing = self.map_in_file_frame(drawing, to_file=False)
+
+    @property
+    def drawing(self) -> OccupancyMap:
+        """The hand-drawn map of :meth:`use_drawing`.
+
+        Raises:
+            CmnError: the world was handed none.
+        """
+        if self._drawing is None:
+            raise CmnError(f"{self.name} has no hand-drawn map; hand it one first")
+        return self._drawing
 
     def renderer(self, camera: PanoramaCamera = PanoramaCamera()):
         """The panorama renderer of this house for ``camera``, built on first use (it

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cmn_taichi.actions import EAST, map_to_egocentric
-from cmn_taichi.agents import make_agent
 from cmn_taichi.agents.localizer import GridLocalizer
+from cmn_taichi.evaluation.methods import make_agent
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.maps.rescale import rescale_bilinear, rescale_nearest
@@ -23,6 +23,12 @@ MAP = np.array(
 )
 
 
+def _start(localizer, occupancy, seed=0):
+    """One slot on ``occupancy``, its episode begun, drawing from ``seed``'s generator."""
+    localizer.reset(occupancy, 1)
+    localizer.start(np.array([0]), [np.random.default_rng(seed)])
+
+
 def _observation(cell, heading):
     padded = np.pad(MAP, 1, constant_values=1)
     crop = padded[cell[0] : cell[0] + 3, cell[1] : cell[1] + 3]
@@ -32,7 +38,8 @@ def _observation(cell, heading):
 def test_cmn_localises_while_moving_along_a_corridor(taichi_cpu):
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     agent = make_agent("cmn")
-    agent.reset(occupancy, np.array([(2, 5)]), np.random.default_rng(0))
+    agent.reset(occupancy, 1)
+    agent.start(np.array([0]), np.array([(2, 5)]), [np.random.default_rng(0)])
     active = np.array([True])
     agent.act(_observation((1, 1), EAST), active)  # the start is unknown to the agent
     assert tuple(agent.state().estimates[0]) == (1, 1)  # ... but its neighbourhood is unique
@@ -59,7 +66,7 @@ def test_rmn_matched_rescales_to_cells_of_one_step(taichi_cpu):
     np.testing.assert_array_equal(rescaled.grid, np.kron(MAP, np.ones((2, 2), np.uint8)))
     assert rescaled.spec.cell_size == pytest.approx(0.15)
     localizer = GridLocalizer(rescale_to=0.15, noisy=False)
-    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    _start(localizer, occupancy)
     goal = tuple(localizer.cells(np.array([(2, 5)]))[0])
     assert goal in {(4, 10), (4, 11), (5, 10), (5, 11)} and rescaled.grid[goal] == 0
     for mpp, size in ((0.3, 7), (0.4, 9), (0.5, 11)):
@@ -72,7 +79,7 @@ def test_rmn_matched_upsamples_each_observed_cell_to_the_rescaled_cells_under_it
 
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     localizer = GridLocalizer(rescale_to=0.15, noisy=False)
-    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    _start(localizer, occupancy)
     observed = np.array([[1, 0, 0], [0, 0, 1], [0, 1, 1]], np.uint8)
     localizer.correct(observed[None])
     # 3 cells of 0.3 m are 6 of 0.15 m, made odd: 7; the centre of rescaled cell i lies at
@@ -99,7 +106,7 @@ def test_a_forward_step_moves_the_belief_with_the_method_s_p(taichi_cpu, method)
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     if method == "rmn":
         occupancy = rescale_bilinear(occupancy, 0.15)
-    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    _start(localizer, occupancy)
     before = localizer.belief()[0].astype(np.float64)
     localizer.predict(np.array([EAST]), np.array([True]))
     expected = predictive_belief(before, localizer.map.grid, EAST, p)
@@ -114,7 +121,7 @@ def test_cmn_weighs_observation_and_prediction_as_the_authors(taichi_cpu):
 
     occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
     localizer = make_agent("cmn").localizer
-    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    _start(localizer, occupancy)
     belief = uniform_belief(MAP)
     for observed in ([[1, 1, 1], [1, 0, 0], [1, 0, 1]], [[1, 1, 1], [0, 0, 0], [1, 1, 1]]):
         observed = np.array(observed, np.uint8)
@@ -130,8 +137,11 @@ class _EstimateAt:
     def __init__(self, estimates):
         self.estimates, self.restarted = estimates, []
 
-    def reset(self, coarse_map, batch, rng):
+    def reset(self, coarse_map, batch):
         self.map = coarse_map
+
+    def start(self, slots, rngs):
+        pass
 
     def cells(self, coarse_cells):
         return np.asarray(coarse_cells)
@@ -160,7 +170,10 @@ def test_an_estimate_at_the_goal_restarts_only_that_belief():
     goal = (1, 5)
     localizer = _EstimateAt([goal, (1, 1)])  # episode 0 believes it is at the goal
     navigator = Navigator(lambda observations, active: observations["grid"], localizer)
-    navigator.reset(occupancy, np.array([goal, goal]), np.random.default_rng(0))
+    navigator.reset(occupancy, 2)
+    navigator.start(
+        np.arange(2), np.array([goal, goal]), [np.random.default_rng(b) for b in (0, 1)]
+    )
     observations = {"heading": np.array([EAST, EAST]), "grid": np.zeros((2, 3, 3), np.uint8)}
     actions = navigator.act(observations, np.array([True, True]))
     assert localizer.restarted == [[0]]
@@ -229,7 +242,9 @@ def test_the_authors_rmn_map_is_scikit_image_s_resize_to_the_topdown_shape():
 
 
 def test_unknown_method():
-    with pytest.raises(ValueError, match="unknown method"):
+    from cmn_taichi.errors import CmnError
+
+    with pytest.raises(CmnError, match="unknown method"):
         make_agent("slam")
 
 
@@ -239,7 +254,7 @@ def test_batches_on_a_bundled_house_repeat_and_beat_random(taichi_cpu):
     from gymnasium.vector import AutoresetMode
 
     from cmn_taichi.evaluation.runner import run_episodes
-    from cmn_taichi.evaluation.seeds import episode_seed
+    from cmn_taichi.evaluation.seeds import agent_streams, episode_seed
     from cmn_taichi.sim.episodes import EpisodeSampler
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
     from cmn_taichi.sim.world import load_world
@@ -253,7 +268,8 @@ def test_batches_on_a_bundled_house_repeat_and_beat_random(taichi_cpu):
     env = CoarseMapNavVectorEnv(8, world, mpp=0.3, autoreset_mode=AutoresetMode.DISABLED)
 
     def run(method, seed):
-        results = run_episodes(env, episodes, make_agent(method), np.random.default_rng(seed))
+        rngs = agent_streams(seed, "test_00", 0.3, method, range(8))
+        results = run_episodes(env, episodes, make_agent(method), rngs)
         return [(r.success, r.steps, r.path_length, r.spl) for r in results]
 
     cmn = run("cmn", 1)
@@ -280,7 +296,7 @@ def test_rmn_matched_places_every_goal_on_a_free_rescaled_cell(taichi_cpu):
     grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = 1
     occupancy = OccupancyMap(grid, GridSpec(0.0, 6.0, 0.4, *grid.shape))
     localizer = GridLocalizer(rescale_to=0.15, noisy=False)
-    localizer.reset(occupancy, 1, np.random.default_rng(0))
+    _start(localizer, occupancy)
     free = np.argwhere(grid == 0)
     cells = localizer.cells(free)
     assert (localizer.map.grid[cells[:, 0], cells[:, 1]] == 0).all()

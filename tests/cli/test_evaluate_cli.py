@@ -162,11 +162,12 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
     """Task HD on one house: the drawing imported from its photo is the map CMN and MCSE are
     handed, and RMN's is it resized to the house's 0.15 m top-down shape over the navigable
     bounds (the authors' RMN); all face the same episodes, whose goals the drawing marks."""
-    from cmn_taichi.agents import robot_map
-    from cmn_taichi.config import HD_MPP, EnvConfig
+    from cmn_taichi.config import HD_MPP
+    from cmn_taichi.evaluation.methods import METHODS
+    from cmn_taichi.evaluation.runs import handed_map
     from cmn_taichi.grid import WarpedGridSpec
     from cmn_taichi.maps.rescale import topdown_shape
-    from cmn_taichi.sim.drawings import resized_for_rmn, use_sketch
+    from cmn_taichi.sim.drawings import use_sketch
     from cmn_taichi.sim.world import load_world
 
     args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
@@ -183,11 +184,11 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
     assert starts["cmn"] == starts["rmn"] == starts["mcse"]
 
     world = use_sketch(load_world("test_01"), seed=0)
-    drawing = world.coarse_map(HD_MPP)
-    assert isinstance(drawing.spec, WarpedGridSpec)
+    assert isinstance(world.drawing.spec, WarpedGridSpec)
+    assert world.coarse_map(HD_MPP) is not world.drawing  # the drawing is kept apart
+    assert handed_map(world, "HD", HD_MPP, METHODS["cmn"]) is world.drawing
     bounds = world.space.navigable_bounds()
-    given = resized_for_rmn(world, drawing)
-    rmn = robot_map("rmn", given, EnvConfig(), topdown_shape(bounds, 0.15))
+    rmn = handed_map(world, "HD", HD_MPP, METHODS["rmn"])
     rows, cols = topdown_shape(bounds, 0.15)
     assert rmn.grid.shape == (rows + 2, cols + 2)
     assert rmn.spec.cell_size == 0.15

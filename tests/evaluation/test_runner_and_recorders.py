@@ -5,18 +5,22 @@ import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-from cmn_taichi.agents import make_agent
 from cmn_taichi.config import EnvConfig
+from cmn_taichi.evaluation.methods import make_agent
 from cmn_taichi.evaluation.recorders import (
     BeliefRecorder,
     FrameRecorder,
     StepRecorder,
     TrajectoryRecorder,
 )
-from cmn_taichi.evaluation.runner import run_episodes
+from cmn_taichi.evaluation.runner import run_autoreset, run_episodes
 from cmn_taichi.sim.episodes import EpisodeSampler
 from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 from cmn_taichi.sim.world import load_world
+
+
+def _streams(seed, count=4):
+    return [np.random.default_rng([seed, i]) for i in range(count)]
 
 
 @pytest.fixture(scope="module")
@@ -40,9 +44,7 @@ def test_recorders_keep_every_step_of_every_episode(setting, taichi_cpu):
         FrameRecorder(),
     )
     agent = make_agent("cmn")
-    results = run_episodes(
-        env, episodes, agent, np.random.default_rng(0), (trajectory, beliefs, steps, frames)
-    )
+    results = run_episodes(env, episodes, agent, _streams(0), (trajectory, beliefs, steps, frames))
     motion = env.sim.motion
     goal_cells = [tuple(int(v) for v in cell) for cell in env.sim.goal_cells()]
     for b, (result, episode) in enumerate(zip(results, episodes, strict=True)):
@@ -79,7 +81,7 @@ def test_the_runner_needs_autoreset_disabled(setting):
     env, episodes = setting
     other = CoarseMapNavVectorEnv(4, env.world, mpp=0.5, autoreset_mode=AutoresetMode.NEXT_STEP)
     with pytest.raises(ValueError, match="DISABLED"):
-        run_episodes(other, episodes, make_agent("rnd"), np.random.default_rng(0))
+        run_episodes(other, episodes, make_agent("rnd"), _streams(0))
 
 
 def test_image_episodes_repeat_from_their_seed_and_follow_the_predictions(setting, taichi_cpu):
@@ -97,9 +99,7 @@ def test_image_episodes_repeat_from_their_seed_and_follow_the_predictions(settin
     def run(seed):
         trajectory, frames = TrajectoryRecorder(), FrameRecorder()
         agent = make_agent("cmn", occupancy=PredictedLocalOccupancy(model))
-        results = run_episodes(
-            env, episodes, agent, np.random.default_rng(seed), (trajectory, frames)
-        )
+        results = run_episodes(env, episodes, agent, _streams(seed), (trajectory, frames))
         return results, trajectory, frames, agent
 
     first, trajectory, frames, agent = run(3)
@@ -115,3 +115,28 @@ def test_image_episodes_repeat_from_their_seed_and_follow_the_predictions(settin
 
     expected = egocentric_to_map(predict(model, panorama[None])[0], heading)
     np.testing.assert_allclose(agent.state().local_occupancy[b], expected, atol=1e-6)
+
+
+def test_the_runner_refuses_more_slots_than_episodes_and_a_generator_short(setting):
+    env, episodes = setting
+    with pytest.raises(ValueError, match="slots for 3 episodes"):
+        run_episodes(env, episodes[:3], make_agent("rnd"), _streams(0, 3))
+    with pytest.raises(ValueError, match="3 generators for 4 episodes"):
+        run_episodes(env, episodes, make_agent("rnd"), _streams(0, 3))
+
+
+def test_an_autoreset_episode_starts_the_agent_afresh(setting, taichi_cpu):
+    """Under NextStep the env replaces ended episodes itself: each new episode must run as it
+    would alone from its start, with a fresh belief and planner (the oracle: the same episode
+    and generator run on its own in a Disabled env)."""
+    env, _ = setting
+    config = EnvConfig(horizon=30)
+    autoreset = CoarseMapNavVectorEnv(2, env.world, mpp=0.5, config=config)
+    results = run_autoreset(autoreset, make_agent("cmn"), 5, seed=4)
+    assert len(results) == 5
+    alone = CoarseMapNavVectorEnv(1, env.world, mpp=0.5, config=config, autoreset_mode="Disabled")
+    for k, result in enumerate(results):
+        again = run_episodes(
+            alone, [result.episode], make_agent("cmn"), [np.random.default_rng([4, k])]
+        )[0]
+        assert again.to_dict() == result.to_dict()

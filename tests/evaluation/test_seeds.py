@@ -5,7 +5,7 @@ import itertools
 
 import numpy as np
 
-from cmn_taichi.evaluation.seeds import agent_seed, episode_seed
+from cmn_taichi.evaluation.seeds import agent_seed, agent_streams, episode_seed
 
 
 def _draws(sequence: np.random.SeedSequence) -> tuple[float, ...]:
@@ -26,3 +26,12 @@ def test_methods_share_the_episodes_but_not_their_own_draws():
     assert _draws(agent_seed(0, "test_00", 0.4, "cmn")) != _draws(
         agent_seed(0, "test_00", 0.5, "cmn")
     )
+
+
+def test_each_episode_has_its_own_stream_whatever_is_asked_with_it():
+    alone = agent_streams(0, "test_00", 0.4, "cmn", [3])[0].random(4)
+    among = agent_streams(0, "test_00", 0.4, "cmn", [7, 0, 3, 5])[2].random(4)
+    np.testing.assert_array_equal(alone, among)
+    others = agent_streams(0, "test_00", 0.4, "cmn", range(8))
+    assert len({tuple(rng.random(4)) for rng in others}) == 8
+    assert tuple(agent_streams(0, "test_00", 0.4, "rmn", [3])[0].random(4)) != tuple(alone)

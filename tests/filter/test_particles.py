@@ -4,10 +4,11 @@
 import numpy as np
 import pytest
 
-from cmn_taichi.config import MCSEConfig
+from cmn_taichi.config import AgentConfig, MCSEConfig
 from cmn_taichi.filter import bayes, particles
 
 CONFIG = MCSEConfig(particles=500)
+W_OBS = AgentConfig.w_obs  # MCSE's weights are tempered by CMN's w_obs
 
 
 def _random_map(rng, shape=(14, 23)):
@@ -16,33 +17,40 @@ def _random_map(rng, shape=(14, 23)):
     return grid
 
 
+def _streams(seed, batch):
+    """Each episode's own generator."""
+    return [np.random.default_rng([seed, b]) for b in range(batch)]
+
+
 def _filter(coarse_map, batch, seed, config=CONFIG):
     from cmn_taichi.filter.particle_kernels import BatchParticleFilter
 
-    return BatchParticleFilter(coarse_map, batch, np.random.default_rng(seed), config)
+    taichi_filter = BatchParticleFilter(coarse_map, batch, config)
+    taichi_filter.reset(np.arange(batch), _streams(seed, batch))
+    return taichi_filter
 
 
 def _replayed(seed, coarse_map, batch, count=CONFIG.particles):
-    """A generator in the state of the filter's after its placing draws (the free cells, then
-    the uniforms), to replay what it draws next."""
-    rng = np.random.default_rng(seed)
-    rng.integers(0, np.count_nonzero(coarse_map == 0), (batch, count))
-    rng.random((batch, count, 3), dtype=np.float32)
-    return rng
+    """Each episode's generator in the state of the filter's after its placing draws (the free
+    cells, then the uniforms), to replay what it draws next."""
+    streams = _streams(seed, batch)
+    for rng in streams:
+        rng.integers(0, np.count_nonzero(coarse_map == 0), count)
+        rng.random((count, 3), dtype=np.float32)
+    return streams
 
 
 def test_placing_matches_numpy_and_fills_only_free_cells(taichi_cpu):
     coarse_map = _random_map(np.random.default_rng(0))
     taichi_filter = _filter(coarse_map, 3, seed=1)
-    # the reference with the filter's own draws: the same generator, replayed
-    rng = np.random.default_rng(1)
+    # the reference with the filter's own draws: each episode's generator, replayed
     free = np.flatnonzero(coarse_map.ravel() == 0)
-    cells = free[rng.integers(0, free.size, (3, CONFIG.particles))]
-    uniforms = rng.random((3, CONFIG.particles, 3), dtype=np.float32)
     got = taichi_filter.particles()
-    for b in range(3):
+    for b, rng in enumerate(_streams(1, 3)):
+        cells = free[rng.integers(0, free.size, CONFIG.particles)]
+        uniforms = rng.random((CONFIG.particles, 3), dtype=np.float32)
         rows, cols, scales = particles.place(
-            cells[b], uniforms[b], coarse_map.shape[1], CONFIG.scale_range
+            cells, uniforms, coarse_map.shape[1], CONFIG.scale_range
         )
         np.testing.assert_allclose(got["rows"][b], rows, atol=1e-5)
         np.testing.assert_allclose(got["cols"][b], cols, atol=1e-5)
@@ -61,7 +69,11 @@ def test_motion_matches_numpy_per_episode_heading_and_leaves_still_episodes(taic
     taichi_filter = _filter(coarse_map, 4, seed=4)
     headings, moved = np.array([0, 1, 2, 3]), np.array([True, True, True, False])
     before = taichi_filter.particles()
-    noise = _replayed(4, coarse_map, 4).standard_normal((4, CONFIG.particles, 3), np.float32)
+    # only the episodes that moved draw noise, each from its own generator
+    noise = [
+        rng.standard_normal((CONFIG.particles, 3), np.float32)
+        for rng in _replayed(4, coarse_map, 3)
+    ]
     taichi_filter.predict(headings, moved, step=0.15)
     after = taichi_filter.particles()
     c = CONFIG
@@ -114,7 +126,7 @@ def test_weighing_matches_numpy_and_the_effective_sample_size(taichi_cpu):
         for b in range(3):
             likelihood = bayes.measurement_likelihood(local[b], coarse_map)
             weights[b] = particles.weigh(
-                weights[b], before["rows"][b], before["cols"][b], likelihood, no_resampling.w_obs
+                weights[b], before["rows"][b], before["cols"][b], likelihood, W_OBS
             )
             np.testing.assert_allclose(after["weights"][b], weights[b], rtol=1e-4, atol=1e-9)
             assert taichi_filter.effective_sample_size()[b] == pytest.approx(
@@ -145,14 +157,14 @@ def test_resampling_matches_numpy_to_one_particle_per_source(taichi_cpu):
     taichi_filter = _filter(coarse_map, 3, seed=8, config=always)
     local = (rng.random((3, 3, 3)) < 0.4).astype(np.float32)
     before = taichi_filter.particles()
-    u = _replayed(8, coarse_map, 3).random(3, dtype=np.float32)
+    u = [rng.random(dtype=np.float32) for rng in _replayed(8, coarse_map, 3)]
     taichi_filter.correct(local)
     after = taichi_filter.particles()
     np.testing.assert_allclose(after["weights"], 1.0 / CONFIG.particles)
     for b in range(3):
         likelihood = bayes.measurement_likelihood(local[b], coarse_map)
         weights = particles.weigh(
-            before["weights"][b], before["rows"][b], before["cols"][b], likelihood, always.w_obs
+            before["weights"][b], before["rows"][b], before["cols"][b], likelihood, W_OBS
         )
         expected = np.bincount(
             particles.low_variance_resample(weights.astype(np.float64), float(u[b])),
@@ -199,7 +211,7 @@ def test_restarting_draws_particles_where_the_last_observation_fits(taichi_cpu):
     after = taichi_filter.particles()
     for key in ("rows", "cols", "scales", "weights"):
         np.testing.assert_array_equal(after[key][0], before[key][0])  # not chosen
-    likelihood = bayes.measurement_likelihood(exact, coarse_map) ** CONFIG.w_obs
+    likelihood = bayes.measurement_likelihood(exact, coarse_map) ** W_OBS
     cells = np.floor(after["rows"][1]).astype(int), np.floor(after["cols"][1]).astype(int)
     # the particles go where the likelihood is: their mean likelihood is above the map's
     assert likelihood[cells].mean() > likelihood[coarse_map == 0].mean()
@@ -225,7 +237,8 @@ def test_mcse_recovers_the_scale_of_the_map_while_driving_a_corridor(taichi_cpu,
 
     localizer = ParticleLocalizer(MCSEConfig(particles=4000), step=0.15)
     spec = GridSpec(0.0, 7 * mpp, mpp, *CORRIDOR.shape)
-    localizer.reset(OccupancyMap(CORRIDOR, spec), 1, np.random.default_rng(0))
+    localizer.reset(OccupancyMap(CORRIDOR, spec), 1)
+    localizer.start(np.array([0]), [np.random.default_rng(0)])
     padded = np.pad(CORRIDOR, 1, constant_values=1).astype(np.float32)
     col = 2.5  # the robot's true column
     steps = int(40 * mpp / 0.15)  # 40 cells

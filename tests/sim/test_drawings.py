@@ -14,7 +14,8 @@ def test_the_coarse_map_as_a_drawing_lands_where_the_coarse_map_lies():
     world = load_world("test_01")
     coarse = world.coarse_map(0.3)
     placed = use_drawing(world, coarse.grid)
-    assert world.coarse_map(0.3) is placed  # the robot is handed the drawing
+    assert world.drawing is placed  # the robot is handed the drawing,
+    assert world.coarse_map(0.3) is coarse  # and the coarse map of the same MPP stays
     cells = world.navigable_cells
     x, y = world.space.spec.cell_to_world(cells[:, 0], cells[:, 1])
     # a point-sampled map's free cells overhang the navigable bounds by up to half a cell, which
@@ -29,6 +30,8 @@ def test_the_coarse_map_as_a_drawing_lands_where_the_coarse_map_lies():
 
 def test_a_drawing_with_no_free_space_is_refused():
     world = load_world("test_01")
+    with pytest.raises(CmnError, match="no hand-drawn map"):
+        world.drawing  # noqa: B018 (none handed yet)
     with pytest.raises(CmnError, match="no free space"):
         use_drawing(world, np.ones((10, 12), np.uint8))
 

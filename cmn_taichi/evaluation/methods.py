@@ -1,0 +1,169 @@
+"""The method table: every navigation method once, with what it sees, the map it is handed in
+each task, the model it reads panoramas with, its agent and its own parameters. ``navigate``,
+``evaluate``, the scripts and the tables read methods from here alone; adding a method is one
+entry and its agent module.
+
+CMN, the RMN baselines and MCSE are configurations of :class:`~cmn_taichi.agents.navigator.
+Navigator` (an occupancy source, a localizer and the planner); RND acts at random. Nothing heavy
+is imported here: the agents' modules load Taichi's kernels, and the CLI reads this table before
+it knows what it will run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from cmn_taichi.config import TASKS, RunConfig
+from cmn_taichi.errors import CmnError
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One navigation method.
+
+    Attributes:
+        name: as the CLI and the records write it.
+        label: as the tables write it.
+        help: one line for the CLI.
+        agent: builds its agent from the run's configs and its occupancy source (where its
+            local occupancy comes from: the true crop in Task CG, the predictor in CI and HD).
+        sees_images: in Tasks CI and HD it reads the panorama through the local-occupancy
+            model (RND is blind).
+        tasks: the tasks it has a form for.
+        rescaled: it is handed the task's map rescaled to cells of one forward step with the
+            privileged MPP (the authors' RMN), and its model reads cells of that size.
+        parameters: the field of :class:`~cmn_taichi.config.RunConfig` holding its own
+            parameters, None where it has none.
+    """
+
+    name: str
+    label: str
+    help: str
+    agent: Callable
+    sees_images: bool = True
+    tasks: tuple[str, ...] = TASKS
+    rescaled: bool = False
+    parameters: str | None = None
+
+    def model_mpp(self, mpp: float, configs: RunConfig) -> float:
+        """The MPP of the local-occupancy model it reads panoramas with, on maps of ``mpp``."""
+        return configs.env.forward_step if self.rescaled else mpp
+
+    def own_parameters(self, configs: RunConfig) -> dict:
+        """Its own parameters, as a run folder records them (JSON's types)."""
+        if self.parameters is None:
+            return {}
+        return _as_json(dataclasses.asdict(getattr(configs, self.parameters)))
+
+
+def _as_json(value):
+    """``value`` with tuples as lists, as it reads back from JSON."""
+    if isinstance(value, dict):
+        return {k: _as_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_as_json(v) for v in value]
+    return value
+
+
+def _cmn(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.localizer import GridLocalizer
+    from cmn_taichi.agents.navigator import Navigator
+
+    return Navigator(occupancy, GridLocalizer(configs.agent), configs.agent.tree_depth)
+
+
+def _rmn(configs: RunConfig, occupancy):
+    """The authors' RMN on its rescaled map: their exact match, w_obs = w_trans = 1, p = 1."""
+    from cmn_taichi.agents.localizer import GridLocalizer
+    from cmn_taichi.agents.navigator import Navigator
+
+    authors = replace(configs.agent, w_obs=1.0, w_trans=1.0, likelihood="exact")
+    localizer = GridLocalizer(authors, noisy=False)
+    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+
+
+def _rmn_matched(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.localizer import GridLocalizer
+    from cmn_taichi.agents.navigator import Navigator
+
+    localizer = GridLocalizer(configs.agent, rescale_to=configs.env.forward_step, noisy=False)
+    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+
+
+def _mcse(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.localizer import ParticleLocalizer
+    from cmn_taichi.agents.navigator import Navigator
+
+    exact = configs.agent.likelihood == "exact"
+    localizer = ParticleLocalizer(
+        configs.mcse, configs.env.forward_step, configs.agent.w_obs, exact
+    )
+    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+
+
+def _rnd(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.random_agent import RandomAgent
+
+    return RandomAgent()
+
+
+METHODS: dict[str, MethodSpec] = {
+    spec.name: spec
+    for spec in (
+        MethodSpec(
+            "cmn",
+            "CMN",
+            "the Coarse Map Navigator: a belief on the coarse map, noisy transition (eq. 1)",
+            _cmn,
+        ),
+        MethodSpec(
+            "rmn",
+            "RMN",
+            "the authors' Rescaled Map Navigator: the coarse map resized bilinearly to cells of "
+            "one forward step (occupied where >= 0.8), its own 3 x 3 crop as the observation, "
+            "exact match, w_obs = 1, p = 1",
+            _rmn,
+            rescaled=True,
+        ),
+        MethodSpec(
+            "rmn-matched",
+            "RMN, matched (ours)",
+            "our RMN ablation: nearest-neighbour rescaling, CMN's observation upsampled to the "
+            "same ground, CMN's likelihood and weights, p = 1 (Task CG only)",
+            _rmn_matched,
+            tasks=("CG",),
+        ),
+        MethodSpec(
+            "mcse",
+            "MCSE",
+            "Monte-Carlo Scale Estimation (Behzadian et al. 2015): a particle filter over "
+            "position and the map's local scale, CMN's likelihood, the same planner",
+            _mcse,
+            parameters="mcse",
+        ),
+        MethodSpec("rnd", "RND", "uniformly random actions", _rnd, sees_images=False),
+    )
+}
+
+
+def method(name: str) -> MethodSpec:
+    """The entry of ``name``.
+
+    Raises:
+        CmnError: no such method.
+    """
+    if name not in METHODS:
+        raise CmnError(f"unknown method {name!r}; choose from {', '.join(METHODS)}")
+    return METHODS[name]
+
+
+def make_agent(name: str, configs: RunConfig = RunConfig(), occupancy=None):
+    """The agent of method ``name``, reading local occupancy from ``occupancy`` (default the
+    true crop, Task CG)."""
+    if occupancy is None:
+        from cmn_taichi.agents.occupancy import TrueLocalOccupancy
+
+        occupancy = TrueLocalOccupancy()
+    return method(name).agent(configs, occupancy)

@@ -95,8 +95,10 @@ def corrected_belief(
     w_trans: float = AgentConfig.w_trans,
 ) -> np.ndarray:
     """The correction (eq. 3) in log space: ``belief ~ exp(w_obs log p(m|s) + w_trans log Bel^-)``,
-    normalised over the free cells. Where no cell keeps any mass, the belief restarts from the
-    likelihood alone (and from uniform if that is zero too)."""
+    normalised over the cells the observation allows (likelihood > 0). Both logs are floored at
+    ``LOG_FLOOR``: where the predictive belief has no mass on any allowed cell, the likelihood
+    to the power ``w_obs`` alone decides, so the belief starts afresh from the observation.
+    Where the observation allows no cell at all, the predictive belief is kept, normalised."""
     support = likelihood > 0
     log_belief = w_obs * np.log(np.maximum(likelihood, LOG_FLOOR)) + w_trans * np.log(
         np.maximum(predictive, LOG_FLOOR)

@@ -46,8 +46,11 @@ class PathLength:
 
 
 class SPL:
-    """Success weighted by Path Length, S * l / max(l, p), with l the geodesic distance from
-    start to goal. Anderson et al., "On Evaluation of Embodied Navigation Agents", 2018."""
+    """Success weighted by Path Length, S * l / max(l, p) (Anderson et al., "On Evaluation of
+    Embodied Navigation Agents", 2018), with p the :class:`PathLength` and l the episode's
+    ``shortest_path_length``: by default the authors' l, 0.15 m for each forward action a greedy
+    geodesic follower issues until it is within the goal radius, or with
+    ``EnvConfig.spl_reference="geodesic"`` the geodesic distance from start to goal."""
 
     name = "spl"
 

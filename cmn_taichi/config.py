@@ -212,6 +212,19 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
+class TrainConfig:
+    """How a predictor is trained. The authors used Adam at lr 1e-4 (a pretrained ResNet-18),
+    weight decay 1e-7, batch 32; a network trained from scratch learns faster at 1e-3."""
+
+    epochs: int = 6
+    batch_size: int = 32
+    lr: float = 1e-3
+    weight_decay: float = 1e-7
+    flip: bool = True
+    seed: int = 0
+
+
+@dataclass(frozen=True)
 class EvaluationConfig:
     """How many episodes an evaluation runs (paper V-B)."""
 

@@ -19,7 +19,7 @@ from cmn_taichi.cli.common import (
     load_world_arg,
 )
 from cmn_taichi.errors import CmnError
-from cmn_taichi.perception.model import INPUT_SIZE, VIEWS
+from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
 
 
 def register(subparsers) -> None:

@@ -16,16 +16,15 @@ from cmn_taichi.cli.common import (
     integer,
     length,
 )
+from cmn_taichi.config import TrainConfig
 from cmn_taichi.errors import CmnError
+from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
 
 DATA_SEEDS = {"train": 0, "val": 1, "test": 2}
 """The datasets' own seeds: every training seed sees the same samples."""
 
 
 def register(subparsers) -> None:
-    from cmn_taichi.perception.model import ARCHITECTURES
-    from cmn_taichi.perception.training import TrainConfig
-
     parser = subparsers.add_parser(
         "train",
         help="train the local-occupancy predictor of one MPP",
@@ -67,7 +66,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--architecture",
-        choices=sorted(ARCHITECTURES),
+        choices=ARCHITECTURE_NAMES,
         default="small-cnn",
         help="small-cnn (from scratch, fast enough for the navigation loop) or the authors' "
         "head on frozen EfficientNet-Lite0 ImageNet features (default %(default)s)",
@@ -117,8 +116,6 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 def run(args: argparse.Namespace) -> int:
     import torch
-
-    from cmn_taichi.perception.training import TrainConfig
 
     if args.out.suffix != ".pt":
         raise CmnError(f"--out must name a .pt file, got {args.out}")

@@ -17,7 +17,8 @@ import torch
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.filter.upsampling import PREDICTION_SIZE
-from cmn_taichi.perception.model import INPUT_SIZE, VIEWS, build
+from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
+from cmn_taichi.perception.model import build
 
 FORMAT = "cmn_taichi.local_occupancy/1"
 BUNDLED = Path(__file__).with_name("models")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cmn_taichi.perception.model import VIEWS
+from cmn_taichi.perception.inputs import VIEWS
 
 
 def prediction_figure(

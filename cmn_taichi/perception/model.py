@@ -21,9 +21,8 @@ import numpy as np
 import torch
 from torch import nn
 
-VIEWS = ("front", "left", "back", "right")
-INPUT_SIZE = 80
-"""Side of each view [pixels] (the authors' 80 x 80 cameras)."""
+from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
+
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 

@@ -23,24 +23,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cmn_taichi.config import TrainConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import atomic_path
 from cmn_taichi.filter.upsampling import upsample_labels
 from cmn_taichi.perception import checkpoint
 from cmn_taichi.perception.labels import accuracy, occupied_iou
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """How a predictor is trained. The authors used Adam at lr 1e-4 (a pretrained ResNet-18),
-    weight decay 1e-7, batch 32; a network trained from scratch learns faster at 1e-3."""
-
-    epochs: int = 6
-    batch_size: int = 32
-    lr: float = 1e-3
-    weight_decay: float = 1e-7
-    flip: bool = True
-    seed: int = 0
 
 
 @dataclass

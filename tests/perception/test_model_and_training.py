@@ -9,6 +9,7 @@ import pytest
 import torch
 from helpers import room_scene
 
+from cmn_taichi.config import TrainConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.perception import checkpoint, training
 from cmn_taichi.perception.dataset import plan, write_dataset
@@ -27,6 +28,13 @@ def tiny_split(tmp_path_factory, taichi_cpu):
     return training.image_split(folder)
 
 
+def test_the_networks_the_cli_names_are_the_ones_the_model_builds():
+    from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
+    from cmn_taichi.perception.model import ARCHITECTURES
+
+    assert set(ARCHITECTURE_NAMES) == set(ARCHITECTURES)
+
+
 def _small() -> SmallCNN:
     torch.manual_seed(0)
     return SmallCNN(width=8, hidden=32, channels=8)
@@ -35,7 +43,7 @@ def _small() -> SmallCNN:
 def test_a_tiny_training_run_lowers_the_loss(tmp_path, tiny_split):
     model = _small()
     before = training.evaluate(model, tiny_split)["loss"]
-    config = training.TrainConfig(epochs=4, lr=3e-3, seed=1)
+    config = TrainConfig(epochs=4, lr=3e-3, seed=1)
     record = training.train(model, tiny_split, tiny_split, config, tmp_path / "m.pt", {"mpp": 0.5})
     after = training.evaluate(checkpoint.load(tmp_path / "m.pt").model, tiny_split)["loss"]
     assert after < 0.8 * before
@@ -46,7 +54,7 @@ def test_a_tiny_training_run_lowers_the_loss(tmp_path, tiny_split):
 
 
 def test_an_interrupted_run_resumes_to_the_same_weights(tmp_path, tiny_split):
-    config = training.TrainConfig(epochs=3, seed=2)
+    config = TrainConfig(epochs=3, seed=2)
     straight = training.train(_small(), tiny_split, tiny_split, config, tmp_path / "a.pt", {})
 
     def interrupt(entry):
@@ -65,7 +73,7 @@ def test_an_interrupted_run_resumes_to_the_same_weights(tmp_path, tiny_split):
     a, b = (checkpoint.load(tmp_path / n).model.state_dict() for n in ("a.pt", "b.pt"))
     assert all(torch.equal(a[k], b[k]) for k in a)
     # a resume file of other settings is not taken for this run's
-    other = training.TrainConfig(epochs=3, seed=3)
+    other = TrainConfig(epochs=3, seed=3)
     with pytest.raises(KeyboardInterrupt):
         training.train(
             _small(), tiny_split, tiny_split, other, tmp_path / "c.pt", {}, on_epoch=interrupt

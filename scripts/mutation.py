@@ -80,8 +80,8 @@ MUTANTS = (
     Mutant(
         "RMN draws p ~ U[0, 1] instead of p = 1",
         "cmn_taichi/agents/localizer.py",
-        "if self.noisy else np.ones(self.batch)",
-        "if True else np.ones(self.batch)",
+        "p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0",
+        "p[b] = self.rngs[b].uniform(0.0, 1.0) if True else 1.0",
         FILTER,
     ),
     Mutant(
@@ -110,8 +110,8 @@ MUTANTS = (
     Mutant(
         "CMN with p = 1",
         "cmn_taichi/agents/localizer.py",
-        "p = self.rng.uniform(0.0, 1.0, self.batch) if self.noisy",
-        "p = np.ones(self.batch) if self.noisy",
+        "p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0",
+        "p[b] = 1.0 if self.noisy else 1.0",
         FILTER,
     ),
     Mutant(
@@ -338,7 +338,7 @@ MUTANTS = (
     Mutant(
         "each step recorded with the pose after it",
         "cmn_taichi/evaluation/recorders.py",
-        "            x, y, heading = self._poses[b]",
+        "            x, y, heading = self._poses[e]",
         '            x, y, heading = info["pose"][b]',
         ("tests/evaluation", "tests/cli/test_navigate_cli.py"),
     ),
@@ -348,6 +348,21 @@ MUTANTS = (
         'row, col = (int(v) for v in text.split(","))',
         'col, row = (int(v) for v in text.split(","))',
         ("tests/cli/test_navigate_cli.py",),
+    ),
+    # --- issue 20: episodes that do not depend on their batch
+    Mutant(
+        "every episode of a run draws from one shared generator",
+        "cmn_taichi/evaluation/runs.py",
+        "    rngs = agent_streams(seed, world.name, mpp, name, indices)\n",
+        "    rngs = agent_streams(seed, world.name, mpp, name, [0]) * len(episodes)\n",
+        ("tests/evaluation",),
+    ),
+    Mutant(
+        "a new episode keeps its slot's old belief",
+        "cmn_taichi/agents/localizer.py",
+        "        self.filter.reset(np.asarray(slots, dtype=np.int64))\n",
+        "        pass\n",
+        ("tests/evaluation", "tests/agents"),
     ),
 )
 

@@ -7,27 +7,22 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cmn_taichi.config import HD_MPP, IMAGE_TASKS, TASKS, RunConfig
+from cmn_taichi.config import IMAGE_TASKS, RunConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import MethodSpec, method
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.episodes import Episode
 from cmn_taichi.sim.world import World
 
-
-def map_mpp(task: str, mpp: float | None) -> float:
-    """The MPP a task's map is filed and read under: ``mpp``, or in Task HD, whose drawings
-    have no one MPP, the cell size they are imported at on average (``HD_MPP``)."""
-    if task not in TASKS:
-        raise CmnError(f"unknown task {task!r}; choose from {', '.join(TASKS)}")
-    if task == "HD":
-        return HD_MPP
-    if mpp is None:
-        raise CmnError(f"Task {task} needs the coarse map's MPP")
-    return mpp
+if TYPE_CHECKING:  # the env and the agents load Gymnasium and Taichi's kernels: only when run
+    from cmn_taichi.agents.base import Agent
+    from cmn_taichi.evaluation.recorders import Recorder
+    from cmn_taichi.evaluation.runner import EpisodeResult
+    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
 
 def task_map(world: World, task: str, mpp: float) -> OccupancyMap:
@@ -75,12 +70,12 @@ class Run:
     episode i's generator ``rngs[i]``."""
 
     method: MethodSpec
-    env: object  # CoarseMapNavVectorEnv
-    agent: object  # Agent
+    env: CoarseMapNavVectorEnv
+    agent: Agent
     episodes: list[Episode]
     rngs: list[np.random.Generator]
 
-    def run(self, recorders: Sequence = ()) -> list:
+    def run(self, recorders: Sequence[Recorder] = ()) -> list[EpisodeResult]:
         """The episodes to their ends (:func:`cmn_taichi.evaluation.runner.run_episodes`)."""
         from cmn_taichi.evaluation.runner import run_episodes
 

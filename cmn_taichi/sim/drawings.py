@@ -1,4 +1,4 @@
-"""Task HD's worlds: a house handed a hand-drawn map in place of its coarse map, laid over the
+"""Task HD's worlds: a house handed a hand-drawn map (kept beside its coarse maps), laid over the
 house (a :class:`~cmn_taichi.grid.WarpedGridSpec`) for what the evaluator must know and the
 robot does not: where the goal is on the drawing, and how to draw the episode on it.
 

@@ -157,3 +157,38 @@ def test_unknown_options_are_refused(world):
         CoarseMapNavEnv(world, observation="lidar")
     with pytest.raises(ValueError, match="reset options"):
         CoarseMapNavVectorEnv(1, world).reset(options={"episode": None})
+
+
+def test_the_single_env_refuses_unknown_reset_options_as_the_vector_env(world):
+    with pytest.raises(ValueError, match="reset options: episodes"):
+        CoarseMapNavEnv(world).reset(options={"episodes": []})
+
+
+@pytest.mark.parametrize("mask", [[1, 0, 1], [True, False], [[True, False, True]], [0.0, 1.0, 0.0]])
+def test_a_reset_mask_is_one_boolean_per_slot(world, mask):
+    vector = CoarseMapNavVectorEnv(3, world, mpp=0.3)
+    vector.reset(seed=0)
+    with pytest.raises(ValueError, match="3 booleans"):
+        vector.reset(options={"reset_mask": np.array(mask)})
+
+
+def test_numpy_integer_seeds_seed_as_python_integers(world):
+    vector = CoarseMapNavVectorEnv(2, world, mpp=0.3)
+    single = CoarseMapNavEnv(world, mpp=0.3)
+    _, by_python = vector.reset(seed=5)
+    _, by_numpy = vector.reset(seed=np.int64(5))
+    np.testing.assert_array_equal(by_numpy["pose"], by_python["pose"])
+    _, listed = vector.reset(seed=[np.int32(5), 6])
+    np.testing.assert_array_equal(listed["pose"], by_python["pose"])
+    np.testing.assert_array_equal(single.reset(seed=np.int64(6))[1]["pose"], by_python["pose"][1])
+
+
+def test_info_marks_the_slots_that_began_an_episode(world):
+    vector = CoarseMapNavVectorEnv(2, world, mpp=0.3, config=EnvConfig(horizon=2))
+    _, info = vector.reset(seed=0)
+    assert info["episode_started"].tolist() == [True, True]
+    _, info = vector.reset(options={"reset_mask": np.array([False, True])})
+    assert info["episode_started"].tolist() == [False, True]
+    for expected in ([False, False], [False, False], [True, True]):
+        *_, info = vector.step(np.array([1, 1]))  # ends at the horizon, replaced the step after
+        assert info["episode_started"].tolist() == expected

@@ -47,32 +47,18 @@ class Stages:
 
 def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) -> dict:
     """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes."""
-    from gymnasium.vector import AutoresetMode
+    from cmn_taichi.evaluation.runs import build_run, episode_set
 
-    from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
-    from cmn_taichi.evaluation.methods import make_agent
-    from cmn_taichi.sim.episodes import EpisodeSampler
-    from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
-
-    coarse = world.coarse_map(mpp)
-    rng = np.random.default_rng(seed)
-    episodes = EpisodeSampler(world, coarse).sample_many(batch, rng)
-    env = CoarseMapNavVectorEnv(
-        batch,
-        world,
-        coarse_map=coarse,
-        observation="panorama",
-        autoreset_mode=AutoresetMode.DISABLED,
-    )
-    agent = make_agent("cmn", occupancy=PredictedLocalOccupancy(checkpoint.model))
+    episodes = episode_set(world, "CI", mpp, batch, seed)
+    built = build_run(world, "CI", "cmn", mpp, episodes=episodes, seed=seed, models=checkpoint.path)
+    env, agent = built.env, built.agent
     slots = np.arange(batch)
     stages = Stages()
 
     def run(count: int, timed: bool) -> tuple[float, int]:
-        observations, info = env.reset(options={"episodes": list(episodes)})
+        observations, info = env.reset(options={"episodes": episodes})
         agent.reset(env.coarse_map, batch)
-        rngs = [np.random.default_rng([seed, b]) for b in slots]
-        agent.start(slots, info["goal_cell"], rngs)
+        agent.start(slots, info["goal_cell"], built.rngs)  # reused: the timing, not the steps
         if timed:  # the planner is made anew by each reset
             stages.wrap(agent.planner, "next_cell", "plan")
             stages.wrap(agent.planner, "actions", "plan")

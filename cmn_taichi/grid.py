@@ -8,8 +8,11 @@ the world (x, y) of the outer corner of its top-left cell.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
+from typing import TypeVar
 
 import numpy as np
+
+_G = TypeVar("_G", bound="GridSpec")
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,7 @@ class GridSpec:
         row, col = self.world_to_grid(x, y)
         return np.floor(row).astype(np.int64), np.floor(col).astype(np.int64)
 
-    def moved(self, dx: float, dy: float) -> GridSpec:
+    def moved(self: _G, dx: float, dy: float) -> _G:
         """The same grid moved by (dx, dy) [m] in the world."""
         return replace(self, origin_x=self.origin_x + dx, origin_y=self.origin_y + dy)
 

@@ -80,8 +80,8 @@ MUTANTS = (
     Mutant(
         "RMN draws p ~ U[0, 1] instead of p = 1",
         "cmn_taichi/agents/localizer.py",
-        "p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0",
-        "p[b] = self.rngs[b].uniform(0.0, 1.0) if True else 1.0",
+        "p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0",
+        "p[b] = self._rng(b).uniform(0.0, 1.0) if True else 1.0",
         FILTER,
     ),
     Mutant(
@@ -110,7 +110,7 @@ MUTANTS = (
     Mutant(
         "CMN with p = 1",
         "cmn_taichi/agents/localizer.py",
-        "p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0",
+        "p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0",
         "p[b] = 1.0 if self.noisy else 1.0",
         FILTER,
     ),

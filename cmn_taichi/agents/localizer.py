@@ -12,13 +12,17 @@ particle filter.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from cmn_taichi.config import AgentConfig, MCSEConfig
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
 from cmn_taichi.maps.rescale import rescale_nearest
+
+if TYPE_CHECKING:  # imported where used: they need Taichi initialized
+    from cmn_taichi.filter.kernels import BatchBayesFilter
+    from cmn_taichi.filter.particle_kernels import BatchParticleFilter
 
 
 class Localizer(Protocol):
@@ -50,6 +54,14 @@ class Localizer(Protocol):
         """(B, H, W) the beliefs over the cells of :attr:`map`."""
 
 
+class _BatchFilter(Protocol):
+    """What :class:`_BatchFilterLocalizer` asks of its filter."""
+
+    def reset_to_likelihood(self, episodes: np.ndarray) -> None: ...
+
+    def belief(self) -> np.ndarray: ...
+
+
 class _BatchFilterLocalizer:
     """What both localizers do alike, on their batched filter (``self.filter``): the episodes'
     generators (``self.rngs``, by slot), the estimate, a restart from the last likelihood, and
@@ -57,11 +69,11 @@ class _BatchFilterLocalizer:
     clear ``self._belief``)."""
 
     rngs: list[np.random.Generator | None]
+    filter: _BatchFilter
+    _belief: np.ndarray | None
 
     def estimate(self, episode: int) -> tuple[int, int]:
-        rng = self.rngs[episode]
-        assert rng is not None, f"slot {episode} runs no episode"
-        return most_probable_cell(self.belief()[episode], rng)
+        return most_probable_cell(self.belief()[episode], self._rng(episode))
 
     def restart(self, episodes: np.ndarray) -> None:
         self.filter.reset_to_likelihood(np.asarray(episodes, dtype=np.int64))
@@ -71,6 +83,11 @@ class _BatchFilterLocalizer:
         if self._belief is None:
             self._belief = self.filter.belief()
         return self._belief
+
+    def _rng(self, slot: int | np.integer) -> np.random.Generator:
+        rng = self.rngs[slot]
+        assert rng is not None, f"slot {slot} runs no episode"
+        return rng
 
 
 class GridLocalizer(_BatchFilterLocalizer):
@@ -83,6 +100,8 @@ class GridLocalizer(_BatchFilterLocalizer):
     and compares the observation, upsampled to the same scale, with the rescaled map. (The
     authors' RMN is handed an already rescaled map: ``noisy=False`` with the exact likelihood.)
     """
+
+    filter: BatchBayesFilter
 
     def __init__(
         self,
@@ -129,7 +148,7 @@ class GridLocalizer(_BatchFilterLocalizer):
     def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
         p = np.zeros(self.batch)
         for b in np.flatnonzero(moved):  # eq. 1's p, drawn anew at every step of each episode
-            p[b] = self.rngs[b].uniform(0.0, 1.0) if self.noisy else 1.0
+            p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0
         self.filter.predict(headings, p)
         self._belief = None
 
@@ -161,6 +180,8 @@ class ParticleLocalizer(_BatchFilterLocalizer):
     from CMN's likelihood at the particle's cell; the belief is the particles' weight per cell
     and the estimate its most probable cell, as CMN's. Its map is the coarse map itself.
     """
+
+    filter: BatchParticleFilter
 
     def __init__(
         self,
@@ -207,4 +228,5 @@ def most_probable_cell(belief: np.ndarray, rng: np.random.Generator) -> tuple[in
     flat = belief.ravel()
     best = np.flatnonzero(flat == flat.max())
     index = best[0] if best.size == 1 else rng.choice(best)
-    return tuple(int(v) for v in np.unravel_index(index, belief.shape))
+    row, col = np.unravel_index(index, belief.shape)
+    return int(row), int(col)

@@ -53,14 +53,16 @@ class Navigator:
         actions = np.full(self.batch, MOVE_FORWARD)
         lost, planned, next_cells = [], [], []
         for b in np.flatnonzero(active):
-            estimate = self.localizer.estimate(b)
+            estimate = self.localizer.estimate(int(b))
             self.estimates[b] = estimate
-            next_cell = self.planner.next_cell(b, estimate)
+            next_cell = self.planner.next_cell(int(b), estimate)
             if next_cell is None:
                 # The estimate is at the goal cell, yet the robot is not at the goal: start the
                 # belief afresh from the observation and move at random (the authors' code).
                 lost.append(b)
-                actions[b] = self.rngs[b].choice(ACTIONS)
+                rng = self.rngs[b]
+                assert rng is not None  # a running slot was started
+                actions[b] = rng.choice(ACTIONS)
             else:
                 planned.append(b)
                 next_cells.append(next_cell)

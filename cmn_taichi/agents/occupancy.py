@@ -8,12 +8,15 @@ localizer scores as the authors do (rounded, at 32 x 32).
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from cmn_taichi.actions import egocentric_to_map
 from cmn_taichi.filter.upsampling import PREDICTION_SIZE
+
+if TYPE_CHECKING:  # for annotations only: this module never imports torch itself
+    import torch
 
 
 class OccupancySource(Protocol):
@@ -36,7 +39,7 @@ class PredictedLocalOccupancy:
     robot, from the panorama, turned into the map frame by the heading; one batched forward pass
     (``torch.inference_mode``) for all active episodes."""
 
-    def __init__(self, model):
+    def __init__(self, model: torch.nn.Module) -> None:
         self.model = model
         self.last: np.ndarray | None = None
 

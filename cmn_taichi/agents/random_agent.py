@@ -25,7 +25,9 @@ class RandomAgent:
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
         actions = np.full(self.batch, MOVE_FORWARD)
         for b in np.flatnonzero(active):  # one draw per step of each running episode
-            actions[b] = self.rngs[b].choice(ACTIONS)
+            rng = self.rngs[b]
+            assert rng is not None  # a running slot was started
+            actions[b] = rng.choice(ACTIONS)
         return actions
 
     def state(self) -> AgentState:

@@ -201,6 +201,7 @@ def run_show(args: argparse.Namespace) -> int:
     path = resolve_house(args.house, args.houses_dir)
     world = load_world(path, up=args.up, units=args.units, navigable_config=navigable_config(args))
     mesh, space, metric = world.mesh, world.space, world.metric
+    assert mesh is not None  # load_world reads a mesh
     coarse = {mpp: world.coarse_map(mpp) for mpp in DEFAULT_MPPS}
     x0, x1, y0, y1 = metric.spec.extent
     view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)

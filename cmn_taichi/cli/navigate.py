@@ -388,7 +388,8 @@ def _episodes(args: argparse.Namespace, world, coarse_map):
     start = None
     if args.start is not None:
         x, y, heading = parse_pose(args.start, "--start")
-        start = Pose(*world.from_file_frame(x, y), heading_index(heading, "--start"))
+        start_x, start_y = world.from_file_frame(x, y)
+        start = Pose(start_x, start_y, heading_index(heading, "--start"))
     goal = parse_xy(args.goal, "--goal")
     if goal is not None:
         goal = world.from_file_frame(*goal)
@@ -413,6 +414,7 @@ def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     """Run the episodes in lockstep: the env they ran in, and each as it ran."""
     from cmn_taichi.evaluation.recorders import (
         FrameRecorder,
+        Recorder,
         StepRecorder,
         TrajectoryRecorder,
     )
@@ -433,7 +435,11 @@ def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     )
     steps = StepRecorder(arrays=not args.no_figures)
     trajectories = TrajectoryRecorder()
-    recorders = [steps, trajectories, _Progress(world, steps, len(episodes), args.json)]
+    recorders: list[Recorder] = [
+        steps,
+        trajectories,
+        _Progress(world, steps, len(episodes), args.json),
+    ]
     frames = None
     if figures:
         frames = FrameRecorder(("panorama",))

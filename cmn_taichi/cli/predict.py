@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.panorama is not None:
         panorama = read_panorama(args.panorama, _order(args.order))
         label, where = None, f"{args.panorama.name}"
-        data = {"panorama": str(args.panorama)}
+        data: dict = {"panorama": str(args.panorama)}
     else:
         panorama, label, where, data = _rendered(args)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal, cast
 
 import numpy as np
 
@@ -16,6 +17,9 @@ from cmn_taichi.evaluation.recorders import Step
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.planning.tree_planner import tree_leaves
+
+if TYPE_CHECKING:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 FRAME_SIZE = (8.0, 4.5)  # inches, at FRAME_DPI: 800 x 450 pixels
 FRAME_DPI = 100
@@ -110,7 +114,8 @@ def episode_frames(
 
     def frame() -> np.ndarray:
         fig.canvas.draw()
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        canvas = cast("FigureCanvasAgg", fig.canvas)  # the Agg backend's, chosen above
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     for k, step in enumerate(steps):
         heading = int(step.pose[2])
@@ -166,19 +171,20 @@ def write_animation(
     images: list[Image.Image] = []
     written: list[Path] = []
     partial_mp4 = None if mp4 is None else mp4.with_name(f".{mp4.stem}.partial.mp4")
-    writer = None
+    writer: cv2.VideoWriter | Literal[False] | None = None
     try:
         for array in frames:
             images.append(Image.fromarray(array).quantize(128, method=Image.Quantize.FASTOCTREE))
             if partial_mp4 is not None and writer is None:
                 size = (array.shape[1], array.shape[0])
-                fourcc = cv2.VideoWriter_fourcc(*"mp4v")
+                fourcc = cv2.VideoWriter.fourcc(*"mp4v")
                 writer = cv2.VideoWriter(str(partial_mp4), fourcc, fps, size)
                 if not writer.isOpened():
                     writer = False  # no encoder here: the GIF alone
             if writer:
                 writer.write(cv2.cvtColor(array, cv2.COLOR_RGB2BGR))
         if writer:
+            assert partial_mp4 is not None and mp4 is not None  # a writer is made for an MP4
             writer.release()
             os.replace(partial_mp4, mp4)
             written.append(mp4)

@@ -145,7 +145,8 @@ class StepRecorder:
             x, y, heading = self._poses[e]
             step = Step((x, y, int(heading)), int(actions[b]), float(info["distance_to_goal"][b]))
             if state.belief is not None:
-                step.estimate = tuple(int(v) for v in state.estimates[b])
+                row, col = state.estimates[b]
+                step.estimate = (int(row), int(col))
                 step.belief_peak = float(state.belief[b].max())
                 if self.arrays:
                     step.belief = state.belief[b].copy()

@@ -88,6 +88,7 @@ def run_episodes(
     observations = begin(np.arange(batch))
     while np.any(running >= 0):
         stepped = np.flatnonzero(running >= 0)
+        assert observations is not None  # episodes run, so the first begin started some
         actions = agent.act(observations, running >= 0)
         observations, _, terminated, truncated, info = env.step(actions)
         ended = (terminated | truncated)[stepped]
@@ -126,7 +127,9 @@ def run_autoreset(
         if started.size:
             ks = np.arange(begun, begun + started.size)
             agent.start(
-                started, info["goal_cell"][started], [np.random.default_rng([seed, k]) for k in ks]
+                started,
+                info["goal_cell"][started],
+                [np.random.default_rng([seed, int(k)]) for k in ks],
             )
             running[started] = ks
             begun += started.size
@@ -135,7 +138,7 @@ def run_autoreset(
         for slot in np.flatnonzero(terminated | truncated):
             episode = env.sim.episodes[slot]
             if running[slot] < count and episode is not None:
-                results[running[slot]] = _result(episode, env, info, slot)
+                results[running[slot]] = _result(episode, env, info, int(slot))
     return [r for r in results if r is not None]
 
 

@@ -113,7 +113,11 @@ def build_run(
     """
     from gymnasium.vector import AutoresetMode
 
-    from cmn_taichi.agents.occupancy import PredictedLocalOccupancy, TrueLocalOccupancy
+    from cmn_taichi.agents.occupancy import (
+        OccupancySource,
+        PredictedLocalOccupancy,
+        TrueLocalOccupancy,
+    )
     from cmn_taichi.evaluation.seeds import agent_streams
     from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
@@ -121,7 +125,7 @@ def build_run(
     if task not in spec.tasks:
         raise CmnError(f"{name} has no Task {task} form; it runs Task {', '.join(spec.tasks)}")
     sees = task in IMAGE_TASKS and spec.sees_images
-    occupancy = TrueLocalOccupancy()
+    occupancy: OccupancySource = TrueLocalOccupancy()
     if sees:
         from cmn_taichi.perception.checkpoint import for_map
 

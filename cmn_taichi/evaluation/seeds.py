@@ -5,7 +5,8 @@ episode gives the same steps alone, in any batch, at any slot, resumed or on ano
 from __future__ import annotations
 
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from typing import cast
 
 import numpy as np
 
@@ -23,7 +24,8 @@ def episode_seed(seed: int, house: str, mpp: float) -> np.random.SeedSequence:
 def agent_seed(seed: int, house: str, mpp: float, method: str) -> np.random.SeedSequence:
     """The seed of one method's draws (p of eq. 1, ties, random actions, MCSE's noise) on an
     episode set; each episode's stream is keyed from it (:func:`agent_streams`)."""
-    entropy = list(episode_seed(seed, house, mpp).entropy)
+    # Seeded from a list, so the entropy is that list (the stubs allow an int or None too).
+    entropy = list(cast(Sequence[int], episode_seed(seed, house, mpp).entropy))
     return np.random.SeedSequence([*entropy, zlib.crc32(method.encode())])
 
 
@@ -31,5 +33,5 @@ def agent_streams(
     seed: int, house: str, mpp: float, method: str, episodes: Iterable[int]
 ) -> list[np.random.Generator]:
     """The generators of ``method``'s draws in the given episodes (indices in their set)."""
-    entropy = list(agent_seed(seed, house, mpp, method).entropy)
+    entropy = list(cast(Sequence[int], agent_seed(seed, house, mpp, method).entropy))
     return [np.random.default_rng([*entropy, int(index)]) for index in episodes]

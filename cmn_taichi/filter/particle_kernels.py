@@ -306,7 +306,7 @@ class BatchParticleFilter:
             self._rows, self._cols, self._scales = spare
             self._spare = old
 
-    def _rng(self, b: int) -> np.random.Generator:
+    def _rng(self, b: int | np.integer) -> np.random.Generator:
         rng = self.rngs[b]
         if rng is None:
             raise ValueError(f"slot {b} holds no episode; reset it first")

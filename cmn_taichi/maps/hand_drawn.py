@@ -240,7 +240,9 @@ def _ink(sheet: np.ndarray, marks: np.ndarray) -> np.ndarray:
     grey = cv2.cvtColor(sheet, cv2.COLOR_RGB2GRAY).astype(np.float32)
     h, w = grey.shape
     scale = 128.0 / max(h, w)
-    low = cv2.resize(grey, (max(int(w * scale), 1), max(int(h * scale), 1)), cv2.INTER_AREA)
+    low = cv2.resize(
+        grey, (max(int(w * scale), 1), max(int(h * scale), 1)), interpolation=cv2.INTER_AREA
+    )
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (25, 25))
     paper = cv2.morphologyEx(low, cv2.MORPH_CLOSE, kernel)  # strokes erased: the paper's light
     paper = cv2.GaussianBlur(paper, (0, 0), 4)
@@ -265,7 +267,7 @@ def _without_specks(ink: np.ndarray, width: float) -> np.ndarray:
     """``ink`` without components smaller than three square stroke widths (dust, noise), nor
     those touching the sheet's edge (the table, or the sheet's rim, where the sheet found was a
     little too large)."""
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), 8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), connectivity=8)
     keep = np.zeros(count, bool)
     keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= max(3.0 * width * width, 12)
     edge = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])

@@ -81,7 +81,11 @@ def load_map(
                 f"map {path} has {stored.cell_size:g} m cells (its sidecar says), not "
                 f"{meters_per_cell:g}; give --mpp {stored.cell_size:g}, or rescale the map yourself"
             )
-    cell = meters_per_cell if meters_per_cell is not None else stored.cell_size
+    if meters_per_cell is not None:
+        cell = meters_per_cell
+    else:
+        assert stored is not None  # without a sidecar, the cell size was required above
+        cell = stored.cell_size
     if origin is None:
         origin = (stored.origin_x, stored.origin_y) if stored is not None else (0.0, 0.0)
     spec = GridSpec(float(origin[0]), float(origin[1]), float(cell), *grid.shape)

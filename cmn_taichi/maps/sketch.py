@@ -102,9 +102,9 @@ def sketch_house(
             continue
         if rng.random() < style.forget:
             continue
-        corners = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-        corners = corners + rng.normal(0, style.box_jitter, corners.shape)
-        px = np.column_stack(sketch.to_sheet(corners[:, 0], corners[:, 1]))
+        box = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        box = box + rng.normal(0, style.box_jitter, box.shape)
+        px = np.column_stack(sketch.to_sheet(box[:, 0], box[:, 1]))
         cv2.fillPoly(canvas, [np.round(px).astype(np.int32)], 1)
     sketch.ink[:] = canvas > 0
     return sketch

@@ -145,11 +145,18 @@ def write_dataset(
     from cmn_taichi.files import atomic_path, write_atomically
 
     if load_world is None:
-        from cmn_taichi.sim.world import load_world
+        from cmn_taichi.sim.world import load_world as default_load_world
+
+        load_world = default_load_world
     out = Path(out)
     previous = check_folder(out, manifest, force)
     same = previous is not None and _settings(previous) == _settings(manifest)
-    hashes = {s["file"]: s.get("sha256") for s in previous["shards"]} if same else {}
+    # ``same`` holds only with a previous manifest (mypy cannot see that through ``same``)
+    hashes = (
+        {s["file"]: s.get("sha256") for s in previous["shards"]}
+        if same and previous is not None
+        else {}
+    )
     planned = {s["file"] for s in manifest["shards"]}
     stale = (
         []

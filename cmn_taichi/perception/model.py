@@ -164,7 +164,7 @@ def build(architecture: str, config: dict | None = None) -> nn.Module:
 
 
 @torch.inference_mode()
-def predict(model: SmallCNN, panoramas, batch: int = 256) -> np.ndarray:
+def predict(model: nn.Module, panoramas, batch: int = 256) -> np.ndarray:
     """(B, 4, H, W, 3) uint8 panoramas -> (B, 32, 32) float32 occupancy probabilities,
     egocentric (forward at the top)."""
     model.eval()

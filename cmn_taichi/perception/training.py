@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -143,10 +144,11 @@ def train(
     """
     out = Path(out)
     settings = _settings(record, config, model)
-    model.load_state_dict(_initial_state(type(model), model.config, config.seed))
+    # every architecture keeps its constructor's arguments in ``config`` (model.build)
+    model.load_state_dict(_initial_state(type(model), cast(dict, model.config), config.seed))
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    state = {"epoch": 0, "history": [], "best": None, "seconds": 0.0}
-    best_state = None
+    state: dict[str, Any] = {"epoch": 0, "history": [], "best": None, "seconds": 0.0}
+    best_state: dict[str, torch.Tensor] | None = None
     resume = resume_path(out)
     if resume.is_file():
         saved = torch.load(resume, map_location="cpu", weights_only=True)
@@ -186,6 +188,7 @@ def train(
             )
         if on_epoch is not None:
             on_epoch(entry)
+    assert best_state is not None  # epochs >= 1: one ran here or in the run resumed
     model.load_state_dict(best_state)
     final = {
         **record,

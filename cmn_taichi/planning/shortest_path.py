@@ -51,7 +51,9 @@ class ShortestPaths:
             return []
         path = [(int(cell[0]), int(cell[1]))]
         while path[-1] != self.goal:
-            path.append(self.next_cell(path[-1]))
+            step = self.next_cell(path[-1])
+            assert step is not None  # every reachable cell but the goal has one downhill
+            path.append(step)
         return path
 
     def _is_free(self, r: int, c: int) -> bool:

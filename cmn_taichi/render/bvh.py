@@ -44,7 +44,7 @@ class Bvh:
         return int(self.child_refs.shape[0])
 
 
-def leaf_ref(first: np.ndarray, count: np.ndarray) -> np.ndarray:
+def leaf_ref(first: np.ndarray | int, count: np.ndarray | int) -> np.ndarray:
     """Reference to a leaf holding leaf slots ``first .. first + count - 1``."""
     return (-1 - (np.asarray(first, np.int64) * 16 + count)).astype(np.int32)
 
@@ -150,7 +150,9 @@ def build_bvh(triangles: np.ndarray, max_leaf_size: int = 4, num_bins: int = 16)
     # ``tri_box`` hold the triangles of the nodes still to split, node after node.
     start, count = np.zeros(1, np.int64), np.array([num_tri], np.int64)
     box = np.concatenate([lo.min(axis=0), hi.max(axis=0)])[None] if num_tri else np.zeros((1, 6))
-    levels = [(start, count, box.astype(np.float32))]
+    levels: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = [
+        (start, count, box.astype(np.float32))
+    ]
     splits = []  # per level: (parent ids, id of each parent's left child; the right is next)
     ids, next_id, depth = np.zeros(1, np.int64), 1, 0
     elem, tri_box = order.copy(), tri_boxes

@@ -18,7 +18,7 @@ def _bundled_dir() -> Path:
     cmn_taichi is imported from a source tree that was never installed (``PYTHONPATH=.``), the
     top-level ``meshes/`` beside it."""
     try:
-        from cmn_taichi import meshes
+        import cmn_taichi.meshes as meshes
     except ImportError:
         return Path(__file__).resolve().parents[2] / "meshes"
     return Path(meshes.__file__).resolve().parent

@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 from scipy import ndimage
@@ -27,6 +28,14 @@ Rect = tuple[float, float, float, float]
 """(x_min, y_min, x_max, y_max) [m]."""
 Box = tuple[float, float, float, float, float, float]
 """(x_min, y_min, z_min, x_max, y_max, z_max) [m]."""
+
+
+class _PointMap(Protocol):
+    """A map of a local point (x, y) to another [m]. A protocol, not a ``Callable``, so that
+    mypy accepts the lambdas that bind a loop variable as a defaulted third parameter."""
+
+    def __call__(self, x: float, y: float, /) -> tuple[float, float]: ...
+
 
 ROBOT_RADIUS = 0.1
 """Radius of the robot the free-floor check keeps room for [m]."""
@@ -81,9 +90,7 @@ class _Piece:
         z_min, z_max = self.z_range
         return z_min < OBSTACLE_BAND[1] and z_max > OBSTACLE_BAND[0]
 
-    def mapped(
-        self, point: Callable[[float, float], tuple[float, float]], dz: float = 0.0
-    ) -> _Piece:
+    def mapped(self, point: _PointMap, dz: float = 0.0) -> _Piece:
         parts = []
         for part in self.parts:
             x0, y0, z0, x1, y1, z1 = part.box
@@ -390,7 +397,7 @@ def _kitchen_run(rng: np.random.Generator, space: _Space) -> list[_Piece]:
     counter = counter.mapped(lambda x, y: (x, y + 0.03))
     sink = float(rng.uniform(0.1, length - 0.7))
     hob = sink + 0.7 if sink + 1.4 < length else sink - 0.7
-    top = (
+    top: tuple[_Part, ...] = (
         _Part((0.0, 0.0, 0.86, length, depth, 0.9), "stone"),
         _Part((sink, 0.12, 0.9, sink + 0.6, 0.5, 0.905), "metal"),
     )

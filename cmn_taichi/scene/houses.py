@@ -24,9 +24,10 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import trimesh
@@ -154,6 +155,13 @@ def house_seed(name: str) -> int:
 # Layout: cells (rooms between wall centre lines) on the tick grid, shared walls, doors
 
 TickRect = tuple[int, int, int, int]
+_T = TypeVar("_T")
+
+
+def _four(values: Iterable[_T]) -> tuple[_T, _T, _T, _T]:
+    """The four values of a rectangle (``TickRect``, ``Rect``) edited as a list."""
+    a, b, c, d = values
+    return a, b, c, d
 
 
 @dataclass(frozen=True)
@@ -197,7 +205,7 @@ def _area(rect: TickRect) -> int:
 def _split(rect: TickRect, axis: int, at: int) -> tuple[TickRect, TickRect]:
     low, high = list(rect), list(rect)
     low[axis + 2], high[axis] = at, at
-    return tuple(low), tuple(high)
+    return _four(low), _four(high)
 
 
 def _draw_footprint(rng: np.random.Generator, rooms: int) -> TickRect:
@@ -225,7 +233,7 @@ def _cut_corner(rng: np.random.Generator, rect: TickRect) -> list[TickRect]:
         cut[other + 2] = cut[other] + keep
     else:
         cut[other] = cut[other + 2] - keep
-    halves[which] = tuple(cut)
+    halves[which] = _four(cut)
     return halves
 
 
@@ -498,7 +506,7 @@ def _rooms(layout: _Layout, dims: _Dimensions) -> list[_Room]:
                 floor[k] += sign * (dims.inner_wall if shared else dims.outer_wall) / 2
         name = f"{kind}_{counts.get(kind, 0)}"
         counts[kind] = counts.get(kind, 0) + 1
-        rooms.append(_Room(kind, name, tuple(_m(v) for v in cell), tuple(interior), tuple(floor)))
+        rooms.append(_Room(kind, name, _four(_m(v) for v in cell), _four(interior), _four(floor)))
     return rooms
 
 

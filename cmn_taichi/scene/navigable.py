@@ -204,14 +204,14 @@ def rasterize_slab(
             t = np.where(crosses, t, 0.0)[:, None]
             points.append(a[:, :2] + t * (b[:, :2] - a[:, :2]))
             valid.append(crosses)
-    points = np.stack(points, axis=1)  # (F, 9, 2) world x, y
-    valid = np.stack(valid, axis=1)
+    xy = np.stack(points, axis=1)  # (F, 9, 2) world x, y
+    is_valid = np.stack(valid, axis=1)
     scale = float(1 << _SUBPIXEL_BITS)
-    pixel = np.empty_like(points)
-    pixel[..., 0] = (points[..., 0] - spec.origin_x) / spec.cell_size - 0.5
-    pixel[..., 1] = (spec.origin_y - points[..., 1]) / spec.cell_size - 0.5
+    pixel = np.empty_like(xy)
+    pixel[..., 0] = (xy[..., 0] - spec.origin_x) / spec.cell_size - 0.5
+    pixel[..., 1] = (spec.origin_y - xy[..., 1]) / spec.cell_size - 0.5
     fixed = np.round(pixel * scale).astype(np.int32)
-    for corners, ok in zip(fixed, valid, strict=True):
+    for corners, ok in zip(fixed, is_valid, strict=True):
         hull = cv2.convexHull(corners[ok])
         cv2.fillConvexPoly(grid, hull, 1, lineType=cv2.LINE_8, shift=_SUBPIXEL_BITS)
         cv2.polylines(grid, [hull], True, 1, lineType=cv2.LINE_8, shift=_SUBPIXEL_BITS)

@@ -79,7 +79,8 @@ class CoarseMapNavEnv(gym.Env[dict[str, np.ndarray | int], np.int64]):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
         self.sim = make_simulator(1, house, mpp, observation, coarse_map, config, camera, depth)
         self.camera, self.render_mode = camera, render_mode
-        self.observation_space = self.sim.observation_space()
+        # gymnasium types a Dict space as one of dicts of spaces, not of their samples
+        self.observation_space = self.sim.observation_space()  # type: ignore[assignment]
         self.action_space = spaces.Discrete(3)
         self._started = False
 

@@ -146,6 +146,7 @@ class EpisodeSampler:
                 return "the greedy follower that measures l of SPL gets stuck on the way"
             length = actions * self.config.forward_step
         if heading is None:
+            assert rng is not None  # only a drawn start comes without a heading, with its rng
             heading = int(rng.integers(4))
         return Episode(Pose(*start, heading), goal, length, geodesic)
 

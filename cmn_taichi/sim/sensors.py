@@ -70,7 +70,7 @@ class PanoramaSensor:
 
     def spaces(self) -> dict[str, spaces.Space]:
         shape = (4, self.camera.height, self.camera.width)
-        out = {"panorama": spaces.Box(0, 255, (*shape, 3), np.uint8)}
+        out: dict[str, spaces.Space] = {"panorama": spaces.Box(0, 255, (*shape, 3), np.uint8)}
         if self.depth:
             out["depth"] = spaces.Box(0.0, np.inf, shape, np.float32)
         return out

@@ -236,12 +236,14 @@ class CoarseMapNavVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndar
             if seeds[b] is not None:
                 self._rngs[b] = seeding.np_random(int(seeds[b]))[0]
 
-    def _rng(self, b: int) -> np.random.Generator:
-        if self._rngs[b] is None:
-            self._rngs[b] = seeding.np_random()[0]
-        return self._rngs[b]
+    def _rng(self, b: int | np.integer) -> np.random.Generator:
+        rng = self._rngs[b]
+        if rng is None:
+            rng = self._rngs[b] = seeding.np_random()[0]
+        return rng
 
     def _copy_observations(self) -> dict[str, np.ndarray]:
+        assert self._observations is not None  # set by the first reset; step checks it
         return {key: value.copy() for key, value in self._observations.items()}
 
     def _info(self) -> dict[str, np.ndarray]:

@@ -76,6 +76,8 @@ class World:
     @cached_property
     def space(self) -> NavigableSpace:
         """Navigable space on the fine grid."""
+        # A world without a mesh is made with its space (from_navigable_space), never computed.
+        assert self.mesh is not None
         return compute_navigable_space(self.mesh, self.navigable_config)
 
     @cached_property

@@ -72,6 +72,7 @@ def test_wheel_holds_modules_houses_and_typing_marker(wheel):
     assert models and [m for m in models if m not in names] == []
 
 
+@pytest.mark.slow  # 4-7 s: installs the wheel and runs it
 def test_installed_wheel_finds_its_default_house(wheel, tmp_path):
     target = tmp_path / "target"
     _pip("install", "--target", str(target), str(wheel), cwd=tmp_path)

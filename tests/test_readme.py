@@ -3,9 +3,12 @@
 import re
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
+@pytest.mark.slow  # 5-6 s: the examples' episodes of CMN
 def test_python_api_examples_run(taichi_cpu, capsys):
     text = README.read_text()
     section = text[text.index("## Python API") : text.index("## The world the robot lives in")]

@@ -1,24 +1,34 @@
-"""The real CLI, in subprocesses, over a table of bad inputs: each gets a non-zero exit, exactly
-one ``error:`` line on stderr (Taichi's banner and ``warning:`` lines aside), no traceback, and
-leaves the folder it ran in as it was.
+"""The CLI over a table of bad inputs: each gets a non-zero exit, exactly one ``error:`` line on
+stderr (Taichi's banner and ``warning:`` lines aside), no traceback, and leaves the folder it ran
+in as it was.
 
-Every case runs in a folder of its own holding the inputs it needs (``FILES``); all cases run
-at once, a few at a time, in one fixture, and each is then checked as its own test.
+Every case runs in a folder of its own holding the inputs it needs (``_make_files``), in this
+process through ``cmn_taichi.cli.main``: its stderr read at the file descriptors, with the Python
+warnings and log records a process would print there (pytest otherwise keeps them), and Taichi
+initialised once for the session (``taichi_once``). A few cases (``IN_PROCESSES``), one or two per
+command and kind of failure, also run as real ``python -m cmn_taichi`` processes, for what only
+a process shows: its exit status, a stderr free of tracebacks from import to exit, and Taichi's
+banner kept off stdout.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
+import shutil
 import subprocess
 import sys
+import traceback
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from cmn_taichi.cli import main
 from cmn_taichi.perception.checkpoint import BUNDLED
 
 HOUSE = str(Path(__file__).resolve().parents[2] / "meshes" / "test_01.glb")
@@ -512,6 +522,18 @@ CASES = [
     ("unknown command", ["navigate-to-mars"], "invalid choice"),
 ]
 
+# The cases that also run as real processes (each imports torch and Taichi: seconds apiece).
+IN_PROCESSES = (
+    "missing mesh",  # maps: a CmnError before any work
+    "unknown command",  # argparse's own usage error and exit status
+    "evaluate a corrupt mesh",  # evaluate: a mesh that cannot be read
+    "navigate with no way to the goal",  # refused after Taichi is initialised (its banner)
+    "predict with another MPP's model",  # torch reads a checkpoint
+    "figure over an existing file",  # houses show
+    "dataset into a file",
+    "import a blank sheet",  # maps import: OpenCV reads the drawing
+)
+
 
 def _make_files(folder: Path) -> None:
     """The inputs the cases name, written by other tools than ours where they are meshes."""
@@ -606,6 +628,112 @@ def _snapshot(folder: Path) -> dict[str, str]:
     }
 
 
+def _check(outcome: dict, words: str) -> None:
+    lines = [
+        line
+        for line in outcome["stderr"].splitlines()
+        if line.strip() and not line.startswith(("[Taichi]", "warning:"))
+    ]
+    assert outcome["code"] != 0, outcome["stderr"]
+    assert "Traceback" not in outcome["stderr"], outcome["stderr"]
+    assert len(lines) == 1 and lines[0].startswith("error: "), outcome["stderr"]
+    assert words in lines[0], lines[0]
+    assert outcome["unchanged"], "the folder it ran in changed"
+
+
+@pytest.fixture(scope="module")
+def template(tmp_path_factory) -> Path:
+    """The inputs, made once and copied into each case's folder."""
+    folder = tmp_path_factory.mktemp("bad_input_files")
+    _make_files(folder)
+    return folder
+
+
+def test_the_table_is_long_enough():
+    assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)
+    assert set(IN_PROCESSES) <= {c[0] for c in CASES}
+
+
+# --- in this process
+
+
+@pytest.fixture()
+def taichi_once(monkeypatch, taichi_cpu):
+    """``init_taichi`` as ``ensure_taichi`` does it: initialised already (``taichi_cpu``), Taichi
+    is not initialised again, which would destroy the fields other tests of this process hold.
+    It still checks the arch and warns where another backend runs than the one asked for."""
+    from cmn_taichi import runtime
+
+    initialise = runtime.init_taichi
+
+    def init_once(arch: str = "cpu", num_threads: int | None = None, debug: bool = False) -> str:
+        from taichi.lang import impl
+
+        if impl.get_runtime().prog is None or arch not in runtime.ARCHS:
+            return initialise(arch, num_threads, debug)  # nothing to destroy, or refused
+        running = impl.current_cfg().arch.name
+        running = "cpu" if running in ("x64", "arm64") else running
+        if arch not in (running, "gpu") or (arch == "gpu" and running == "cpu"):
+            print(f"warning: Taichi has no {arch} backend here; running on the {running}",
+                  file=sys.stderr)  # fmt: skip
+        return running
+
+    monkeypatch.setattr(runtime, "init_taichi", init_once)
+
+
+def _as_python_warns() -> None:
+    """Python's default warning filters (as a process without -W starts with), in place of
+    pytest's, which catch everything."""
+    warnings.simplefilter("default")
+    for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning, ResourceWarning):
+        warnings.simplefilter("ignore", category)
+
+
+def _printed_by_logging(record: logging.LogRecord) -> bool:
+    """Whether a process would print ``record`` on stderr: logging's last resort prints records of
+    WARNING and above that reach no handler (pytest's own handlers on the root do not count)."""
+    if record.levelno < logging.WARNING:
+        return False
+    logger: logging.Logger | None = logging.getLogger(record.name)
+    while logger is not None:
+        if any(not type(h).__module__.startswith("_pytest") for h in logger.handlers):
+            return False
+        logger = logger.parent if logger.propagate else None
+    return True
+
+
+@pytest.mark.parametrize(("case_id", "args", "words"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_gets_one_error_line(
+    case_id, args, words, template, tmp_path, monkeypatch, capfd, caplog, taichi_once
+):
+    shutil.copytree(template, tmp_path, dirs_exist_ok=True)
+    monkeypatch.chdir(tmp_path)
+    before = _snapshot(tmp_path)
+    caplog.set_level(logging.WARNING)
+    capfd.readouterr()
+    printed = []
+    with warnings.catch_warnings(record=True) as caught:
+        _as_python_warns()
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # as `python -m cmn_taichi` would end
+            code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+        except Exception:  # what a process would print as it died
+            code, printed = 1, [traceback.format_exc()]
+    stdout, stderr = capfd.readouterr()
+    printed += [warnings.formatwarning(w.message, w.category, w.filename, w.lineno) for w in caught]
+    printed += [r.getMessage() for r in caplog.records if _printed_by_logging(r)]
+    outcome = {
+        "code": code,
+        "stderr": "\n".join([stderr, *printed]),
+        "unchanged": _snapshot(tmp_path) == before,
+    }
+    _check(outcome, words)
+
+
+# --- in real processes
+
+
 def _run(folder: Path, args: list[str]) -> dict:
     before = _snapshot(folder)
     env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
@@ -619,46 +747,37 @@ def _run(folder: Path, args: list[str]) -> dict:
     )
     return {
         "code": result.returncode,
+        "stdout": result.stdout,
         "stderr": result.stderr,
         "unchanged": _snapshot(folder) == before,
     }
 
 
 @pytest.fixture(scope="module")
-def outcomes(tmp_path_factory) -> dict[str, dict]:
-    root = tmp_path_factory.mktemp("bad_input")
-    template = root / "template"
-    template.mkdir()
-    _make_files(template)
-    import shutil
-
+def process_outcomes(template, tmp_path_factory) -> dict[str, dict]:
+    """The ``IN_PROCESSES`` cases, each in a copy of the inputs, run a few at a time."""
+    root = tmp_path_factory.mktemp("bad_input_processes")
+    cases = [case for case in CASES if case[0] in IN_PROCESSES]
     folders = {}
-    for case_id, _, _ in CASES:
-        folder = root / hashlib.sha1(case_id.encode()).hexdigest()[:10]
-        shutil.copytree(template, folder)
-        folders[case_id] = folder
+    for case_id, _, _ in cases:
+        folders[case_id] = root / hashlib.sha1(case_id.encode()).hexdigest()[:10]
+        shutil.copytree(template, folders[case_id])
     with ThreadPoolExecutor(max_workers=4) as pool:
-        futures = {cid: pool.submit(_run, folders[cid], args) for cid, args, _ in CASES}
+        futures = {cid: pool.submit(_run, folders[cid], args) for cid, args, _ in cases}
         return {cid: future.result() for cid, future in futures.items()}
 
 
-def test_the_table_is_long_enough():
-    assert len(CASES) >= 60 and len({c[0] for c in CASES}) == len(CASES)
-
-
-@pytest.mark.parametrize(("case_id", "args", "words"), CASES, ids=[c[0] for c in CASES])
-def test_bad_input_gets_one_error_line(outcomes, case_id, args, words):
-    outcome = outcomes[case_id]
-    lines = [
-        line
-        for line in outcome["stderr"].splitlines()
-        if line.strip() and not line.startswith(("[Taichi]", "warning:"))
-    ]
-    assert outcome["code"] != 0, outcome["stderr"]
-    assert "Traceback" not in outcome["stderr"], outcome["stderr"]
-    assert len(lines) == 1 and lines[0].startswith("error: "), outcome["stderr"]
-    assert words in lines[0], lines[0]
-    assert outcome["unchanged"], "the folder it ran in changed"
+@pytest.mark.slow  # 6-7 s: eight processes (all cases run in-process too)
+@pytest.mark.parametrize(
+    ("case_id", "args", "words"),
+    [case for case in CASES if case[0] in IN_PROCESSES],
+    ids=[case[0] for case in CASES if case[0] in IN_PROCESSES],
+)
+def test_bad_input_in_a_real_process(process_outcomes, case_id, args, words):
+    outcome = process_outcomes[case_id]
+    _check(outcome, words)
+    assert outcome["code"] == 2, outcome["stderr"]  # the exit status the README gives
+    assert "[Taichi]" not in outcome["stdout"], outcome["stdout"]  # stdout carries results
 
 
 def _options(parser, command=""):

@@ -46,6 +46,7 @@ def test_evaluate_writes_records_results_and_table(tmp_path, house, capsys, taic
     assert "--force" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # 5-6 s: maps and two runs of evaluate
 def test_a_users_coarse_map_without_metadata(tmp_path, house, capsys, taichi_cpu):
     import numpy as np
 
@@ -83,6 +84,7 @@ def test_bad_options_are_one_error_line(tmp_path, capsys, extra, message):
     assert not (tmp_path / "o").exists(), "bad input must not leave an output folder behind"
 
 
+@pytest.mark.slow  # 9-10 s: four methods, then CMN's exact likelihood
 def test_every_method_and_the_protocol_options(tmp_path, house, capsys, taichi_cpu):
     base = ["evaluate", "--mesh", house, "--episodes", "3", "--mpp", "0.5", "--seed", "2"]
     methods = ["--methods", "cmn,rmn,rmn-matched,rnd"]
@@ -150,6 +152,7 @@ def test_a_failed_start_leaves_nothing_and_force_keeps_old_results_until_new_one
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
 
 
+@pytest.mark.slow  # 4-5 s: two runs of evaluate
 def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, capsys, taichi_cpu):
     by_name, by_path = tmp_path / "name", tmp_path / "path"
     assert main(["evaluate", "--mesh", "test_01", *SMALL, "--out", str(by_name), "--json"]) == 0
@@ -158,10 +161,25 @@ def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, cap
     assert json.loads(capsys.readouterr().out)["results"] == named
 
 
-def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
-    """Task HD on one house: the drawing imported from its photo is the map CMN and MCSE are
+def test_task_hd_writes_its_results_table_and_figures(tmp_path, capsys, taichi_cpu):
+    """Task HD on one house, one episode of RND (blind, and quick): the quick form of
+    test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map, whose methods see."""
+    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "1"]
+    args += ["--methods", "rnd", "--out", str(tmp_path / "hd"), "--json"]
+    assert main([*args, "--figures"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["results"]["HD"]) == {"rnd"}
+    assert report["results"]["HD"]["rnd"]["0.3"]["episodes"] == 1
+    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_rnd_*.png"))) == 1
+    assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
+    (record,) = [json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").open()]
+    assert record["method"] == "rnd"
+
+
+def test_task_hd_maps_the_drawing_for_cmn_and_resized_for_rmn():
+    """Task HD: the drawing imported from the house's photo is the map CMN (and MCSE) are
     handed, and RMN's is it resized to the house's 0.15 m top-down shape over the navigable
-    bounds (the authors' RMN); all face the same episodes, whose goals the drawing marks."""
+    bounds (the authors' RMN)."""
     from cmn_taichi.config import HD_MPP
     from cmn_taichi.evaluation.methods import METHODS
     from cmn_taichi.evaluation.runs import handed_map
@@ -169,19 +187,6 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
     from cmn_taichi.maps.rescale import topdown_shape
     from cmn_taichi.sim.drawings import use_sketch
     from cmn_taichi.sim.world import load_world
-
-    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
-    args += ["--methods", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
-    assert main([*args, "--figures"]) == 0
-    report = json.loads(capsys.readouterr().out)
-    assert set(report["results"]["HD"]) == {"cmn", "rmn", "mcse"}
-    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_*.png"))) == 6
-    assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
-    records = [
-        json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").read_text().splitlines()
-    ]
-    starts = {m: [r["start"] for r in records if r["method"] == m] for m in ("cmn", "rmn", "mcse")}
-    assert starts["cmn"] == starts["rmn"] == starts["mcse"]
 
     world = use_sketch(load_world("test_01"), seed=0)
     assert isinstance(world.drawing.spec, WarpedGridSpec)
@@ -196,6 +201,25 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
     assert rmn.spec.origin_y == pytest.approx(bounds[3] + 0.15)
 
 
+@pytest.mark.slow  # 30-34 s: CMN, RMN and MCSE on panoramas, 2 episodes
+def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
+    """Task HD on one house, its episodes run: CMN, RMN and MCSE, each handed its map (the test
+    above), face the same episodes, whose goals the drawing marks."""
+    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
+    args += ["--methods", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
+    assert main([*args, "--figures"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["results"]["HD"]) == {"cmn", "rmn", "mcse"}
+    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_*.png"))) == 6
+    assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
+    records = [
+        json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").read_text().splitlines()
+    ]
+    starts = {m: [r["start"] for r in records if r["method"] == m] for m in ("cmn", "rmn", "mcse")}
+    assert starts["cmn"] == starts["rmn"] == starts["mcse"]
+
+
+@pytest.mark.slow  # 5-7 s: four runs of evaluate
 def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, capsys, taichi_cpu):
     out = tmp_path / "run"
     assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0

@@ -1,7 +1,7 @@
 """``python -m cmn_taichi navigate``: the default episode with its record, figure and animation;
 the same episodes as ``evaluate``; a user's own meshes written by other tools in either up axis,
 and ROS maps; a given start and goal; outputs replaced only when asked. (The bad inputs are in
-test_bad_input.py, run as real subprocesses.)"""
+test_bad_input.py.)"""
 
 import json
 from pathlib import Path
@@ -52,12 +52,12 @@ def _replayed(record: dict, world) -> None:
     assert record["success"] or record["steps"] == 500
 
 
-def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, taichi_cpu):
+def _check_the_default_outputs(summary: dict, out: Path) -> dict:
+    """A default-settings episode (test_00, Task CI, CMN, MPP 0.3, seed 0): its record, figure
+    and animation (a frame per step and one of the end), and nothing else in ``out``."""
     import cv2
     from PIL import Image
 
-    out = tmp_path / "cmn_output"
-    summary = _navigate(capsys, "--out", str(out), "--json")
     (record,) = summary["episodes"]
     assert (record["house"], record["task"], record["method"], record["mpp"], record["seed"]) == (
         "test_00",
@@ -82,8 +82,28 @@ def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, tai
         assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == frames
         video.release()
     assert sorted(p.name for p in out.iterdir()) == sorted(Path(f).name for f in summary["files"])
+    return record
 
 
+def test_a_short_episode_at_the_defaults_with_its_figure_and_animation(
+    tmp_path, capsys, taichi_cpu
+):
+    """The default episode's outputs, from a given start 0.45 m south of a given goal (a turn
+    and a step or so): the quick form of the test below."""
+    out = tmp_path / "cmn_output"
+    start, goal = "9.5385,4.8315,0", "9.5385,5.2815"
+    summary = _navigate(capsys, "--start", start, "--goal", goal, "--out", str(out), "--json")
+    record = _check_the_default_outputs(summary, out)
+    assert record["start"] == [9.5385, 4.8315, 0] and record["goal"] == [9.5385, 5.2815]
+
+
+@pytest.mark.slow  # 66-70 s: some 200 steps, each frame of them animated
+def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, taichi_cpu):
+    out = tmp_path / "cmn_output"
+    _check_the_default_outputs(_navigate(capsys, "--out", str(out), "--json"), out)
+
+
+@pytest.mark.slow  # 10-11 s: three runs of navigate and three of evaluate
 def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, taichi_cpu):
     house = str(resolve_house("test_01"))
     common = ["--mesh", house, "--mpp", "0.5", "--episodes", "3", "--seed", "2"]
@@ -128,6 +148,7 @@ def _write_flat(folder, suffix: str, up: str):
     return path
 
 
+@pytest.mark.slow  # 5 s: six meshes written and navigated
 def test_own_meshes_from_other_tools_in_either_up_axis(tmp_path, capsys, taichi_cpu):
     """The same flat as .glb, .obj, .ply, y-up and z-up: each read the right way up, and all
     give the same episode, step for step (a 3-episode run, so that the records hold several
@@ -148,6 +169,7 @@ def test_own_meshes_from_other_tools_in_either_up_axis(tmp_path, capsys, taichi_
         assert other == first, key
 
 
+@pytest.mark.slow  # 7-8 s: Task CI on panoramas, every step animated
 def test_task_ci_with_pictures_on_an_own_mesh(tmp_path, capsys, taichi_cpu):
     from PIL import Image
 
@@ -171,6 +193,7 @@ def _two_rooms_grid() -> np.ndarray:
     return grid
 
 
+@pytest.mark.slow  # 10 s: four runs of navigate, with figures
 def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
     from cmn_taichi.cli.common import metric_world
     from cmn_taichi.grid import GridSpec
@@ -202,6 +225,7 @@ def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
     assert given["episodes"] == made["episodes"]
 
 
+@pytest.mark.slow  # 4-5 s: five runs of navigate
 def test_a_given_start_and_goal_cell_and_outputs_replaced_only_when_asked(
     tmp_path, capsys, taichi_cpu
 ):

@@ -31,6 +31,7 @@ def data(tmp_path_factory, taichi_cpu):
 TINY = ["--mpp", "0.5", "--samples", "40", "--val-samples", "9", "--test-samples", "9"]
 
 
+@pytest.mark.slow  # 4-5 s: renders data, trains and scores a model
 def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, capsys):
     out = tmp_path / "m.pt"
     args = ["train", *TINY, "--data", str(data), "--epochs", "2", "--out", str(out), "--json"]

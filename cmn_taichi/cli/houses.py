@@ -192,7 +192,6 @@ def run_list(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.grid import GridSpec
     from cmn_taichi.maps.figures import house_figure
-    from cmn_taichi.render.topdown import top_down_view
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
     from cmn_taichi.sim.world import load_world
@@ -206,7 +205,9 @@ def run_show(args: argparse.Namespace) -> int:
     x0, x1, y0, y1 = metric.spec.extent
     view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
     cut = space.floor_height + _cut_height(house_info(path))
-    init_taichi("cpu")
+    init_taichi("cpu")  # before taichi is imported, so that its banner goes to stderr
+    from cmn_taichi.render.topdown import top_down_view
+
     view = top_down_view(mesh, view_spec, cut_height=cut)
     house_figure(view, view_spec.extent, metric, coarse, title=path.stem, out=args.out)
 

@@ -18,7 +18,7 @@ import torch
 from cmn_taichi.errors import CmnError
 from cmn_taichi.filter.upsampling import PREDICTION_SIZE
 from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
-from cmn_taichi.perception.model import build
+from cmn_taichi.perception.model import SmallCNN, build
 
 FORMAT = "cmn_taichi.local_occupancy/1"
 BUNDLED = Path(__file__).with_name("models")
@@ -133,9 +133,18 @@ def find(mpp: float, path: str | Path | None = None) -> Path:
 
 
 def load_checked(path: str | Path, mpp: float) -> Checkpoint:
-    """:func:`load`, refusing a checkpoint trained for another MPP than ``mpp``."""
+    """:func:`load`, refusing a checkpoint trained for another MPP than ``mpp``, or one whose
+    network does not read panoramas (the pretrained head reads EfficientNet features, which
+    only the predictor comparison computes)."""
     checkpoint = load(path)
     checkpoint.check_mpp(mpp)
+    architecture = checkpoint.record["architecture"]
+    if architecture != SmallCNN.architecture:
+        raise CmnError(
+            f"checkpoint {path} is a {architecture} head, which reads EfficientNet features, "
+            f"not panoramas; navigate, evaluate and predict take {SmallCNN.architecture} "
+            "checkpoints (train --architecture small-cnn)"
+        )
     return checkpoint
 
 

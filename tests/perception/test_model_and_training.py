@@ -106,6 +106,20 @@ def test_a_checkpoint_round_trips_and_refuses_another_mpp(tmp_path):
     assert checkpoint.for_map(0.4, tmp_path).path.name == "local_occupancy_mpp0.4.pt"
     with pytest.raises(CmnError, match="no local-occupancy model for MPP 0.5"):
         checkpoint.for_map(0.5, tmp_path)
+
+
+def test_a_head_on_pretrained_features_is_refused_where_panoramas_are_read(tmp_path):
+    """The pretrained head reads EfficientNet features, not panoramas: navigating with it is
+    refused in one line, not a shape error deep in the network."""
+    from cmn_taichi.perception.model import PretrainedFeatureHead
+
+    torch.manual_seed(0)
+    checkpoint.save(tmp_path / "head.pt", PretrainedFeatureHead(hidden=16), {"mpp": 0.3})
+    assert (
+        checkpoint.load(tmp_path / "head.pt").record["architecture"] == "efficientnet-lite0-frozen"
+    )
+    with pytest.raises(CmnError, match="reads EfficientNet features, not panoramas"):
+        checkpoint.for_map(0.3, tmp_path / "head.pt")
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(CmnError, match="cannot read checkpoint"):
         checkpoint.load(tmp_path / "junk.pt")

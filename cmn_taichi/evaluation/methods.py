@@ -12,6 +12,7 @@ it knows what it will run.
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -52,19 +53,11 @@ class MethodSpec:
         return configs.env.forward_step if self.rescaled else mpp
 
     def own_parameters(self, configs: RunConfig) -> dict:
-        """Its own parameters, as a run folder records them (JSON's types)."""
+        """Its own parameters as a run folder records them: round-tripped through JSON, so
+        that they compare equal to what a folder reads back (tuples become lists)."""
         if self.parameters is None:
             return {}
-        return _as_json(dataclasses.asdict(getattr(configs, self.parameters)))
-
-
-def _as_json(value):
-    """``value`` with tuples as lists, as it reads back from JSON."""
-    if isinstance(value, dict):
-        return {k: _as_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_as_json(v) for v in value]
-    return value
+        return json.loads(json.dumps(dataclasses.asdict(getattr(configs, self.parameters))))
 
 
 def _cmn(configs: RunConfig, occupancy):

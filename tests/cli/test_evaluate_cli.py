@@ -234,6 +234,11 @@ def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, caps
     run = json.loads((out / "run.json").read_text())
     assert run["methods"]["mcse"]["particles"] == 4000
     assert "| MCSE |" in (out / "table.md").read_text()
+    # rerun as it is, it resumes: its parameters compare equal as they read back from run.json
+    # (a tuple, MCSE's scale range, reads back as a list)
+    finished = (out / "episodes.jsonl").read_text()
+    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out)]) == 0
+    assert (out / "episodes.jsonl").read_text() == finished
     # the same folder with MCSE's parameters changed (here, by editing what it recorded)
     run["methods"]["mcse"]["particles"] = 10
     (out / "run.json").write_text(json.dumps(run))

@@ -380,7 +380,10 @@ def run_mutant(mutant: Mutant, workdir: Path) -> tuple[str, str | None]:
         env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON", PYTHONPATH=str(workdir))
         env.pop("PYTHONSAFEPATH", None)
         result = subprocess.run(
-            [sys.executable, "-m", "pytest", "-x", "-rfE", "-p", "no:cacheprovider", *mutant.tests],
+            # one process (-n 0): -x stops at the first failure, and two workers per mutant
+            # cost more to start than they save
+            [sys.executable, "-m", "pytest", "-x", "-n", "0", "-rfE", "-p", "no:cacheprovider"]
+            + list(mutant.tests),
             cwd=workdir,
             env=env,
             capture_output=True,

@@ -74,3 +74,18 @@ def stdout_to_stderr() -> Iterator[None]:
         sys.stdout.flush()
         os.dup2(saved, 1)
         os.close(saved)
+
+
+def use_threads(arch: str, threads: int | None) -> None:
+    """Initialise Taichi on ``arch`` with ``threads`` CPU threads in a worker process that has
+    not (None: leave an initialised one as it is, or take every core), and give torch as many."""
+    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+    with stdout_to_stderr():
+        from taichi.lang import impl
+
+    if impl.get_runtime().prog is None:
+        init_taichi(arch, num_threads=threads)
+    if threads is not None:
+        import torch
+
+        torch.set_num_threads(threads)

@@ -23,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
         navigate,
         predict,
         render,
+        reproduce,
         train,
     )
     from cmn_taichi.cli.common import OneLineParser
@@ -33,7 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"cmn_taichi {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (navigate, houses, maps, maps_import, render, dataset, train, predict, evaluate):
+    commands = (navigate, houses, maps, maps_import, render, dataset, train, predict, evaluate)
+    for module in (*commands, reproduce):
         module.register(subparsers)
     return parser
 

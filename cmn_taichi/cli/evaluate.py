@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
@@ -40,14 +43,16 @@ from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
+LOCAL_RAY = "local"  # --ray without an address: a Ray started on this machine for the run
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
-RECORDS, RUN, RESULTS, TABLE, FIGURES = (
+RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
     "episodes.jsonl",
     "run.json",
     "results.json",
     "table.md",
     "figures",
+    "times.json",
 )
 
 
@@ -103,6 +108,12 @@ def register(subparsers) -> None:
         default=[],
         help="evaluate on this mesh file or bundled house instead of a split (repeatable; "
         "default: the split)",
+    )
+    parser.add_argument(
+        "--houses",
+        type=integer(1),
+        default=None,
+        help="only the split's first N houses (default: all of them)",
     )
     add_up_flag(parser)
     parser.add_argument(
@@ -169,16 +180,112 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
+    add_executor_options(parser)
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
     add_json_flag(parser)
     parser.set_defaults(func=run)
 
 
+def add_executor_options(parser: argparse.ArgumentParser) -> None:
+    """--workers and --ray: where the (house, MPP, method) jobs run."""
+    parser.add_argument(
+        "--workers",
+        type=integer(1),
+        default=1,
+        help="run the (house, MPP, method) jobs in this many processes on this machine, the "
+        "cores shared among them (default %(default)s: in this process); the numbers are the "
+        "same either way",
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const=LOCAL_RAY,
+        default=None,
+        metavar="ADDRESS",
+        help="run the jobs as Ray tasks, one CPU each: on the cluster at ADDRESS (e.g. "
+        "10.0.0.1:6379, its head started by `ray start --head`), or without ADDRESS on a Ray "
+        "started here; the numbers are the same as a local run's (needs pip install "
+        "'cmn_taichi[ray]'; default: not on Ray)",
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from cmn_taichi.runtime import init_taichi
 
+    evaluation = prepare(args)
+    if evaluation.jobs:
+        init_taichi(args.arch)  # warns where it falls back to the CPU
+    with progress_bar(evaluation.total, evaluation.done, "evaluate", args.json) as bar:
+        execute([evaluation], bar, args)
+    summary = evaluation.finish()
+    table = (args.out / TABLE).read_text()
+    emit(
+        args,
+        {**summary, "meshes": evaluation.frames, "out": str(args.out)},
+        [table.rstrip(), f"wrote {args.out}"],
+    )
+    return 0
+
+
+@dataclass
+class Evaluation:
+    """One evaluation, checked and ready to run: its options, methods, houses, settings and
+    folder, and the (house, MPP, method) jobs that the folder's records lack."""
+
+    args: argparse.Namespace
+    methods: list[str]
+    houses: list[HouseSource]
+    settings: dict
+    folder: _RunFolder
+    jobs: list[tuple[HouseSource, float, str]]
+    frames: dict  # how each mesh of the run was read, by house
+
+    @property
+    def total(self) -> int:
+        """Episodes of the whole evaluation."""
+        args = self.args
+        return len(self.houses) * len(args.mpp) * len(self.methods) * args.episodes
+
+    @property
+    def done(self) -> int:
+        """Episodes already in the folder."""
+        return self.total - len(self.jobs) * self.args.episodes
+
+    def add(self, job: JobResult) -> None:
+        """A finished job's records and figures, into the folder."""
+        self.folder.append(job.records, job.figures, job.seconds)
+        if job.frame is not None:
+            self.frames.setdefault(job.house, job.frame[0])
+
+    def finish(self) -> dict:
+        """Write results.json and table.md over the run's houses, MPPs and methods (the folder's
+        records put in one order first); the summary written."""
+        from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
+
+        args, names = self.args, [house.name for house in self.houses]
+        records = self.folder.finish(names)
+        mpps = [mpp_key(m) for m in args.mpp]
+        chosen = [
+            r
+            for r in records
+            if r["method"] in self.methods and r["mpp"] in mpps and r["house"] in names
+        ]
+        results = summarise(chosen)
+        table = markdown_table(results, args.task, self.methods, mpps)
+        summary = {"results": results, "houses": names, "settings": self.settings}
+        write_atomically(args.out / RESULTS, json.dumps(summary, indent=2) + "\n")
+        write_atomically(args.out / TABLE, table)
+        return summary
+
+
+def prepare(args: argparse.Namespace) -> Evaluation:
+    """The evaluation that ``args`` asks for, every option and input file checked (a bad one is
+    refused before anything is written), and the jobs it still lacks."""
+    from cmn_taichi.evaluation.report import mpp_key
+
     methods = _methods(args.methods)
+    check_executor_options(args)
     if args.task == "HD" and args.mpp is not None:
         raise CmnError(
             f"Task HD imports each drawing at cells of {HD_MPP:g} m on average; drop --mpp"
@@ -186,13 +293,53 @@ def run(args: argparse.Namespace) -> int:
     args.mpp = (HD_MPP,) if args.task == "HD" else (args.mpp or DEFAULT_MPPS)
     settings = _settings(args)
     houses = _houses(args)  # checks the input files before anything is written
-    settings["inputs"] = _input_digests(args, [name for name, _ in houses])
+    settings["inputs"] = _input_digests(args, [house.name for house in houses])
     parameters = {m: METHODS[m].own_parameters(_configs(args)) for m in methods}
     folder = _RunFolder(args.out, settings, args.force, {m: p for m, p in parameters.items() if p})
-    init_taichi(args.arch)  # warns where it falls back to the CPU
-    new, frames = _run_missing(args, houses, methods, folder)
-    _report(args, folder.records + new, [name for name, _ in houses], methods, settings, frames)
-    return 0
+    done = {(r["method"], r["mpp"], r["house"]) for r in folder.records}
+    jobs = [
+        (house, mpp, method)
+        for house in houses
+        for mpp in args.mpp
+        for method in methods
+        if (method, mpp_key(mpp), house.name) not in done
+    ]
+    return Evaluation(args, methods, houses, settings, folder, jobs, {})
+
+
+def progress_bar(total: int, done: int, name: str, quiet: bool):
+    """A progress bar over episodes (none with ``quiet``); use it as a context, so that it is
+    closed, its line ended, before an error is printed."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, desc=name, unit="episode", disable=quiet)
+
+
+def execute(evaluations: list[Evaluation], bar, options: argparse.Namespace) -> None:
+    """Run the jobs of all ``evaluations`` (here, in --workers processes or on Ray, as
+    ``options`` say), and add each job's records to its evaluation's folder as it finishes."""
+    calls = [(e, job) for e in evaluations for job in e.jobs]
+    jobs = [(e.args, *job) for e, job in calls]
+    for index, job in run_jobs(evaluation_job, options, jobs):
+        evaluation = calls[index][0]
+        first = job.house not in evaluation.frames
+        evaluation.add(job)
+        if first and evaluation.args.mesh and job.frame is not None and not evaluation.args.json:
+            bar.write(f"{job.house}: {job.frame[1]}")
+        rate = sum(r["success"] for r in job.records) / len(job.records)
+        task = evaluation.args.task
+        bar.set_postfix_str(f"{task} {job.house} MPP {job.mpp} {job.method}: SR {100 * rate:.0f}%")
+        bar.update(len(job.records))
+
+
+def check_executor_options(args: argparse.Namespace) -> None:
+    """--ray and --workers are not given together, and Ray is there when asked for."""
+    from cmn_taichi.evaluation.executors import require_ray
+
+    if args.ray is not None and args.workers > 1:
+        raise CmnError("--ray runs the jobs on Ray's workers; drop --workers")
+    if args.ray is not None:
+        require_ray()
 
 
 def _settings(args: argparse.Namespace) -> dict:
@@ -202,6 +349,8 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.mesh and args.metric_map:
         raise CmnError("give --mesh or --metric-map, not both")
     houses = len(args.mesh) + len(args.metric_map)
+    if houses and args.houses is not None:
+        raise CmnError("--houses counts the split's houses; drop it with --mesh or --metric-map")
     if args.coarse_map is not None and (houses != 1 or len(args.mpp) != 1):
         raise CmnError(
             "--coarse-map needs exactly one --mesh or --metric-map and one --mpp (the map's own)"
@@ -251,75 +400,25 @@ def _settings(args: argparse.Namespace) -> dict:
     }
 
 
-def _run_missing(
-    args: argparse.Namespace, houses, methods: list[str], folder: _RunFolder
-) -> tuple[list[dict], dict]:
-    """Run every (house, MPP, method) batch that the folder's records lack, with a progress
-    bar, and append each to the folder as it finishes; the new records, and how each mesh
-    loaded in this run was read (up axis and why)."""
-    from tqdm import tqdm
-
-    from cmn_taichi.evaluation.report import mpp_key
-    from cmn_taichi.evaluation.runs import episode_set
-
-    done = {(r["method"], r["mpp"], r["house"]) for r in folder.records}
-    new: list[dict] = []
-    frames: dict = {}
-    bar = tqdm(
-        total=len(houses) * len(args.mpp) * len(methods),
-        desc="evaluate",
-        unit="batch",
-        disable=args.json,
+def run_jobs(function, options: argparse.Namespace, jobs: list[tuple]) -> Iterator:
+    """``(index, function(*job, threads))`` for every job, as they finish: here, in
+    ``options.workers`` processes of this machine, or on Ray (``options.ray``: an address, or
+    ``"local"`` for a Ray started here); ``threads`` is what each may use (None: all)."""
+    from cmn_taichi.evaluation.executors import (
+        run_here,
+        run_in_processes,
+        run_on_ray,
+        worker_threads,
     )
-    with bar:  # closed, its line ended, before an error is printed
-        for name, load in houses:
-            todo = {
-                mpp: [m for m in methods if (m, mpp_key(mpp), name) not in done] for mpp in args.mpp
-            }
-            bar.update(sum(len(methods) - len(t) for t in todo.values()))
-            if not any(todo.values()):
-                continue
-            world = load()
-            if world.mesh is not None:
-                frames[name], text = mesh_frame(world.mesh)
-                if args.mesh and not args.json:
-                    bar.write(f"{name}: {text}")
-            for mpp, mpp_methods in todo.items():
-                if not mpp_methods:
-                    continue
-                configs = _configs(args)
-                episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
-                for method in mpp_methods:
-                    batch = _run_method(world, mpp, episodes, method, args)
-                    new += batch
-                    folder.append(batch)
-                    rate = sum(r["success"] for r in batch) / len(batch)
-                    bar.set_postfix_str(f"{name} MPP {mpp:g} {method}: SR {100 * rate:.0f}%")
-                    bar.update(1)
-    return new, frames
 
-
-def _report(
-    args, records: list[dict], names: list[str], methods: list[str], settings, frames: dict
-) -> None:
-    """Write results.json and table.md over the chosen houses, MPPs and methods, and print
-    (with, under ``meshes``, how the meshes loaded in this run were read)."""
-    from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
-
-    mpps = [mpp_key(m) for m in args.mpp]
-    chosen = [
-        r for r in records if r["method"] in methods and r["mpp"] in mpps and r["house"] in names
-    ]
-    results = summarise(chosen)
-    table = markdown_table(results, args.task, methods, mpps)
-    summary = {"results": results, "houses": names, "settings": settings}
-    write_atomically(args.out / RESULTS, json.dumps(summary, indent=2) + "\n")
-    write_atomically(args.out / TABLE, table)
-    emit(
-        args,
-        {**summary, "meshes": frames, "out": str(args.out)},
-        [table.rstrip(), f"wrote {args.out}"],
-    )
+    if options.ray is not None:
+        address = None if options.ray == LOCAL_RAY else options.ray
+        return run_on_ray(function, [(*job, 1) for job in jobs], address)
+    if options.workers > 1 and len(jobs) > 1:
+        threads = worker_threads(options.workers)
+        calls = [(*job, threads) for job in jobs]
+        return run_in_processes(function, calls, min(options.workers, len(jobs)))
+    return run_here(function, [(*job, None) for job in jobs])
 
 
 def _methods(text: str) -> list[str]:
@@ -332,22 +431,74 @@ def _methods(text: str) -> list[str]:
     return methods
 
 
-def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
-    """(name, a function loading its world) for the --mesh files, the --metric-map files or
-    the split; the files are checked here, before anything is written."""
-    from cmn_taichi.scene.houses import house_names
-    from cmn_taichi.sim.drawings import use_sketch
-    from cmn_taichi.sim.world import load_world
+@dataclass(frozen=True)
+class HouseSource:
+    """One house of a run, as any process can load it: a generated or bundled house by
+    ``name``, or the user's mesh or metric map at ``path``."""
 
-    coarse = coarse_config(args)
-    if args.task == "HD":  # drawings are made from the generated houses' layouts
-        names = [str(m) for m in args.mesh] or house_names(args.split)
+    name: str
+    path: Path | None = None
+
+    def load(self, args: argparse.Namespace):
+        """Its world as the run's options make it (Task HD: with its drawing; a --coarse-map
+        handed over), kept for the process's next job on the same house, options and files."""
+        global _last_world
+        key = (self, *self._inputs(args))
+        if _last_world is not None and _last_world[0] == key:
+            return _last_world[1]
+        _last_world = None  # the old world goes before the new one is built
+        world = self._load(args)
+        _last_world = (key, world)
+        return world
+
+    def _inputs(self, args: argparse.Namespace) -> tuple:
+        """What its world depends on: the options that load it and its files' stamps."""
+
+        def stamp(path: Path | None) -> tuple | None:
+            if path is None or not path.is_file():
+                return None
+            stat = path.stat()
+            return (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+
+        options = ("task", "seed", "up", "units", "coarse_map", "map_origin", "inflate", "mpp")
+        values = tuple(str(getattr(args, name, None)) for name in options)
+        return (*values, str(coarse_config(args)), stamp(self.path), stamp(args.coarse_map))
+
+    def _load(self, args: argparse.Namespace):
+        from cmn_taichi.sim.drawings import use_sketch
+        from cmn_taichi.sim.world import load_world
+
+        coarse = coarse_config(args)
+        if args.task == "HD":  # drawings are made from the generated houses' layouts
+            return use_sketch(load_world(self.name), args.seed)
+        if self.path is None:
+            return load_world(self.name, coarse_config=coarse)
+        if args.metric_map:
+            world = metric_world(self.path, args.inflate, coarse)
+        else:
+            world = load_world(self.path, args.up, args.units, coarse_config=coarse)
+        if args.coarse_map is not None:
+            origin = parse_xy(args.map_origin, "--map-origin")
+            use_own_coarse_map(world, args.coarse_map, args.mpp[0], origin)
+        return world
+
+
+_last_world: tuple[tuple, object] | None = None  # HouseSource.load's, per process
+
+
+def _houses(args: argparse.Namespace) -> list[HouseSource]:
+    """The houses of the --mesh files, the --metric-map files or the split; the user's files
+    are read here, before anything is written, so that a bad one is refused at once."""
+    from cmn_taichi.scene.houses import house_names
+
+    if args.task == "HD":
+        names = [str(m) for m in args.mesh] or house_names(args.split)[: args.houses]
         unknown = [n for n in names if n not in house_names("all")]
         if unknown:
             raise CmnError(
                 f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
             )
-        return [(name, lambda name=name: use_sketch(load_world(name), args.seed)) for name in names]
+        return [HouseSource(name) for name in names]
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
 
@@ -358,20 +509,12 @@ def _houses(args: argparse.Namespace) -> list[tuple[str, object]]:
         raise CmnError(f"map file not found: {missing[0]}")
     if len({p.stem for p in files}) != len(files):
         raise CmnError("two house files share a name; rename one")
-    if files:  # the user's files, read now: a bad mesh or map is refused before any output
-        if args.metric_map:
-            worlds = [metric_world(p, args.inflate, coarse) for p in files]
-        else:
-            worlds = [load_world(p, args.up, args.units, coarse_config=coarse) for p in files]
-        if args.coarse_map is not None:
-            origin = parse_xy(args.map_origin, "--map-origin")
-            for world in worlds:
-                use_own_coarse_map(world, args.coarse_map, args.mpp[0], origin)
-        return [(world.name, lambda world=world: world) for world in worlds]
-    return [
-        (name, lambda name=name: load_world(name, coarse_config=coarse))
-        for name in house_names(args.split)
-    ]
+    houses = []
+    for path in files:
+        house = HouseSource(path.stem, path)
+        house.load(args)  # checked now; kept for this process's first job on it
+        houses.append(house)
+    return houses or [HouseSource(name) for name in house_names(args.split)[: args.houses]]
 
 
 def _configs(args: argparse.Namespace) -> RunConfig:
@@ -382,23 +525,40 @@ def _configs(args: argparse.Namespace) -> RunConfig:
     )
 
 
-def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespace) -> list[dict]:
-    """One method on one episode set, all episodes in lockstep in one vector env: its records,
-    and its figures with --figures."""
+@dataclass
+class JobResult:
+    """What one (house, MPP, method) job gives back: its episodes' records, its figures (file
+    name: PNG bytes, with --figures) and how its mesh was read (:func:`mesh_frame`'s; None
+    for a metric map)."""
+
+    house: str
+    mpp: str
+    method: str
+    records: list[dict]
+    figures: dict[str, bytes]
+    frame: tuple[dict, str] | None
+    seconds: float  # the job's wall-clock time
+
+
+def evaluation_job(
+    args: argparse.Namespace, house: HouseSource, mpp: float, method: str, threads: int | None
+) -> JobResult:
+    """One method on one house's episodes at one MPP, all in lockstep in one vector env, in
+    whatever process runs it (``threads``: the CPU threads it may use, None for all)."""
     from cmn_taichi.evaluation.recorders import BeliefRecorder, TrajectoryRecorder
     from cmn_taichi.evaluation.report import mpp_key
-    from cmn_taichi.evaluation.runs import build_run
+    from cmn_taichi.evaluation.runs import build_run, episode_set
+    from cmn_taichi.runtime import use_threads
 
+    began = time.perf_counter()
+    use_threads(args.arch, threads)
+    world = house.load(args)
+    configs = _configs(args)
+    episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
     run = build_run(
-        world,
-        args.task,
-        method,
-        mpp,
-        _configs(args),
-        episodes=episodes,
-        seed=args.seed,
+        world, args.task, method, mpp, configs, episodes=episodes, seed=args.seed,
         models=args.models,
-    )
+    )  # fmt: skip
     recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
     results = run.run(recorders)
     common = {"task": args.task, "method": method, "mpp": mpp_key(mpp), "house": world.name}
@@ -406,9 +566,10 @@ def _run_method(world, mpp: float, episodes, method: str, args: argparse.Namespa
         {**common, "episode": i, **_in_file_frame(world, r.to_dict())}
         for i, r in enumerate(results)
     ]
-    if args.figures:
-        _figures(args, run.env, method, mpp, results, *recorders)
-    return records
+    figures = _figures(run.env, method, mpp, results, *recorders) if args.figures else {}
+    frame = mesh_frame(world.mesh) if world.mesh is not None else None
+    seconds = time.perf_counter() - began
+    return JobResult(world.name, mpp_key(mpp), method, records, figures, frame, seconds)
 
 
 def _in_file_frame(world, record: dict) -> dict:
@@ -418,24 +579,30 @@ def _in_file_frame(world, record: dict) -> dict:
     return {**record, "start": [x, y, record["start"][2]], "goal": [gx, gy]}
 
 
-def _figures(args, env, method, mpp, results, trajectories, beliefs) -> None:
+def _figures(env, method, mpp, results, trajectories, beliefs) -> dict[str, bytes]:
+    """A picture of each episode (Fig. 5): file name, PNG bytes."""
+    import tempfile
+
     from cmn_taichi.evaluation.figures import episode_figure
     from cmn_taichi.evaluation.report import mpp_key
 
-    folder = args.out / FIGURES
-    folder.mkdir(parents=True, exist_ok=True)
     world = env.world
-    for index, result in enumerate(results):
-        episode_figure(
-            result,
-            trajectories.trajectories[index],
-            world.metric,
-            env.coarse_map,
-            beliefs.final[index],
-            beliefs.spec,
-            f"{method.upper()} on {world.name}, MPP {mpp:g}, episode {index}",
-            folder / f"{world.name}_{mpp_key(mpp)}_{method}_{index:03d}.png",
-        )
+    figures = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for index, result in enumerate(results):
+            name = f"{world.name}_{mpp_key(mpp)}_{method}_{index:03d}.png"
+            episode_figure(
+                result,
+                trajectories.trajectories[index],
+                world.metric,
+                env.coarse_map,
+                beliefs.final[index],
+                beliefs.spec,
+                f"{method.upper()} on {world.name}, MPP {mpp:g}, episode {index}",
+                Path(folder) / name,
+            )
+            figures[name] = (Path(folder) / name).read_bytes()
+    return figures
 
 
 class _RunFolder:
@@ -486,21 +653,66 @@ class _RunFolder:
         elif out.exists() and any(out.iterdir()) and not force:
             raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
 
-    def append(self, batch: list[dict]) -> None:
-        """Add a finished batch to the records, starting the run's files on the first."""
+    def append(self, batch: list[dict], figures: dict[str, bytes], seconds: float) -> None:
+        """Add a finished job's records (and its figures: file name, PNG bytes) to the
+        folder, starting the run's files on the first, and its time to times.json."""
         if not self.started:
             self.out.mkdir(parents=True, exist_ok=True)
             if self.replace:
-                for name in (RECORDS, RESULTS, TABLE):
+                for name in (RECORDS, RESULTS, TABLE, TIMES):
                     (self.out / name).unlink(missing_ok=True)
                 shutil.rmtree(self.out / FIGURES, ignore_errors=True)
             self._write_run()
             self.started = True
         _append(self.out / RECORDS, batch)
+        self.records += batch
+        first = batch[0]
+        times = read_times(self.out)
+        times[f"{first['house']} {first['mpp']} {first['method']}"] = round(seconds, 3)
+        write_atomically(self.out / TIMES, json.dumps(times, indent=2) + "\n")
+        if figures:
+            (self.out / FIGURES).mkdir(exist_ok=True)
+            for name, data in figures.items():
+                (self.out / FIGURES / name).write_bytes(data)
+
+    def finish(self, houses: list[str]) -> list[dict]:
+        """Every record of the run, rewritten in one order (house as ``houses`` lists them,
+        MPP, method as the method table lists them, episode), so that the folder holds the
+        same bytes however its jobs were spread and in whatever order they finished."""
+        mpps = sorted({r["mpp"] for r in self.records}, key=float)
+        order = {
+            "house": {h: i for i, h in enumerate(houses)},
+            "mpp": {m: i for i, m in enumerate(mpps)},
+            "method": {m: i for i, m in enumerate(METHODS)},
+        }
+        records = sorted(
+            self.records,
+            key=lambda r: (
+                order["house"].get(r["house"], len(houses)),
+                r["house"],
+                order["mpp"][r["mpp"]],
+                order["method"].get(r["method"], len(METHODS)),
+                r["method"],
+                r["episode"],
+            ),
+        )
+        if records != self.records:
+            write_atomically(self.out / RECORDS, "".join(json.dumps(r) + "\n" for r in records))
+            self.records = records
+        return records
 
     def _write_run(self) -> None:
         run = {**self.settings, "methods": self.methods} if self.methods else self.settings
         write_atomically(self.out / RUN, json.dumps(run, indent=2) + "\n")
+
+
+def read_times(out: Path) -> dict[str, float]:
+    """Seconds each finished job of the run in ``out`` took ("house MPP method": seconds)."""
+    try:
+        times = json.loads((out / TIMES).read_text())
+    except (OSError, json.JSONDecodeError):
+        return {}
+    return times if isinstance(times, dict) else {}
 
 
 def _what_differs(previous: dict | None, settings: dict) -> str:

@@ -230,7 +230,11 @@ def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, caps
     assert main(["evaluate", "--mesh", house, *joined, "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["results"]["CG"]) == {"cmn", "mcse", "rnd"}
-    assert (out / "episodes.jsonl").read_text().startswith(records)  # kept, not rerun
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert set(records.splitlines()) <= set(lines)  # kept as they were, MCSE's put among them
+    assert [json.loads(line)["method"] for line in lines] == ["cmn"] * 3 + ["mcse"] * 3 + [
+        "rnd"
+    ] * 3
     run = json.loads((out / "run.json").read_text())
     assert run["methods"]["mcse"]["particles"] == 4000
     assert "| MCSE |" in (out / "table.md").read_text()
@@ -245,3 +249,27 @@ def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, caps
     assert main(["evaluate", "--mesh", house, *joined, "--out", str(out)]) == 2
     assert "mcse episodes run with other parameters" in capsys.readouterr().err
     assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0  # without MCSE
+
+
+@pytest.mark.slow  # 40-60 s: one run here, one in two processes, one on a 2-worker Ray
+def test_processes_and_ray_give_the_same_files_as_a_run_here(tmp_path, house, capsys, taichi_cpu):
+    ray = pytest.importorskip("ray")
+    args = ["evaluate", "--mesh", house, "--episodes", "3", "--mpp", "0.3,0.5"]
+    args += ["--methods", "cmn,rmn,mcse,rnd", "--seed", "2"]
+    runs = {
+        "here": [],
+        "processes": ["--workers", "2"],
+        "ray": ["--ray"],
+    }
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)  # two workers
+    try:
+        for name, extra in runs.items():
+            assert main([*args, *extra, "--out", str(tmp_path / name)]) == 0
+    finally:
+        ray.shutdown()
+    capsys.readouterr()
+    for name in ("processes", "ray"):
+        for file in ("episodes.jsonl", "results.json", "table.md"):
+            assert (tmp_path / name / file).read_bytes() == (tmp_path / "here" / file).read_bytes()
+    records = (tmp_path / "here" / "episodes.jsonl").read_text().splitlines()
+    assert len(records) == 3 * 2 * 4

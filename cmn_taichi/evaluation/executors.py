@@ -1,0 +1,112 @@
+"""Where an evaluation's jobs run: one after another in this process, in worker processes on
+this machine, or as Ray tasks on a cluster (``pip install '.[ray]'``).
+
+A job is a call ``function(*arguments)`` that returns its result and depends on nothing but its
+arguments: each episode draws from its own seeded stream, so a job gives the same result in
+any process, on any machine, in any order. Every executor yields ``(index, result)`` as jobs
+finish (in any order); the caller stores each result as it comes, so that an interrupted run
+keeps what finished. A job whose worker dies runs again, up to :data:`RETRIES` times: on Ray only
+that job; in processes here, every job its pool had not finished.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+from cmn_taichi.errors import CmnError
+
+RETRIES = 2  # reruns of a job whose worker died, before the run gives up
+RAY_INSTALL = "pip install 'cmn_taichi[ray]'"
+
+Job = tuple[Any, ...]  # the arguments of one call
+
+
+def worker_threads(workers: int) -> int:
+    """CPU threads each of ``workers`` processes on this machine gets: the cores shared out."""
+    return max(1, (os.cpu_count() or 1) // workers)
+
+
+def run_here(function: Callable, jobs: Sequence[Job]) -> Iterator[tuple[int, Any]]:
+    """The jobs one after another in this process."""
+    for index, arguments in enumerate(jobs):
+        yield index, function(*arguments)
+
+
+def run_in_processes(
+    function: Callable, jobs: Sequence[Job], workers: int
+) -> Iterator[tuple[int, Any]]:
+    """The jobs in ``workers`` fresh processes on this machine (spawned, so that none inherits
+    this one's Taichi or torch state). A job whose process dies runs again in a new pool."""
+    import concurrent.futures as futures
+    import multiprocessing
+    from concurrent.futures.process import BrokenProcessPool
+
+    waiting = dict(enumerate(jobs))
+    tries = 0
+    context = multiprocessing.get_context("spawn")
+    while waiting:
+        with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+            running = {pool.submit(function, *waiting[i]): i for i in sorted(waiting)}
+            try:
+                for future in futures.as_completed(running):
+                    index = running[future]
+                    result = future.result()
+                    del waiting[index]
+                    yield index, result
+            except BrokenProcessPool:  # a worker died, and the jobs of the pool not yet
+                tries += 1  # finished with it: they run again in a new pool
+                if tries > RETRIES:
+                    raise CmnError(
+                        f"worker processes died {tries} times with {len(waiting)} jobs left; "
+                        "is the machine out of memory?"
+                    ) from None
+
+
+def require_ray():
+    """The ray module, or a one-line error saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise CmnError(f"--ray needs Ray: {RAY_INSTALL}") from None
+    return ray
+
+
+def run_on_ray(
+    function: Callable, jobs: Sequence[Job], address: str | None
+) -> Iterator[tuple[int, Any]]:
+    """The jobs as Ray tasks: on the cluster at ``address`` (``ray start --head`` there, then
+    workers joined to it), or with ``None`` on a Ray started here for this run. Each task asks
+    for one CPU; Ray reruns a task whose worker died."""
+    ray = require_ray()
+    started = not ray.is_initialized()
+    if started:
+        try:
+            if address is None:
+                ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False)
+            else:
+                ray.init(address=address, log_to_driver=False, configure_logging=False)
+        except ConnectionError as exc:
+            raise CmnError(f"no Ray cluster at {address}: {exc}") from None
+    try:
+        task = ray.remote(num_cpus=1, max_retries=RETRIES)(function)
+        pending = {task.remote(*arguments): i for i, arguments in enumerate(jobs)}
+        while pending:
+            finished, _ = ray.wait(list(pending), num_returns=1)
+            for reference in finished:
+                index = pending.pop(reference)
+                try:
+                    result = ray.get(reference)
+                except ray.exceptions.RayTaskError as exc:
+                    if isinstance(exc.cause, CmnError):  # the job's own one-line error
+                        raise exc.cause from None
+                    raise
+                except ray.exceptions.WorkerCrashedError:
+                    raise CmnError(
+                        f"a Ray worker died {RETRIES + 1} times running job {index}"
+                    ) from None
+                yield index, result
+    finally:
+        if started:
+            ray.shutdown()

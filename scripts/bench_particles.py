@@ -1,6 +1,7 @@
 """Speed of MCSE's particle filter: one filter step (a forward move, then the weighting by a
 3 x 3 observation, resampling where the effective sample size is low, and the belief per cell)
-of the batched Taichi kernels against the NumPy reference, one episode at a time, with CMN's
+of the batched Taichi kernels against the NumPy reference, one episode at a time (its draws
+made by the same counter-based generator, vectorised over the episode's particles), with CMN's
 grid filter step beside them; side by side in one run.
 
 The map is a bundled house's coarse map at MPP 0.3; batches of 1, 16 and 64 episodes of 4,000
@@ -25,15 +26,17 @@ THREADS = 2
 BATCHES = (1, 16, 64)
 
 
-def numpy_step(state, coarse_map, headings, local, rngs, config) -> None:
-    """The reference's step, episode after episode, in place on ``state``; its noise drawn as
-    the filter draws it, from each episode's generator in ``rngs``."""
+def numpy_step(state, coarse_map, headings, local, keys, events, config) -> None:
+    """The reference's step, episode after episode, in place on ``state``; its draws made as
+    the filter makes them, by the counter-based generator from each episode's key in ``keys``
+    and its count of random events in ``events`` (counted on here)."""
     from cmn_taichi.config import AgentConfig
     from cmn_taichi.filter import bayes, particles
 
     w_obs = AgentConfig.w_obs  # MCSE's weights are tempered by CMN's w_obs
     for b in range(len(headings)):
-        noise = rngs[b].standard_normal((config.particles, 3), np.float32)
+        noise = particles.motion_noise(keys[b], events[b], config.particles)
+        events[b] += 1
         rows, cols, scales = particles.move(
             state["rows"][b], state["cols"][b], state["scales"][b], coarse_map, headings[b],
             0.15, noise, config.scale_walk, config.along_noise, config.lateral_noise,
@@ -42,8 +45,9 @@ def numpy_step(state, coarse_map, headings, local, rngs, config) -> None:
         likelihood = bayes.measurement_likelihood(local[b], coarse_map)
         weights = particles.weigh(state["weights"][b], rows, cols, likelihood, w_obs)
         if particles.effective_sample_size(weights) < config.resample_below * len(weights):
-            u = rngs[b].random(dtype=np.float32)
-            chosen = particles.low_variance_resample(weights, float(u))
+            u = particles.resampling_pointer(keys[b], events[b])
+            events[b] += 1
+            chosen = particles.low_variance_resample(weights, u)
             rows, cols, scales = rows[chosen], cols[chosen], scales[chosen]
             weights = np.full_like(weights, 1.0 / len(weights))
         state["rows"][b], state["cols"][b], state["scales"][b] = rows, cols, scales
@@ -64,7 +68,8 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
     particles = BatchParticleFilter(coarse_map, batch, config)
     particles.reset(np.arange(batch), [np.random.default_rng([0, b]) for b in range(batch)])
     state = particles.particles()
-    streams = [np.random.default_rng([1, b]) for b in range(batch)]
+    keys = [np.random.default_rng([1, b]).integers(2**64, dtype=np.uint64) for b in range(batch)]
+    events = [1] * batch  # after the placement, as in the filter
     grid = BatchBayesFilter(coarse_map, batch)
     p = rng.random(batch)
 
@@ -80,7 +85,7 @@ def bench(coarse_map, batch: int, repeats: int) -> dict:
 
     return {
         "numpy": best_time(
-            lambda: numpy_step(state, coarse_map, headings, local, streams, config), repeats
+            lambda: numpy_step(state, coarse_map, headings, local, keys, events, config), repeats
         ),
         "taichi": best_time(taichi_step, repeats),
         "cmn_grid_filter": best_time(grid_step, repeats),

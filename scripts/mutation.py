@@ -282,8 +282,8 @@ MUTANTS = (
     Mutant(
         "MCSE particles moved by the step times their scale",
         "cmn_taichi/filter/particle_kernels.py",
-        "along = step / scale * (1.0 + along_noise * noise[b, i, 1])",
-        "along = step * scale * (1.0 + along_noise * noise[b, i, 1])",
+        "along = step / scale * (1.0 + along_noise * noise[1])",
+        "along = step * scale * (1.0 + along_noise * noise[1])",
         FILTER,
     ),
     Mutant(
@@ -303,8 +303,8 @@ MUTANTS = (
     Mutant(
         "MCSE resampling pointers not spread",
         "cmn_taichi/filter/particle_kernels.py",
-        "pointer = (u[b] + i) / count * total",
-        "pointer = u[b] * total",
+        "pointer = (u + i) / count * total",
+        "pointer = u * total",
         FILTER,
     ),
     Mutant(

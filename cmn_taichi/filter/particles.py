@@ -5,7 +5,9 @@ against.
 A particle is a position on the map, ``(row, col)`` in cells (cell ``(r, c)`` covers
 ``[r, r + 1) x [c, c + 1)``), and the map's local scale ``s`` [m per cell]. The heading is the
 robot's own, observed. Every random draw is an argument (standard normals, uniforms), so that
-the reference and the kernels see the same ones.
+the reference and the kernels see the same ones: the kernels draw them from the counter-based
+generator of :mod:`cmn_taichi.filter.counter_rng`, and :func:`placement_draws`,
+:func:`motion_noise` and :func:`resampling_pointer` replay those draws here.
 """
 
 from __future__ import annotations
@@ -13,9 +15,47 @@ from __future__ import annotations
 import numpy as np
 
 from cmn_taichi.actions import STEP
+from cmn_taichi.filter import counter_rng
 from cmn_taichi.filter.bayes import LOG_FLOOR
 
 INSET = 1e-3  # a placed particle's margin from its cell's edges [cells]
+
+
+def placement_draws(key: int, event: int, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The draws of a placement of ``count`` particles, the episode's ``event``-th random event:
+    (N,) uniforms that pick each particle's cell (:func:`draw_cells`) and (N, 3) uniforms of its
+    point and scale (:func:`place`). Particle i's 4 uniforms are those of its draws 0 and 1
+    (counter_rng's counters), in that order."""
+    u = _uniforms(key, event, count, draws=2)
+    return u[:, 0], u[:, 1:]
+
+
+def motion_noise(key: int, event: int, count: int) -> np.ndarray:
+    """(N, 3) standard normals of a move of ``count`` particles, the episode's ``event``-th random
+    event: the Box-Muller pairs of particle i's draws 0 and 1, the fourth normal unused."""
+    u = _uniforms(key, event, count, draws=2)
+    z0, z1 = counter_rng.box_muller(u[:, 0], u[:, 1])
+    z2, _ = counter_rng.box_muller(u[:, 2], u[:, 3])
+    return np.stack([z0, z1, z2], axis=1)
+
+
+def resampling_pointer(key: int, event: int) -> float:
+    """The pointer ``u`` of a resampling (:func:`low_variance_resample`), the episode's
+    ``event``-th random event: the first uniform of particle 0's draw 0."""
+    return float(counter_rng.uniforms(key, counter_rng.counter(event, 0, 0))[0])
+
+
+def _uniforms(key: int, event: int, count: int, draws: int) -> np.ndarray:
+    """(N, 2 x draws) the uniforms of each particle's first ``draws`` draws in an event."""
+    counters = counter_rng.counter(event, np.arange(count)[:, None], np.arange(draws))
+    return counter_rng.uniforms(key, counters).reshape(count, 2 * draws)
+
+
+def draw_cells(cumulative: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
+    """Cells drawn in proportion to their mass, given its cumulative sum over the cells (float64):
+    for each uniform u, the first cell whose cumulative mass exceeds u times the total."""
+    pointers = np.asarray(uniforms, dtype=np.float64) * cumulative[-1]
+    return np.searchsorted(cumulative, pointers, side="right")
 
 
 def place(
@@ -88,11 +128,18 @@ def weigh(
     tempering of eq. 3), normalised; a cell of zero likelihood (occupied) gives zero. If no
     particle keeps any weight, the weights stay as they were."""
     r, c = np.floor(rows).astype(np.int64), np.floor(cols).astype(np.int64)
-    lik = likelihood[r, c].astype(np.float32)
-    factor = np.where(lik > 0, np.power(np.maximum(lik, np.float32(LOG_FLOOR)), w_obs), 0.0)
-    new = weights * factor.astype(np.float32)
+    new = weights * tempered(likelihood, w_obs)[r, c]
     total = new.sum(dtype=np.float64)
     return (new / total).astype(np.float32) if total > 0 else weights
+
+
+def tempered(likelihood: np.ndarray, w_obs: float) -> np.ndarray:
+    """The factor a particle's weight takes in each cell (float32): the likelihood to the power
+    ``w_obs``, the likelihood floored at LOG_FLOOR; 0 where the likelihood is 0. It is also the
+    mass of each cell when the particles restart from the likelihood."""
+    lik = np.asarray(likelihood, dtype=np.float32)
+    factor = np.where(lik > 0, np.power(np.maximum(lik, np.float32(LOG_FLOOR)), w_obs), 0.0)
+    return factor.astype(np.float32)
 
 
 def effective_sample_size(weights: np.ndarray) -> float:

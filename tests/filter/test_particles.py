@@ -1,6 +1,10 @@
 """MCSE's particle filter: the batched Taichi kernels against the NumPy reference
 (:mod:`cmn_taichi.filter.particles`), and worked corridors whose true scale is known."""
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -22,6 +26,11 @@ def _streams(seed, batch):
     return [np.random.default_rng([seed, b]) for b in range(batch)]
 
 
+def _keys(seed, batch):
+    """Each episode's key: the one draw the filter takes from its generator."""
+    return [rng.integers(2**64, dtype=np.uint64) for rng in _streams(seed, batch)]
+
+
 def _filter(coarse_map, batch, seed, config=CONFIG):
     from cmn_taichi.filter.particle_kernels import BatchParticleFilter
 
@@ -30,37 +39,43 @@ def _filter(coarse_map, batch, seed, config=CONFIG):
     return taichi_filter
 
 
-def _replayed(seed, coarse_map, batch, count=CONFIG.particles):
-    """Each episode's generator in the state of the filter's after its placing draws (the free
-    cells, then the uniforms), to replay what it draws next."""
-    streams = _streams(seed, batch)
-    for rng in streams:
-        rng.integers(0, np.count_nonzero(coarse_map == 0), count)
-        rng.random((count, 3), dtype=np.float32)
-    return streams
+def _placed(key, event, mass, coarse_map, count=CONFIG.particles):
+    """The reference's placement, event ``event`` of the episode of ``key``, in proportion to
+    ``mass`` over the flat cells."""
+    pick, uniforms = particles.placement_draws(key, event, count)
+    cells = particles.draw_cells(np.cumsum(mass, dtype=np.float64), pick)
+    return particles.place(cells, uniforms, coarse_map.shape[1], CONFIG.scale_range)
 
 
 def test_placing_matches_numpy_and_fills_only_free_cells(taichi_cpu):
     coarse_map = _random_map(np.random.default_rng(0))
     taichi_filter = _filter(coarse_map, 3, seed=1)
-    # the reference with the filter's own draws: each episode's generator, replayed
-    free = np.flatnonzero(coarse_map.ravel() == 0)
     got = taichi_filter.particles()
-    for b, rng in enumerate(_streams(1, 3)):
-        cells = free[rng.integers(0, free.size, CONFIG.particles)]
-        uniforms = rng.random((CONFIG.particles, 3), dtype=np.float32)
-        rows, cols, scales = particles.place(
-            cells, uniforms, coarse_map.shape[1], CONFIG.scale_range
-        )
+    free = (coarse_map.ravel() == 0).astype(np.float64)
+    for b, key in enumerate(_keys(1, 3)):  # event 0: the placement
+        rows, cols, scales = _placed(key, 0, free, coarse_map)
         np.testing.assert_allclose(got["rows"][b], rows, atol=1e-5)
         np.testing.assert_allclose(got["cols"][b], cols, atol=1e-5)
         np.testing.assert_allclose(got["scales"][b], scales, rtol=1e-5)
+    assert not np.array_equal(got["rows"][0], got["rows"][1])  # each episode its own draws
     assert particles.is_free(coarse_map, got["rows"], got["cols"]).all()
     low, high = CONFIG.scale_range
     assert got["scales"].min() >= low - 1e-6 and got["scales"].max() <= high + 1e-6
     np.testing.assert_allclose(got["weights"], 1.0 / CONFIG.particles)
     # log-uniform: half the particles below the geometric mean of the range
     assert np.mean(got["scales"] < np.sqrt(low * high)) == pytest.approx(0.5, abs=0.05)
+    # uniform over the free cells: each gets about N / free cells of the 3 x N particles
+    cells = np.floor(got["rows"]).astype(int) * coarse_map.shape[1] + np.floor(got["cols"])
+    counts = np.bincount(cells.astype(int).ravel(), minlength=coarse_map.size)[free > 0]
+    expected = 3 * CONFIG.particles / free.sum()
+    assert counts.min() > 0 and np.abs(counts - expected).max() < 5 * np.sqrt(expected)
+
+
+def test_drawing_cells_by_their_cumulative_mass():
+    # masses 0, 1, 0, 2: pointers u x 3 = 0, 0.9, 1.02, 2.7 fall under cells 1, 1, 3, 3
+    cumulative = np.cumsum([0.0, 1.0, 0.0, 2.0])
+    cells = particles.draw_cells(cumulative, np.array([0.0, 0.3, 0.34, 0.9], np.float32))
+    np.testing.assert_array_equal(cells, [1, 1, 3, 3])
 
 
 def test_motion_matches_numpy_per_episode_heading_and_leaves_still_episodes(taichi_cpu):
@@ -69,19 +84,15 @@ def test_motion_matches_numpy_per_episode_heading_and_leaves_still_episodes(taic
     taichi_filter = _filter(coarse_map, 4, seed=4)
     headings, moved = np.array([0, 1, 2, 3]), np.array([True, True, True, False])
     before = taichi_filter.particles()
-    # only the episodes that moved draw noise, each from its own generator
-    noise = [
-        rng.standard_normal((CONFIG.particles, 3), np.float32)
-        for rng in _replayed(4, coarse_map, 3)
-    ]
     taichi_filter.predict(headings, moved, step=0.15)
     after = taichi_filter.particles()
     c = CONFIG
     blocked = 0
-    for b in range(3):
+    for b, key in enumerate(_keys(4, 3)):  # event 1: the move
+        noise = particles.motion_noise(key, 1, CONFIG.particles)
         rows, cols, scales = particles.move(
             before["rows"][b], before["cols"][b], before["scales"][b], coarse_map, headings[b],
-            0.15, noise[b], c.scale_walk, c.along_noise, c.lateral_noise, c.scale_range,
+            0.15, noise, c.scale_walk, c.along_noise, c.lateral_noise, c.scale_range,
         )  # fmt: skip
         np.testing.assert_allclose(after["rows"][b], rows, atol=1e-4)
         np.testing.assert_allclose(after["cols"][b], cols, atol=1e-4)
@@ -91,6 +102,16 @@ def test_motion_matches_numpy_per_episode_heading_and_leaves_still_episodes(taic
     for key in ("rows", "cols", "scales"):  # the episode that turned keeps its particles
         np.testing.assert_array_equal(after[key][3], before[key][3])
     assert particles.is_free(coarse_map, after["rows"], after["cols"]).all()
+
+
+def test_motion_noise_is_standard_normal_and_new_at_every_move():
+    first, second = (particles.motion_noise(7, event, 20_000) for event in (1, 2))
+    for noise in (first, second):
+        np.testing.assert_allclose(noise.mean(0), 0.0, atol=0.03)
+        np.testing.assert_allclose(noise.std(0), 1.0, atol=0.03)
+        correlations = np.corrcoef(noise.T)[np.triu_indices(3, 1)]
+        np.testing.assert_allclose(correlations, 0.0, atol=0.03)
+    assert abs(np.corrcoef(first[:, 0], second[:, 0])[0, 1]) < 0.03
 
 
 def test_a_step_moves_particles_by_the_step_over_their_scale():
@@ -128,11 +149,14 @@ def test_weighing_matches_numpy_and_the_effective_sample_size(taichi_cpu):
             weights[b] = particles.weigh(
                 weights[b], before["rows"][b], before["cols"][b], likelihood, W_OBS
             )
-            np.testing.assert_allclose(after["weights"][b], weights[b], rtol=1e-4, atol=1e-9)
+            np.testing.assert_allclose(after["weights"][b], weights[b], rtol=1e-5, atol=1e-12)
             assert taichi_filter.effective_sample_size()[b] == pytest.approx(
-                particles.effective_sample_size(weights[b]), rel=1e-4
+                particles.effective_sample_size(weights[b]), rel=1e-5
             )
+            for key in ("rows", "cols", "scales"):  # not resampled: the particles stay
+                np.testing.assert_array_equal(after[key][b], before[key][b])
     assert (taichi_filter.effective_sample_size() < CONFIG.particles).all()
+    assert not taichi_filter.resampled().any()
 
 
 def test_weighing_with_no_weight_left_keeps_the_weights():
@@ -150,60 +174,90 @@ def test_low_variance_resampling_worked_example():
     np.testing.assert_array_equal(indices, [0, 0, 2, 3])
 
 
-def test_resampling_matches_numpy_to_one_particle_per_source(taichi_cpu):
+def test_resampling_matches_numpy(taichi_cpu):
     rng = np.random.default_rng(7)
     coarse_map = _random_map(rng)
     always = MCSEConfig(particles=CONFIG.particles, resample_below=1.0)
     taichi_filter = _filter(coarse_map, 3, seed=8, config=always)
     local = (rng.random((3, 3, 3)) < 0.4).astype(np.float32)
     before = taichi_filter.particles()
-    u = [rng.random(dtype=np.float32) for rng in _replayed(8, coarse_map, 3)]
     taichi_filter.correct(local)
-    after = taichi_filter.particles()
+    after, belief = taichi_filter.particles(), taichi_filter.belief()
+    assert taichi_filter.resampled().all()
     np.testing.assert_allclose(after["weights"], 1.0 / CONFIG.particles)
-    for b in range(3):
+    for b, key in enumerate(_keys(8, 3)):  # event 1: the resampling
         likelihood = bayes.measurement_likelihood(local[b], coarse_map)
         weights = particles.weigh(
             before["weights"][b], before["rows"][b], before["cols"][b], likelihood, W_OBS
         )
-        expected = np.bincount(
-            particles.low_variance_resample(weights.astype(np.float64), float(u[b])),
-            minlength=CONFIG.particles,
-        )
-        # which particle each resampled one copies, read back by its unique position
-        source = {
-            (r, c): i
-            for i, (r, c) in enumerate(zip(before["rows"][b], before["cols"][b], strict=True))
-        }
-        got = np.bincount(
-            [source[(r, c)] for r, c in zip(after["rows"][b], after["cols"][b], strict=True)],
-            minlength=CONFIG.particles,
-        )
-        # float32 sums in the kernel can move a pointer across a boundary: one copy at most
-        assert np.abs(got - expected).max() <= 1
-        assert np.abs(got - expected).sum() <= 0.01 * CONFIG.particles
-        assert got[weights == 0].sum() == 0  # a particle of no weight is never drawn
+        chosen = particles.low_variance_resample(weights, particles.resampling_pointer(key, 1))
+        for name in ("rows", "cols", "scales"):
+            np.testing.assert_array_equal(after[name][b], before[name][b][chosen])
+        assert np.all(weights[chosen] > 0)  # a particle of no weight is never drawn
+        assert 1 < np.unique(chosen).size < CONFIG.particles
+        # the belief made on the way: that of the resampled particles
+        drawn = (after[name][b] for name in ("weights", "rows", "cols"))
+        expected = particles.belief(*drawn, coarse_map.shape)
+        np.testing.assert_allclose(belief[b], expected, rtol=1e-6, atol=1e-9)
+    # the resampling was an event: the next move draws the next one's noise
+    taichi_filter.predict(np.zeros(3, np.int64), np.ones(3, bool), 0.15)
+    moved = taichi_filter.particles()
+    for b, key in enumerate(_keys(8, 3)):
+        noise = particles.motion_noise(key, 2, CONFIG.particles)
+        c = CONFIG
+        _, _, scales = particles.move(
+            after["rows"][b], after["cols"][b], after["scales"][b], coarse_map, 0, 0.15, noise,
+            c.scale_walk, c.along_noise, c.lateral_noise, c.scale_range,
+        )  # fmt: skip
+        np.testing.assert_allclose(moved["scales"][b], scales, rtol=1e-5)
+
+
+def test_resampling_only_where_the_effective_sample_size_fell(taichi_cpu):
+    rng = np.random.default_rng(13)
+    coarse_map = _random_map(rng)
+    config = MCSEConfig(particles=CONFIG.particles, resample_below=0.9)
+    taichi_filter = _filter(coarse_map, 2, seed=14, config=config)
+    # episode 0 sees nothing that tells cells apart (every free cell scores alike), episode
+    # 1 a crop of the map
+    exact = np.pad(coarse_map, 1, constant_values=1)[4:7, 5:8].astype(np.float32)
+    before = taichi_filter.particles()
+    taichi_filter.correct(np.stack([np.full((3, 3), 0.5, np.float32), exact]))
+    ess = taichi_filter.effective_sample_size()
+    assert ess[0] == pytest.approx(CONFIG.particles) and ess[1] < 0.9 * CONFIG.particles
+    np.testing.assert_array_equal(taichi_filter.resampled(), [False, True])
+    after = taichi_filter.particles()
+    np.testing.assert_array_equal(after["rows"][0], before["rows"][0])
+    assert not np.array_equal(after["rows"][1], before["rows"][1])
 
 
 def test_belief_is_the_weight_per_cell(taichi_cpu):
     rng = np.random.default_rng(9)
     coarse_map = _random_map(rng)
-    taichi_filter = _filter(coarse_map, 2, seed=10, config=MCSEConfig(particles=300))
-    taichi_filter.correct((rng.random((2, 3, 3)) < 0.4).astype(np.float32))
-    got, state = taichi_filter.belief(), taichi_filter.particles()
-    for b in range(2):
-        expected = particles.belief(
-            state["weights"][b], state["rows"][b], state["cols"][b], coarse_map.shape
-        )
-        np.testing.assert_allclose(got[b], expected, atol=1e-6)
-        assert got[b].sum() == pytest.approx(1.0, abs=1e-5)
-        assert got[b][coarse_map == 1].sum() == 0
+    no_resampling = MCSEConfig(particles=300, resample_below=0.0)
+    taichi_filter = _filter(coarse_map, 2, seed=10, config=no_resampling)
+    local = (rng.random((2, 3, 3)) < 0.4).astype(np.float32)
+    for step in range(3):  # after a correction, a move (and a correction of unequal weights)
+        if step == 1:
+            taichi_filter.predict(np.array([0, 2]), np.array([True, True]), 0.15)
+        else:
+            taichi_filter.correct(local)
+        got, state = taichi_filter.belief(), taichi_filter.particles()
+        for b in range(2):
+            expected = particles.belief(
+                state["weights"][b], state["rows"][b], state["cols"][b], coarse_map.shape
+            )
+            # fixed point of 2^-40 per particle, then float32
+            np.testing.assert_allclose(got[b], expected, rtol=1e-6, atol=1e-9)
+            assert got[b].sum() == pytest.approx(1.0, abs=1e-5)
+            assert got[b][coarse_map == 1].sum() == 0
+        assert len(np.unique(state["weights"])) > 2  # the weights differ: a real test
 
 
-def test_restarting_draws_particles_where_the_last_observation_fits(taichi_cpu):
+def test_restarting_matches_numpy_where_the_last_observation_fits(taichi_cpu):
     rng = np.random.default_rng(11)
     coarse_map = _random_map(rng)
-    taichi_filter = _filter(coarse_map, 2, seed=12)
+    no_resampling = MCSEConfig(particles=CONFIG.particles, resample_below=0.0)
+    taichi_filter = _filter(coarse_map, 2, seed=12, config=no_resampling)
     exact = np.pad(coarse_map, 1, constant_values=1)[4:7, 5:8].astype(np.float32)
     taichi_filter.correct(np.stack([exact, exact]))
     before = taichi_filter.particles()
@@ -211,11 +265,101 @@ def test_restarting_draws_particles_where_the_last_observation_fits(taichi_cpu):
     after = taichi_filter.particles()
     for key in ("rows", "cols", "scales", "weights"):
         np.testing.assert_array_equal(after[key][0], before[key][0])  # not chosen
-    likelihood = bayes.measurement_likelihood(exact, coarse_map) ** W_OBS
+    likelihood = bayes.measurement_likelihood(exact, coarse_map)
+    mass = particles.tempered(likelihood, W_OBS).ravel()
+    # event 1: the restart (the correction drew nothing)
+    rows, cols, scales = _placed(_keys(12, 2)[1], 1, mass, coarse_map)
+    np.testing.assert_allclose(after["rows"][1], rows, atol=1e-5)
+    np.testing.assert_allclose(after["cols"][1], cols, atol=1e-5)
+    np.testing.assert_allclose(after["scales"][1], scales, rtol=1e-5)
+    np.testing.assert_allclose(after["weights"][1], 1.0 / CONFIG.particles)
+    tempered = likelihood**W_OBS
     cells = np.floor(after["rows"][1]).astype(int), np.floor(after["cols"][1]).astype(int)
     # the particles go where the likelihood is: their mean likelihood is above the map's
-    assert likelihood[cells].mean() > likelihood[coarse_map == 0].mean()
-    assert likelihood[cells].min() > 0
+    assert tempered[cells].mean() > tempered[coarse_map == 0].mean()
+    assert tempered[cells].min() > 0
+
+
+def _drive(taichi_filter, slot, local, steps=6):
+    """``steps`` moves and corrections of the episode in ``slot`` (the others move along other
+    headings, or turn), then a restart of it and a move: its particles, and how many times it
+    was resampled."""
+    batch, resampled = taichi_filter.batch, 0
+    for step in range(steps):
+        headings = (np.arange(batch) + step) % 4
+        headings[slot] = step % 2  # east, north, east, ...
+        moved = np.arange(batch) % 3 != step % 3
+        moved[slot] = True
+        taichi_filter.predict(headings, moved, 0.15)
+        taichi_filter.correct(local)
+        resampled += taichi_filter.resampled()[slot]
+    taichi_filter.reset_to_likelihood(np.array([slot]))
+    taichi_filter.predict(headings, moved, 0.15)
+    return {key: value[slot] for key, value in taichi_filter.particles().items()}, resampled
+
+
+def test_an_episode_is_the_same_alone_and_in_any_slot_of_a_batch(taichi_cpu):
+    from cmn_taichi.filter.particle_kernels import BatchParticleFilter
+
+    rng = np.random.default_rng(15)
+    coarse_map = _random_map(rng)
+    local = (rng.random((8, 3, 3)) < 0.4).astype(np.float32)
+    alone = BatchParticleFilter(coarse_map, 1, CONFIG)
+    alone.reset(np.array([0]), [np.random.default_rng(99)])
+    expected, resampled = _drive(alone, 0, local[5:6])
+    assert 0 < resampled < 6
+
+    batch = BatchParticleFilter(coarse_map, 8, CONFIG)
+    batch.reset(np.arange(8), _streams(16, 8))
+    _drive(batch, 5, local, steps=2)  # the others go ahead; slot 5 runs another episode first
+    batch.reset(np.array([5]), [np.random.default_rng(99)])
+    got, _ = _drive(batch, 5, local)
+    for key in expected:
+        np.testing.assert_array_equal(got[key], expected[key])
+
+
+def _run(seed):
+    """The particles of 20 episodes of 2,048 after a few steps with resampling, from one seed:
+    20 x 32 chunks of particles, more than the 512 parallel iterations below which Taichi's
+    CPU backend runs a loop on one thread."""
+    rng = np.random.default_rng(17)
+    coarse_map = _random_map(rng)
+    taichi_filter = _filter(coarse_map, 20, seed, MCSEConfig(particles=2048))
+    local = (rng.random((20, 3, 3)) < 0.4).astype(np.float32)
+    resampled = 0
+    for step in range(5):
+        taichi_filter.predict(np.arange(20) % 4, np.arange(20) % 5 != step, 0.15)
+        taichi_filter.correct(local)
+        resampled += taichi_filter.resampled().sum()
+    assert 0 < resampled < 100
+    return {**taichi_filter.particles(), "belief": taichi_filter.belief()}
+
+
+def test_the_same_seed_gives_the_same_particles(taichi_cpu):
+    first, again, other = _run(18), _run(18), _run(19)
+    for key in first:
+        np.testing.assert_array_equal(first[key], again[key])
+    assert not np.array_equal(first["rows"], other["rows"])
+
+
+def test_the_same_particles_on_one_thread_as_on_several(taichi_cpu, tmp_path):
+    import os
+
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: Taichi runs on one thread here anyway")
+    out = tmp_path / "one_thread.npz"
+    script = (
+        "import sys; import numpy as np\n"
+        "from cmn_taichi.runtime import init_taichi\n"
+        "init_taichi('cpu', num_threads=1)\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "from test_particles import _run\n"
+        f"np.savez({str(out)!r}, **_run(18))\n"
+    )
+    subprocess.run([sys.executable, "-c", script], check=True, capture_output=True, timeout=300)
+    one_thread, several = np.load(out), _run(18)  # this session: one thread per core
+    for key in several:
+        np.testing.assert_array_equal(one_thread[key], several[key])
 
 
 # a corridor one cell wide, closed at both ends, with side rooms at irregular places, so that

@@ -1,16 +1,23 @@
 """Where the time of a Task CI step goes: agent-steps per second of CMN with image observations
-at batch 1 and 32, and each stage's share (render, predict, filter, plan, env), plus the
-predictor's own time per panorama at batch 32.
+at batch 1, 8, 32 and 128, beside the ray caster's panoramas per second rendering the same poses
+and nothing else, and each stage's share of a step (render, predict, filter, plan, env).
 
-    python scripts/profile_ci.py [--house test_00] [--mpp 0.3] [--steps 60] [--model CKPT] [--json]
+    python scripts/profile_ci.py [--house test_00] [--mpp 0.3] [--steps 60] [--batches 1,8,32,128]
+                                 [--arch cpu] [--model CKPT] [--json]
 
 Each run steps B seeded episodes of the house through the vector environment (one ray-caster
 launch renders every active episode's panorama) with the bundled model (one batched forward
 pass), after a warm-up (kernel compilation, BVH build). Stages are timed by wrapping the calls
 that make them: ``render`` the panorama sensor, ``predict`` the occupancy source, ``filter``
 the localizer's predict, correct and estimate, ``plan`` the planner, ``env`` the rest of the
-environment's step (motion, collisions, measures). This machine is shared: compare shares and
-ratios, not absolute times.
+environment's step (motion, collisions, measures). The poses the sensor rendered are then
+rendered again, alone, launch by launch: ``render_only_panoramas_per_s``, the most agent-steps
+per second the ray caster leaves room for (one panorama a step). Their ratio is the share of a
+step the renderer takes. This machine is shared: compare shares and ratios, not absolute times.
+
+``--json`` prints one object: ``steps_per_s``, ``render_only_panoramas_per_s``, ``ratio``
+(the two divided), ``predict_ms_per_panorama`` and ``stage_share`` (for every batch, keyed by
+stage), each keyed by batch ("1", "8", "32", "128").
 """
 
 from __future__ import annotations
@@ -45,15 +52,17 @@ class Stages:
         setattr(owner, name, timed)
 
 
-def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) -> dict:
-    """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes."""
+def profile(world, mpp: float, batch: int, steps: int, models, seed: int) -> dict:
+    """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes, their
+    stages' shares, and the panoramas per second of rendering their poses alone."""
     from cmn_taichi.evaluation.runs import build_run, episode_set
 
     episodes = episode_set(world, "CI", mpp, batch, seed)
-    built = build_run(world, "CI", "cmn", mpp, episodes=episodes, seed=seed, models=checkpoint.path)
+    built = build_run(world, "CI", "cmn", mpp, episodes=episodes, seed=seed, models=models)
     env, agent = built.env, built.agent
     slots = np.arange(batch)
     stages = Stages()
+    poses: list[np.ndarray] = []  # of every launch of the timed run
 
     def run(count: int, timed: bool) -> tuple[float, int]:
         observations, info = env.reset(options={"episodes": episodes})
@@ -63,6 +72,7 @@ def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) ->
             stages.wrap(agent.planner, "next_cell", "plan")
             stages.wrap(agent.planner, "actions", "plan")
             stages.seconds.clear()  # the reset's render is not a step's
+            poses.clear()
         active = np.ones(batch, bool)
         agent_steps = 0
         start = time.perf_counter()
@@ -77,6 +87,13 @@ def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) ->
 
     run(3, timed=False)  # warm-up: compile kernels, build the BVH
     sensor = next(s for s in env.sim.sensors if type(s).__name__ == "PanoramaSensor")
+    observe = sensor.observe
+
+    def recorded(xy, headings):
+        poses.append(np.column_stack([xy, np.asarray(headings) * (np.pi / 2.0)]))
+        return observe(xy, headings)
+
+    sensor.observe = recorded
     stages.wrap(sensor, "observe", "render")
     stages.wrap(agent, "occupancy", "predict")
     for name in ("predict", "correct", "estimate"):
@@ -97,29 +114,28 @@ def profile(world, mpp: float, batch: int, steps: int, checkpoint, seed: int) ->
     accounted = sum(stages.seconds.values())
     shares = {k: v / seconds for k, v in sorted(stages.seconds.items())}
     shares["other"] = max(0.0, 1.0 - accounted / seconds)
-    return {"steps_per_s": agent_steps / seconds, "agent_steps": agent_steps, "share": shares}
-
-
-def predictor_ms(checkpoint, batch: int = 32, repeats: int = 20) -> float:
-    """The model's best time per panorama [ms] over ``repeats`` batches of ``batch``."""
-    from cmn_taichi.perception.model import predict
-
-    panoramas = np.random.default_rng(0).integers(0, 256, (batch, 4, 80, 80, 3), np.uint8)
-    predict(checkpoint.model, panoramas)
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        predict(checkpoint.model, panoramas)
-        best = min(best, time.perf_counter() - start)
-    return 1e3 * best / batch
+    renderer = world.renderer(sensor.camera)
+    start = time.perf_counter()
+    for launch in poses:
+        renderer.render(launch)
+    rendered = time.perf_counter() - start
+    return {
+        "steps_per_s": agent_steps / seconds,
+        "render_only_panoramas_per_s": sum(len(p) for p in poses) / rendered,
+        "predict_ms_per_panorama": 1e3 * stages.seconds["predict"] / agent_steps,
+        "share": shares,
+    }
 
 
 def main() -> None:
+    from cmn_taichi.runtime import ARCHS
+
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--house", default="test_00", help="a bundled house or a mesh file")
     parser.add_argument("--mpp", type=float, default=0.3)
     parser.add_argument("--steps", type=int, default=60, help="lockstep steps per run")
-    parser.add_argument("--batches", default="1,32", help="batch sizes to profile")
+    parser.add_argument("--batches", default="1,8,32,128", help="batch sizes to profile")
+    parser.add_argument("--arch", default="cpu", choices=ARCHS, help="Taichi backend")
     parser.add_argument("--model", default=None, help="checkpoint (default: the bundled one)")
     parser.add_argument("--threads", type=int, default=2, help="Taichi and torch CPU threads")
     parser.add_argument("--seed", type=int, default=0)
@@ -128,39 +144,56 @@ def main() -> None:
 
     import torch
 
-    from cmn_taichi.perception.checkpoint import for_map
+    from cmn_taichi.perception.checkpoint import find
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.sim.world import load_world
 
     torch.set_num_threads(args.threads)
-    init_taichi("cpu", num_threads=args.threads)
-    checkpoint = for_map(args.mpp, args.model)
+    backend = init_taichi(args.arch, num_threads=args.threads)
+    model = find(args.mpp, args.model)
     world = load_world(args.house)
-    batches = [int(b) for b in args.batches.split(",")]
-    runs = {str(b): profile(world, args.mpp, b, args.steps, checkpoint, args.seed) for b in batches}
+    batches = [str(int(b)) for b in args.batches.split(",")]
+    runs = {b: profile(world, args.mpp, int(b), args.steps, model, args.seed) for b in batches}
     report = {
         "house": args.house,
         "mpp": args.mpp,
+        "arch": backend,
         "threads": args.threads,
-        "model": str(checkpoint.path),
-        "predict_ms_per_panorama_batch32": predictor_ms(checkpoint),
+        "model": str(model),
         "steps_per_s": {b: r["steps_per_s"] for b, r in runs.items()},
+        "render_only_panoramas_per_s": {
+            b: r["render_only_panoramas_per_s"] for b, r in runs.items()
+        },
+        "ratio": {b: r["steps_per_s"] / r["render_only_panoramas_per_s"] for b, r in runs.items()},
+        "predict_ms_per_panorama": {b: r["predict_ms_per_panorama"] for b, r in runs.items()},
         "stage_share": {b: r["share"] for b, r in runs.items()},
     }
     if args.json:
         print(json.dumps(report, indent=2))
         return
-    print(f"Task CI step, CMN on {args.house} at MPP {args.mpp:g}, {args.threads} threads")
+    print(
+        f"Task CI step, CMN on {args.house} at MPP {args.mpp:g}, Taichi on {backend}, "
+        f"{args.threads} threads"
+    )
     stages = sorted({s for r in runs.values() for s in r["share"]})
-    print(f"{'batch':>6} {'agent-steps/s':>14} " + " ".join(f"{s:>8}" for s in stages))
+    print(
+        f"{'batch':>6} {'agent-steps/s':>14} {'render-only/s':>14} {'ratio':>6} "
+        f"{'predict ms':>11} " + " ".join(f"{s:>8}" for s in stages)
+    )
     for b, r in runs.items():
         shares = " ".join(f"{100 * r['share'].get(s, 0.0):7.1f}%" for s in stages)
-        print(f"{b:>6} {r['steps_per_s']:14.1f} {shares}")
+        print(
+            f"{b:>6} {r['steps_per_s']:14.1f} {r['render_only_panoramas_per_s']:14.1f} "
+            f"{100 * report['ratio'][b]:5.0f}% {r['predict_ms_per_panorama']:11.2f} {shares}"
+        )
+    print(
+        "ratio: agent-steps per second over render-only panoramas per second; "
+        "predict ms: the predictor's time per panorama in the loop"
+    )
     if len(batches) > 1:
-        first, last = str(batches[0]), str(batches[-1])
-        ratio = runs[last]["steps_per_s"] / runs[first]["steps_per_s"]
-        print(f"batch {last} runs {ratio:.1f}x the agent-steps per second of batch {first}")
-    print(f"predictor: {report['predict_ms_per_panorama_batch32']:.2f} ms per panorama at batch 32")
+        first, last = batches[0], batches[-1]
+        scale = runs[last]["steps_per_s"] / runs[first]["steps_per_s"]
+        print(f"batch {last} runs {scale:.1f}x the agent-steps per second of batch {first}")
 
 
 if __name__ == "__main__":

@@ -37,21 +37,23 @@ class TrueLocalOccupancy:
 class PredictedLocalOccupancy:
     """Tasks CI and HD: the predictor's egocentric 32 x 32 map of the 3 x 3 cells around the
     robot, from the panorama, turned into the map frame by the heading; one batched forward pass
-    (``torch.inference_mode``) for all active episodes."""
+    for all active episodes, of the network prepared once for inference
+    (:class:`~cmn_taichi.perception.inference.Predictor`: batch norms folded, in ONNX Runtime
+    where it is installed); ``model`` itself is left as it is."""
 
     def __init__(self, model: torch.nn.Module) -> None:
-        self.model = model
+        from cmn_taichi.perception.inference import Predictor
+
+        self.predictor = Predictor(model)
         self.last: np.ndarray | None = None
 
     def __call__(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
-        from cmn_taichi.perception.model import predict
-
         panoramas = observations["panorama"]
         if self.last is None or len(self.last) != len(panoramas):
             self.last = np.zeros((len(panoramas), PREDICTION_SIZE, PREDICTION_SIZE), np.float32)
         chosen = np.flatnonzero(active)
         if chosen.size:
-            predicted = predict(self.model, panoramas[chosen])
+            predicted = self.predictor(panoramas[chosen])
             headings = np.asarray(observations["heading"])[chosen]
             self.last[chosen] = egocentric_to_map(predicted, headings)
         return self.last.copy()

@@ -758,6 +758,10 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
         inputs["coarse_map"] = digest(args.coarse_map, *_companions(args.coarse_map))
     for mpp, path in _model_paths(args).items():
         inputs[f"model_{mpp:g}"] = digest(path)
+    if _model_paths(args):  # its runtime rounds otherwise, which may tip a rounded prediction
+        from cmn_taichi.perception.inference import runtime_version
+
+        inputs["predictor"] = runtime_version()
     defaults = [
         dataclasses.asdict(cls())
         for cls in (

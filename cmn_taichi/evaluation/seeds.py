@@ -10,9 +10,10 @@ from typing import cast
 
 import numpy as np
 
-STREAMS_VERSION = 2
-"""How agents' draws are seeded (1: one generator per batch; 2: one per episode). A run folder
-records it, so that records drawn one way are never resumed the other."""
+STREAMS_VERSION = 3
+"""How agents' draws are seeded (1: one generator per batch; 2: one per episode; 3: MCSE draws
+inside its kernels from a counter-based generator keyed by the episode's stream). A run folder
+records it, so that records drawn one way are never resumed another."""
 
 
 def episode_seed(seed: int, house: str, mpp: float) -> np.random.SeedSequence:

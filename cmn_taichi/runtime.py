@@ -46,15 +46,16 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
     return running
 
 
-def ensure_taichi(arch: str = "cpu") -> None:
-    """Initialise Taichi on ``arch`` unless something (the CLI, a test fixture, the user's own
-    ``ti.init``) already did: re-initialising would destroy the data others hold."""
+def ensure_taichi(arch: str = "cpu", num_threads: int | None = None) -> None:
+    """Initialise Taichi on ``arch`` (with ``num_threads`` CPU threads, None for all cores)
+    unless something (the CLI, a test fixture, the user's own ``ti.init``) already did:
+    re-initialising would destroy the data others hold."""
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     with stdout_to_stderr():
         from taichi.lang import impl
 
     if impl.get_runtime().prog is None:
-        init_taichi(arch)
+        init_taichi(arch, num_threads=num_threads)
 
 
 @contextlib.contextmanager
@@ -79,12 +80,7 @@ def stdout_to_stderr() -> Iterator[None]:
 def use_threads(arch: str, threads: int | None) -> None:
     """Initialise Taichi on ``arch`` with ``threads`` CPU threads in a worker process that has
     not (None: leave an initialised one as it is, or take every core), and give torch as many."""
-    os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-    with stdout_to_stderr():
-        from taichi.lang import impl
-
-    if impl.get_runtime().prog is None:
-        init_taichi(arch, num_threads=threads)
+    ensure_taichi(arch, threads)
     if threads is not None:
         import torch
 

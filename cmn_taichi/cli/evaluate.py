@@ -218,8 +218,7 @@ def run(args: argparse.Namespace) -> int:
         init_taichi(args.arch)  # warns where it falls back to the CPU
     with progress_bar(evaluation.total, evaluation.done, "evaluate", args.json) as bar:
         execute([evaluation], bar, args)
-    summary = evaluation.finish()
-    table = (args.out / TABLE).read_text()
+    summary, table = evaluation.finish()
     emit(
         args,
         {**summary, "meshes": evaluation.frames, "out": str(args.out)},
@@ -258,9 +257,9 @@ class Evaluation:
         if job.frame is not None:
             self.frames.setdefault(job.house, job.frame[0])
 
-    def finish(self) -> dict:
+    def finish(self) -> tuple[dict, str]:
         """Write results.json and table.md over the run's houses, MPPs and methods (the folder's
-        records put in one order first); the summary written."""
+        records put in one order first); the summary and the table written."""
         from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
 
         args, names = self.args, [house.name for house in self.houses]
@@ -276,7 +275,7 @@ class Evaluation:
         summary = {"results": results, "houses": names, "settings": self.settings}
         write_atomically(args.out / RESULTS, json.dumps(summary, indent=2) + "\n")
         write_atomically(args.out / TABLE, table)
-        return summary
+        return summary, table
 
 
 def prepare(args: argparse.Namespace) -> Evaluation:
@@ -756,9 +755,10 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
             inputs[name] = f"generated v{GENERATOR_VERSION} seed {house_seed(name)}"
     if args.coarse_map is not None:
         inputs["coarse_map"] = digest(args.coarse_map, *_companions(args.coarse_map))
-    for mpp, path in _model_paths(args).items():
+    models = _model_paths(args)
+    for mpp, path in models.items():
         inputs[f"model_{mpp:g}"] = digest(path)
-    if _model_paths(args):  # its runtime rounds otherwise, which may tip a rounded prediction
+    if models:  # its runtime rounds otherwise, which may tip a rounded prediction
         from cmn_taichi.perception.inference import runtime_version
 
         inputs["predictor"] = runtime_version()

@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     with progress_bar(total, done, "reproduce", args.json) as bar:
         execute(evaluations, bar, args)
-    summaries = [e.finish() for e in evaluations]
+    summaries = [e.finish()[0] for e in evaluations]
     seconds = _add_time(args.out, time.perf_counter() - began, args, tables)
     parts = [
         _part(table, summary, e.args.out)

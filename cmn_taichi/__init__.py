@@ -9,11 +9,6 @@ import os
 
 # Without this every ``ti.init`` starts a thread that tries to reach the network.
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
-# NumPy's BLAS (OpenBLAS) serves one small product a step (the predicted map against every crop
-# pattern, filter.kernels.pattern_scores); its idle threads spin on the cores afterwards and
-# slow the Taichi kernels that follow by about 30 %. One thread, unless the user says otherwise
-# (read when NumPy loads, so only where cmn_taichi is imported before NumPy).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from gymnasium.envs.registration import register  # noqa: E402
 

@@ -90,8 +90,7 @@ def run_on_ray(
         except ConnectionError as exc:
             raise CmnError(f"no Ray cluster at {address}: {exc}") from None
     try:
-        environment = {"env_vars": {"OPENBLAS_NUM_THREADS": "1"}}  # as cmn_taichi sets it
-        task = ray.remote(num_cpus=1, max_retries=RETRIES, runtime_env=environment)(function)
+        task = ray.remote(num_cpus=1, max_retries=RETRIES)(function)
         pending = {task.remote(*arguments): i for i, arguments in enumerate(jobs)}
         while pending:
             finished, _ = ray.wait(list(pending), num_returns=1)

@@ -176,20 +176,29 @@ def crop_codes(padded_map: np.ndarray, n: int = PREDICTED_CROP) -> np.ndarray:
 
 
 def crop_patterns(size: int, n: int = PREDICTED_CROP) -> np.ndarray:
-    """(2^(n^2), size^2) float32: every n x n crop, by code, upsampled to size x size as the
-    labels are and rounded to 0 / 1."""
+    """(2^(n^2), size^2 / 64) uint64: every n x n crop, by code, upsampled to size x size as the
+    labels are, rounded to 0 / 1 and packed 64 pixels to a word (:func:`pack_pixels`)."""
     codes = np.arange(2 ** (n * n))
     crops = (codes[:, None] >> np.arange(n * n)) & 1
     upsampled = upsample_labels(crops.reshape(-1, n, n), size)
-    return np.round(upsampled).reshape(len(codes), -1).astype(np.float32)
+    return pack_pixels(np.round(upsampled) > 0.5)
+
+
+def pack_pixels(maps: np.ndarray) -> np.ndarray:
+    """(B, s, s) 0 / 1 maps -> (B, s^2 / 64) uint64, pixel k at bit k % 64 of word k // 64
+    (in the byte order of :func:`numpy.packbits`: the pixels' order is the same for all)."""
+    flat = np.asarray(maps, dtype=bool).reshape(len(maps), -1)
+    return np.packbits(flat, axis=1).view(np.uint64)
 
 
 def pattern_scores(prediction: np.ndarray, patterns: np.ndarray) -> np.ndarray:
-    """(B, s, s) predictions -> (B, 2^(n^2)) float32 eq. 2 scores against every crop pattern:
-    for 0 / 1 maps, |a - b| summed is sum a + sum b - 2 a.b."""
-    rounded = np.round(np.asarray(prediction, dtype=np.float32)).reshape(len(prediction), -1)
-    mismatches = rounded.sum(1)[:, None] + patterns.sum(1)[None, :] - 2.0 * rounded @ patterns.T
-    return np.ascontiguousarray(1.0 - mismatches / rounded.shape[1], dtype=np.float32)
+    """(B, s, s) predictions -> (B, 2^(n^2)) float32 eq. 2 scores against every crop pattern
+    (:func:`crop_patterns`): for 0 / 1 maps the summed |a - b| is the number of set bits of
+    a XOR b. Integer counts: no BLAS call, whose idle threads spin on the ray caster's cores."""
+    size = np.asarray(prediction).shape[-1]
+    rounded = pack_pixels(np.round(np.asarray(prediction, dtype=np.float32)) > 0.5)
+    mismatches = np.bitwise_count(rounded[:, None, :] ^ patterns[None]).sum(-1, dtype=np.int32)
+    return 1.0 - mismatches.astype(np.float32) / np.float32(size * size)
 
 
 @ti.kernel
@@ -342,7 +351,7 @@ class MeasurementModel:
 
     def _predicted_likelihood(self, prediction: np.ndarray) -> None:
         size = prediction.shape[-1]
-        if self._patterns is None or self._patterns.shape[1] != size * size:
+        if self._patterns is None or self._patterns.shape[1] * 64 != size * size:
             self._patterns = crop_patterns(size)
             codes = crop_codes(np.pad(self.coarse_map, PREDICTED_CROP // 2, constant_values=1))
             self._codes = ti.ndarray(ti.i32, codes.shape)

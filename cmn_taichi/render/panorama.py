@@ -55,11 +55,30 @@ class Panoramas:
 def view_axes(poses: np.ndarray) -> np.ndarray:
     """(B, 4, 2) float32 (cos, sin) of the heading of every view of every pose.
 
+    Each view's axis is the one before it turned by exactly 90 degrees, (c, s) -> (-s, c), and
+    a heading of whole quarter turns has an exact axis (its cosine and sine 0 or +-1): a
+    robot that turns in place sees the same four views in another order, bit for bit.
+
     Args:
         poses: (B, 3) x [m], y [m], heading [rad].
     """
-    angle = np.asarray(poses, np.float64)[:, 2:3] + np.arange(4) * (np.pi / 2.0)
-    return np.stack([np.cos(angle), np.sin(angle)], axis=-1).astype(np.float32)
+    heading = np.asarray(poses, np.float64)[:, 2]
+    axis = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    axis = np.where(np.abs(axis) < _ROUNDING, 0.0, axis)
+    axis = np.where(np.abs(np.abs(axis) - 1.0) < _ROUNDING, np.sign(axis), axis)
+    c, s = axis[:, 0], axis[:, 1]
+    views = [(c, s), (-s, c), (-c, -s), (s, -c)]  # front, left, back, right
+    return np.stack([np.stack(v, axis=-1) for v in views], axis=1).astype(np.float32)
+
+
+_ROUNDING = 1e-12  # cos and sin of a quarter turn lie this close to 0 and +-1
+
+
+def rotate_views(views: np.ndarray, quarter_turns: np.ndarray) -> np.ndarray:
+    """(B, 4, ...) per-view arrays of poses -> the same poses turned by ``quarter_turns`` (B,)
+    counter-clockwise: view k of the turned pose is view k + turns of the pose (mod 4)."""
+    order = (np.arange(4)[None, :] + np.asarray(quarter_turns)[:, None]) % 4
+    return views[np.arange(len(views))[:, None], order]
 
 
 def camera_rays(poses: np.ndarray, camera: PanoramaCamera) -> tuple[np.ndarray, np.ndarray]:

@@ -63,10 +63,19 @@ class GridSensor:
 
 class PanoramaSensor:
     """The 4-view RGB panorama (front, left, back, right) and, on request, its planar depth,
-    for every robot from one ray-caster launch."""
+    for every robot from one ray-caster launch.
+
+    A robot observed where one stood at the sensor's last call (the same position, bit for bit:
+    it only turned) is not rendered again: its views are those of the last call turned
+    (:func:`~cmn_taichi.render.panorama.rotate_views`), which is what the renderer would draw,
+    bit for bit, since a quarter turn's views have exact axes. In the paper's action set a
+    third to a half of all actions are turns."""
 
     def __init__(self, world: World, camera: PanoramaCamera = PanoramaCamera(), depth=False):
         self.world, self.camera, self.depth = world, camera, depth
+        self._last: dict[bytes, int] = {}  # the last call's rows, by position
+        self._last_views: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 3
+        self.rendered = 0  # panoramas the ray caster drew (the rest were turned)
 
     def spaces(self) -> dict[str, spaces.Space]:
         shape = (4, self.camera.height, self.camera.width)
@@ -76,9 +85,31 @@ class PanoramaSensor:
         return out
 
     def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
-        poses = np.column_stack([xy, np.asarray(headings) * (np.pi / 2.0)])
-        rendered = self.world.renderer(self.camera).render(poses)
-        out = {"panorama": rendered.rgb}
+        from cmn_taichi.render.panorama import rotate_views
+
+        xy = np.ascontiguousarray(xy, dtype=np.float64)
+        headings = np.asarray(headings, dtype=np.int64)
+        keys = [position.tobytes() for position in xy]
+        seen = np.array([key in self._last for key in keys], dtype=bool)
+        cam = self.camera
+        rgb = np.empty((len(xy), 4, cam.height, cam.width, 3), np.uint8)
+        depth = np.empty((len(xy), 4, cam.height, cam.width), np.float32)
+        fresh = np.flatnonzero(~seen)
+        if fresh.size:
+            poses = np.column_stack([xy[fresh], headings[fresh] * (np.pi / 2.0)])
+            rendered = self.world.renderer(cam).render(poses)
+            rgb[fresh], depth[fresh] = rendered.rgb, rendered.depth
+            self.rendered += fresh.size
+        turned = np.flatnonzero(seen)
+        if turned.size:
+            rows = np.array([self._last[keys[b]] for b in turned])
+            last_headings, last_rgb, last_depth = self._last_views
+            turns = (headings[turned] - last_headings[rows]) % 4
+            rgb[turned] = rotate_views(last_rgb[rows], turns)
+            depth[turned] = rotate_views(last_depth[rows], turns)
+        self._last = {key: b for b, key in enumerate(keys)}
+        self._last_views = (headings.copy(), rgb.copy(), depth.copy())  # the caller's are its own
+        out: dict[str, np.ndarray] = {"panorama": rgb}
         if self.depth:
-            out["depth"] = rendered.depth
+            out["depth"] = depth
         return out

@@ -232,3 +232,23 @@ def test_predicted_maps_score_as_the_authors_cell_by_cell(taichi_cpu):
             atol=1e-9,
         )
     assert likelihood[0, r, c] == pytest.approx(1.0)
+
+
+def test_pattern_scores_count_mismatched_pixels_as_the_plain_mean():
+    """The bit-packed XOR count against every crop pattern is 1 - mean |a - b| of the rounded
+    maps, pixel by pixel, for values on and about the rounding threshold (0.5 rounds to 0)."""
+    from cmn_taichi.filter.kernels import crop_patterns, pattern_scores
+    from cmn_taichi.filter.upsampling import upsample_labels
+
+    rng = np.random.default_rng(5)
+    predictions = np.stack(
+        [rng.random((32, 32)), np.full((32, 32), 0.5), 0.49 + 0.02 * rng.random((32, 32))]
+    ).astype(np.float32)
+    scores = pattern_scores(predictions, crop_patterns(32))
+    assert scores.shape == (3, 512) and scores.dtype == np.float32
+    for code in (0, 1, 170, 511):
+        crop = ((code >> np.arange(9)) & 1).reshape(3, 3).astype(float)
+        pattern = np.round(upsample_labels(crop))
+        for b in range(3):
+            expected = 1.0 - np.abs(np.round(predictions[b]) - pattern).mean()
+            assert scores[b, code] == pytest.approx(expected, abs=1e-7)

@@ -125,3 +125,35 @@ def test_a_batch_norm_after_no_convolution_is_refused():
     model = torch.nn.Sequential(torch.nn.BatchNorm2d(3), torch.nn.Conv2d(3, 4, 3))
     with pytest.raises(ValueError, match="follows no convolution"):
         fold_batch_norms(model)
+
+
+@pytest.mark.parametrize("runtime", [pytest.param("onnxruntime", marks=needs_onnxruntime), "torch"])
+def test_a_turned_robots_views_are_not_encoded_again_and_predict_the_same(runtime, monkeypatch):
+    """The occupancy source reuses the features of a panorama whose views are the last ones
+    turned by the heading's change, and encodes the rest: its predictions are the fresh
+    predictor's on the same robots, bit for bit (a view's features do not depend on the views
+    encoded beside it)."""
+    import cmn_taichi.perception.inference as inference
+    from cmn_taichi.actions import egocentric_to_map
+    from cmn_taichi.agents.occupancy import PredictedLocalOccupancy
+    from cmn_taichi.render.panorama import rotate_views
+
+    if runtime == "torch":
+        monkeypatch.setattr(inference, "onnxruntime_available", lambda: False)
+    model = load(bundled()[0]).model
+    source, fresh = PredictedLocalOccupancy(model), Predictor(model, runtime)
+    assert source.predictor.runtime == runtime
+    panoramas, headings = _panoramas(4, seed=6), np.array([0, 1, 2, 3])
+    active = np.ones(4, bool)
+    source({"panorama": panoramas, "heading": headings}, active)
+    assert source.encoded == 4
+    turns = np.array([1, 3, 1, 0])
+    turned = rotate_views(panoramas, turns)
+    turned[2, 0, 0, 0, 0] ^= 1  # robot 2 turned, but a pixel changed: encoded again
+    turned[3] = _panoramas(1, seed=7)[0]  # robot 3 moved
+    headings = (headings + turns) % 4
+    active[1] = False  # robot 1's episode ended
+    got = source({"panorama": turned, "heading": headings}, active)
+    assert source.encoded == 4 + 2
+    expected = egocentric_to_map(fresh(turned[active]), headings[active])
+    np.testing.assert_array_equal(got[active], expected)

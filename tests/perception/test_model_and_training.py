@@ -139,13 +139,20 @@ def test_a_mirrored_panorama_swaps_left_and_right_and_flips_every_view():
     np.testing.assert_array_equal(mirrored[3], left[:, ::-1])
 
 
+class _ForwardRow(torch.nn.Module):
+    def forward(self, features):
+        logits = torch.full((features.shape[0], 32, 32), -20.0)
+        logits[:, :11] = 20.0  # pixels of the top cell row (their centres under row 0)
+        return logits
+
+
 class _Fixed(torch.nn.Module):
     """A 'network' that predicts the forward row of the 3 x 3 cells occupied, always."""
 
-    def forward(self, x):
-        logits = torch.full((x.shape[0], 32, 32), -20.0)
-        logits[:, :11] = 20.0  # pixels of the top cell row (their centres under row 0)
-        return logits
+    def __init__(self):
+        super().__init__()
+        self.encoder = torch.nn.AdaptiveAvgPool2d(1)  # a view's mean colour
+        self.decoder = _ForwardRow()
 
 
 @pytest.mark.parametrize(

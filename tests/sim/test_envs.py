@@ -94,6 +94,27 @@ def test_panoramas_are_the_renderers_from_one_launch(world, taichi_cpu):
     np.testing.assert_array_equal(observations["depth"], rendered.depth)
 
 
+def test_a_robot_that_turned_sees_what_the_renderer_draws_without_a_new_render(world, taichi_cpu):
+    """Over turns, forward steps and blocked steps the panoramas are the renderer's own, bit for
+    bit, yet only the robots that moved are rendered again."""
+    vector = CoarseMapNavVectorEnv(4, world, mpp=0.3, observation="panorama", depth=True)
+    sensor = vector.sim.sensors[-1]
+    vector.reset(seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        before, rendered = vector.sim.xy.copy(), sensor.rendered
+        actions = rng.integers(0, 3, 4)
+        observations, *_, infos = vector.step(actions)
+        moved = np.any(vector.sim.xy != before, axis=1)
+        assert sensor.rendered - rendered == moved.sum()
+        assert not moved[actions != 0].any()  # turns stay put
+        poses = infos["pose"].astype(float)
+        poses[:, 2] *= np.pi / 2
+        fresh = world.renderer().render(poses)
+        np.testing.assert_array_equal(observations["panorama"], fresh.rgb)
+        np.testing.assert_array_equal(observations["depth"], fresh.depth)
+
+
 def test_observations_are_not_views_of_the_simulator(world):
     vector = CoarseMapNavVectorEnv(2, world, mpp=0.3)
     observations, _ = vector.reset(seed=5)

@@ -6,17 +6,19 @@ and nothing else, and each stage's share of a step (render, predict, filter, pla
                                  [--arch cpu] [--model CKPT] [--json]
 
 Each run steps B seeded episodes of the house through the vector environment (one ray-caster
-launch renders every active episode's panorama) with the bundled model (one batched forward
-pass), after a warm-up (kernel compilation, BVH build). Stages are timed by wrapping the calls
-that make them: ``render`` the panorama sensor, ``predict`` the occupancy source, ``filter``
-the localizer's predict, correct and estimate, ``plan`` the planner, ``env`` the rest of the
-environment's step (motion, collisions, measures). The poses the sensor rendered are then
-rendered again, alone, launch by launch: ``render_only_panoramas_per_s``, the most agent-steps
-per second the ray caster leaves room for (one panorama a step). Their ratio is the share of a
-step the renderer takes. This machine is shared: compare shares and ratios, not absolute times.
+launch renders the panorama of every active episode that moved; a robot that turned gets its
+last views turned) with the bundled model (one batched pass), after a warm-up (kernel
+compilation, BVH build). Stages are timed by wrapping the calls that make them: ``render`` the
+panorama sensor, ``predict`` the occupancy source, ``filter`` the localizer's predict, correct
+and estimate, ``plan`` the planner, ``env`` the rest of the environment's step (motion,
+collisions, measures). The poses the sensor observed are then rendered again, every one of them,
+alone, launch by launch: ``render_only_panoramas_per_s``, the agent-steps per second of a ray
+caster that rendered a panorama every step and did nothing else. This machine is shared: compare
+shares and ratios, not absolute times.
 
 ``--json`` prints one object: ``steps_per_s``, ``render_only_panoramas_per_s``, ``ratio``
-(the two divided), ``predict_ms_per_panorama`` and ``stage_share`` (for every batch, keyed by
+(the two divided), ``predict_ms_per_panorama`` (the predictor's time per panorama observed)
+and ``stage_share`` (for every batch, keyed by
 stage), each keyed by batch ("1", "8", "32", "128").
 """
 

@@ -351,3 +351,37 @@ def add_navigable_options(parser: argparse.ArgumentParser) -> None:
 def navigable_config(args: argparse.Namespace):
     """The NavigableConfig of ``add_navigable_options`` (whose types checked the values)."""
     return NavigableConfig(cell_size=args.cell_size, floor_height=args.floor_height)
+
+
+def add_executor_options(parser: argparse.ArgumentParser, jobs: str) -> None:
+    """--workers and --ray: where ``jobs`` (named for the help) run."""
+    from cmn_taichi.evaluation.executors import LOCAL_RAY
+
+    parser.add_argument(
+        "--workers",
+        type=integer(1),
+        default=1,
+        help=f"run {jobs} in this many processes on this machine, the cores shared among them "
+        "(default %(default)s: in this process); the results are the same either way",
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const=LOCAL_RAY,
+        default=None,
+        metavar="ADDRESS",
+        help=f"run {jobs} as Ray tasks, one CPU each: on the cluster at ADDRESS (e.g. "
+        "10.0.0.1:6379, its head started by `ray start --head`), or without ADDRESS on a Ray "
+        "started here; the results are the same as a local run's (needs pip install "
+        "'cmn_taichi[ray]'; default: not on Ray)",
+    )
+
+
+def check_executor_options(args: argparse.Namespace) -> None:
+    """--ray and --workers are not given together, and Ray is there when asked for."""
+    from cmn_taichi.evaluation.executors import require_ray
+
+    if args.ray is not None and args.workers > 1:
+        raise CmnError("--ray runs the jobs on Ray's workers; drop --workers")
+    if args.ray is not None:
+        require_ray()

@@ -7,8 +7,10 @@ import time
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
+    add_executor_options,
     add_force_flag,
     add_json_flag,
+    check_executor_options,
     check_output_folder,
     emit,
     integer,
@@ -43,6 +45,7 @@ def register(subparsers) -> None:
         default=256,
         help="samples per shard, one house each (default %(default)s)",
     )
+    add_executor_options(parser, "the shards")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
     add_json_flag(parser)
@@ -52,16 +55,30 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from cmn_taichi.evaluation.executors import run_jobs
     from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
     from cmn_taichi.runtime import init_taichi
 
     manifest = plan(args.split, args.mpp, args.samples, args.seed, args.shard_size)
+    check_executor_options(args)
     check_output_folder(args.out)
     check_folder(args.out, manifest, args.force)  # before the progress bar starts
-    init_taichi("cpu")
+    here = args.ray is None and args.workers == 1
+    if here:
+        init_taichi("cpu")
+
+    def run_shards(function, jobs):
+        return run_jobs(function, jobs, args.workers, args.ray)
+
     start = time.perf_counter()
     with tqdm(total=args.samples, desc="dataset", unit="sample", disable=args.json) as bar:
-        written = write_dataset(args.out, manifest, force=args.force, progress=bar.update)
+        written = write_dataset(
+            args.out,
+            manifest,
+            force=args.force,
+            progress=bar.update,
+            run=None if here else run_shards,
+        )
     seconds = time.perf_counter() - start
     houses = sorted({s["house"] for s in written["shards"]})
     report = {

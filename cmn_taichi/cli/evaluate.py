@@ -6,16 +6,17 @@ import argparse
 import json
 import shutil
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
     add_coarse_options,
+    add_executor_options,
     add_force_flag,
     add_json_flag,
     add_metric_map_options,
     add_up_flag,
+    check_executor_options,
     check_output_folder,
     coarse_config,
     emit,
@@ -43,7 +44,6 @@ from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
-LOCAL_RAY = "local"  # --ray without an address: a Ray started on this machine for the run
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
@@ -180,34 +180,11 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
-    add_executor_options(parser)
+    add_executor_options(parser, "the (house, MPP, method) jobs")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
     add_json_flag(parser)
     parser.set_defaults(func=run)
-
-
-def add_executor_options(parser: argparse.ArgumentParser) -> None:
-    """--workers and --ray: where the (house, MPP, method) jobs run."""
-    parser.add_argument(
-        "--workers",
-        type=integer(1),
-        default=1,
-        help="run the (house, MPP, method) jobs in this many processes on this machine, the "
-        "cores shared among them (default %(default)s: in this process); the numbers are the "
-        "same either way",
-    )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const=LOCAL_RAY,
-        default=None,
-        metavar="ADDRESS",
-        help="run the jobs as Ray tasks, one CPU each: on the cluster at ADDRESS (e.g. "
-        "10.0.0.1:6379, its head started by `ray start --head`), or without ADDRESS on a Ray "
-        "started here; the numbers are the same as a local run's (needs pip install "
-        "'cmn_taichi[ray]'; default: not on Ray)",
-    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -317,9 +294,11 @@ def progress_bar(total: int, done: int, name: str, quiet: bool):
 def execute(evaluations: list[Evaluation], bar, options: argparse.Namespace) -> None:
     """Run the jobs of all ``evaluations`` (here, in --workers processes or on Ray, as
     ``options`` say), and add each job's records to its evaluation's folder as it finishes."""
+    from cmn_taichi.evaluation.executors import run_jobs
+
     calls = [(e, job) for e in evaluations for job in e.jobs]
     jobs = [(e.args, *job) for e, job in calls]
-    for index, job in run_jobs(evaluation_job, options, jobs):
+    for index, job in run_jobs(evaluation_job, jobs, options.workers, options.ray):
         evaluation = calls[index][0]
         first = job.house not in evaluation.frames
         evaluation.add(job)
@@ -329,16 +308,6 @@ def execute(evaluations: list[Evaluation], bar, options: argparse.Namespace) -> 
         task = evaluation.args.task
         bar.set_postfix_str(f"{task} {job.house} MPP {job.mpp} {job.method}: SR {100 * rate:.0f}%")
         bar.update(len(job.records))
-
-
-def check_executor_options(args: argparse.Namespace) -> None:
-    """--ray and --workers are not given together, and Ray is there when asked for."""
-    from cmn_taichi.evaluation.executors import require_ray
-
-    if args.ray is not None and args.workers > 1:
-        raise CmnError("--ray runs the jobs on Ray's workers; drop --workers")
-    if args.ray is not None:
-        require_ray()
 
 
 def _settings(args: argparse.Namespace) -> dict:
@@ -397,27 +366,6 @@ def _settings(args: argparse.Namespace) -> dict:
         "metric_maps": [str(p) for p in args.metric_map],
         "inflate": args.inflate if args.metric_map else None,
     }
-
-
-def run_jobs(function, options: argparse.Namespace, jobs: list[tuple]) -> Iterator:
-    """``(index, function(*job, threads))`` for every job, as they finish: here, in
-    ``options.workers`` processes of this machine, or on Ray (``options.ray``: an address, or
-    ``"local"`` for a Ray started here); ``threads`` is what each may use (None: all)."""
-    from cmn_taichi.evaluation.executors import (
-        run_here,
-        run_in_processes,
-        run_on_ray,
-        worker_threads,
-    )
-
-    if options.ray is not None:
-        address = None if options.ray == LOCAL_RAY else options.ray
-        return run_on_ray(function, [(*job, 1) for job in jobs], address)
-    if options.workers > 1 and len(jobs) > 1:
-        threads = worker_threads(options.workers)
-        calls = [(*job, threads) for job in jobs]
-        return run_in_processes(function, calls, min(options.workers, len(jobs)))
-    return run_here(function, [(*job, None) for job in jobs])
 
 
 def _methods(text: str) -> list[str]:

@@ -8,7 +8,14 @@ import json
 import time
 from pathlib import Path
 
-from cmn_taichi.cli.common import add_force_flag, add_json_flag, check_output_folder, emit, integer
+from cmn_taichi.cli.common import (
+    add_executor_options,
+    add_force_flag,
+    add_json_flag,
+    check_output_folder,
+    emit,
+    integer,
+)
 from cmn_taichi.config import EvaluationConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
@@ -20,8 +27,6 @@ TABLES, RUN = "tables.md", "reproduction.json"
 
 
 def register(subparsers) -> None:
-    from cmn_taichi.cli.evaluate import add_executor_options
-
     parser = subparsers.add_parser(
         "reproduce",
         help="run the paper's Tables II-IV and write them beside the paper's numbers",
@@ -61,7 +66,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
-    add_executor_options(parser)
+    add_executor_options(parser, "the tables' (house, MPP, method) jobs")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
     add_json_flag(parser)

@@ -19,8 +19,25 @@ from cmn_taichi.errors import CmnError
 
 RETRIES = 2  # reruns of a job whose worker died, before the run gives up
 RAY_INSTALL = "pip install 'cmn_taichi[ray]'"
+LOCAL_RAY = "local"  # --ray without an address: a Ray started on this machine for the run
 
 Job = tuple[Any, ...]  # the arguments of one call
+
+
+def run_jobs(
+    function: Callable, jobs: Sequence[Job], workers: int = 1, ray: str | None = None
+) -> Iterator[tuple[int, Any]]:
+    """``(index, function(*job, threads))`` for every job, as they finish: on Ray (``ray``: an
+    address, or :data:`LOCAL_RAY` for a Ray started here), in ``workers`` processes of this
+    machine, or here; ``threads`` is what each may use (None: all)."""
+    if ray is not None:
+        address = None if ray == LOCAL_RAY else ray
+        return run_on_ray(function, [(*job, 1) for job in jobs], address)
+    if workers > 1 and len(jobs) > 1:
+        threads = worker_threads(workers)
+        calls = [(*job, threads) for job in jobs]
+        return run_in_processes(function, calls, min(workers, len(jobs)))
+    return run_here(function, [(*job, None) for job in jobs])
 
 
 def worker_threads(workers: int) -> int:

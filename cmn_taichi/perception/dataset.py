@@ -132,22 +132,23 @@ def write_dataset(
     force: bool = False,
     progress: Callable[[int], None] | None = None,
     load_world: Callable | None = None,
+    run: Callable | None = None,
 ) -> dict:
     """Render every shard of ``manifest`` that ``out`` lacks (resuming an interrupted run) and
     write the manifest with each shard's content hash; returns it.
 
     ``out`` may hold the same dataset, finished or not; a different one is refused unless
-    ``force``, and then replaced shard by shard as the new one is written.
+    ``force``, and then replaced shard by shard as the new one is written. ``run`` says where
+    the shards render: ``run(render_shard, jobs)`` yields ``(index, result)`` of each job as it
+    finishes (:func:`cmn_taichi.evaluation.executors.run_jobs`); by default they render here,
+    one after another, with ``load_world`` (default :func:`cmn_taichi.sim.world.load_world`).
+    A shard depends on nothing but its seed, so the dataset is the same wherever they render.
 
     Raises:
         CmnError: ``out`` holds another dataset (without ``force``), or a house fails.
     """
-    from cmn_taichi.files import atomic_path, write_atomically
+    from cmn_taichi.files import write_atomically
 
-    if load_world is None:
-        from cmn_taichi.sim.world import load_world as default_load_world
-
-        load_world = default_load_world
     out = Path(out)
     previous = check_folder(out, manifest, force)
     same = previous is not None and _settings(previous) == _settings(manifest)
@@ -164,32 +165,73 @@ def write_dataset(
         else [s["file"] for s in previous["shards"] if s["file"] not in planned]
     )
     out.mkdir(parents=True, exist_ok=True)
-    worlds: dict = {}
-    shards = []
-    for index, shard in enumerate(manifest["shards"]):
-        path = out / shard["file"]
-        digest = hashes.get(shard["file"]) if path.is_file() else None
+    shards = [dict(shard) for shard in manifest["shards"]]
+    missing = []
+    for index, shard in enumerate(shards):
+        digest = hashes.get(shard["file"]) if (out / shard["file"]).is_file() else None
         if digest is None:
-            house = shard["house"]
-            if house not in worlds:
-                worlds.clear()  # one house at a time: its renderer holds the BVH
-                worlds[house] = load_world(house)
-            world = worlds[house]
-            rng = np.random.default_rng(shard_seed(manifest, index))
-            arrays = render_samples(world, world.coarse_map(manifest["mpp"]), shard["count"], rng)
-            with atomic_path(path) as partial:
-                np.savez_compressed(partial, **arrays)
-            digest = content_hash(arrays)
-        shards.append({**shard, "sha256": digest})
+            missing.append(index)
+        else:
+            shard["sha256"] = digest
+            if progress is not None:
+                progress(shard["count"])
+    if run is None:
+        results = ((i, _render(manifest, i, load_world)) for i in missing)
+    else:
+        results = run(render_shard, [(manifest, i) for i in missing])
+
+    def write_manifest() -> None:
+        write_atomically(
+            out / MANIFEST, json.dumps({**manifest, "shards": shards}, indent=2) + "\n"
+        )
+
+    for index, (data, digest) in results:
+        write_atomically(out / shards[index]["file"], data)
+        shards[index]["sha256"] = digest
         for name in stale:  # the replaced dataset's other shards go once the new one begins
             (out / name).unlink(missing_ok=True)
         stale = []
-        # the manifest after every shard, so a resumed run trusts exactly the shards it names
-        done = {**manifest, "shards": shards + manifest["shards"][index + 1 :]}
-        write_atomically(out / MANIFEST, json.dumps(done, indent=2) + "\n")
+        write_manifest()  # after every shard: a resumed run trusts exactly the shards it names
         if progress is not None:
-            progress(shard["count"])
+            progress(shards[index]["count"])
+    if not missing:
+        write_manifest()
     return {**manifest, "shards": shards}
+
+
+def render_shard(manifest: dict, index: int, threads: int | None) -> tuple[bytes, str]:
+    """Shard ``index`` of ``manifest`` rendered in whatever process runs it (``threads``: the
+    CPU threads it may use, None for all): its ``.npz`` file's bytes and its content hash."""
+    from cmn_taichi.runtime import use_threads
+
+    use_threads("cpu", threads)
+    return _render(manifest, index, None)
+
+
+def _render(manifest: dict, index: int, load_world: Callable | None) -> tuple[bytes, str]:
+    """Shard ``index``: its ``.npz`` bytes and content hash; the process keeps the last house."""
+    import io
+
+    global _last_world
+    shard = manifest["shards"][index]
+    if _last_world is None or _last_world[0] != (shard["house"], load_world):
+        _last_world = None  # one house at a time: its renderer holds the BVH
+        if load_world is None:
+            from cmn_taichi.sim.world import load_world as default
+
+            world = default(shard["house"])
+        else:
+            world = load_world(shard["house"])
+        _last_world = ((shard["house"], load_world), world)
+    world = _last_world[1]
+    rng = np.random.default_rng(shard_seed(manifest, index))
+    arrays = render_samples(world, world.coarse_map(manifest["mpp"]), shard["count"], rng)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    return buffer.getvalue(), content_hash(arrays)
+
+
+_last_world: tuple | None = None  # _render's, per process
 
 
 def check_folder(

@@ -5,11 +5,12 @@ The maths is :mod:`cmn_taichi.filter.bayes`; tests hold the two together. The li
 unrolls small observations (3 x 3, 5 x 5) and runs one kernel, n read at run time, for larger
 ones. A predicted local map (32 x 32, the authors' score on rounded maps) is scored by lookup:
 its score against each of the 512 possible 3 x 3 crops is a count of mismatched bits (the maps
-packed 64 pixels to a word), and the kernel reads each cell's entry by the code of its crop. Beliefs stay on the Taichi side: resets
-rewrite only the chosen episodes, selected by a (B,) mask. Observations may be NumPy arrays or
-CPU torch tensors (passed to the kernels without a copy when float32 and contiguous). No float
-atomics: sums run per row, then per episode, so results are the same from run to run. (No
-``from __future__ import annotations`` here: Taichi reads the annotations as objects.)
+packed 64 pixels to a word), and the kernel reads each cell's entry by the code of its crop.
+Beliefs stay on the Taichi side: resets rewrite only the chosen episodes, selected by a (B,)
+mask. Observations may be NumPy arrays or CPU torch tensors (passed to the kernels without a
+copy when float32 and contiguous). No float atomics: sums run per row, then per episode, so
+results are the same from run to run. (No ``from __future__ import annotations`` here: Taichi
+reads the annotations as objects.)
 """
 
 import sys

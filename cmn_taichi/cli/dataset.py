@@ -57,17 +57,13 @@ def run(args: argparse.Namespace) -> int:
 
     from cmn_taichi.evaluation.executors import run_jobs
     from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
-    from cmn_taichi.runtime import init_taichi
 
     manifest = plan(args.split, args.mpp, args.samples, args.seed, args.shard_size)
     check_executor_options(args)
     check_output_folder(args.out)
     check_folder(args.out, manifest, args.force)  # before the progress bar starts
-    here = args.ray is None and args.workers == 1
-    if here:
-        init_taichi("cpu")
 
-    def run_shards(function, jobs):
+    def run_shards(function, jobs):  # here, in --workers processes or on Ray
         return run_jobs(function, jobs, args.workers, args.ray)
 
     start = time.perf_counter()
@@ -77,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             manifest,
             force=args.force,
             progress=bar.update,
-            run=None if here else run_shards,
+            run=run_shards,
         )
     seconds = time.perf_counter() - start
     houses = sorted({s["house"] for s in written["shards"]})

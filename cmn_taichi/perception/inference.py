@@ -128,7 +128,7 @@ class Predictor:
         self.model = prepare(model)
         self._encoder, self._decoder = _halves(self.model)
         self._sessions = None
-        self.features = 0  # F, each view's; the encoder's output on a view says
+        # F, each view's: what the encoder gives a view (one view never reads it back)
         self.features = self.encode(np.zeros((1, INPUT_SIZE, INPUT_SIZE, 3), np.uint8)).shape[1]
         if runtime == "onnxruntime":
             self._sessions = _sessions(self.model, self.features)

@@ -12,7 +12,17 @@ PACKAGE = Path(cmn_taichi.__file__).parent
 
 # Lowest first. A unit is a subpackage or a top-level module of cmn_taichi; the base is what
 # everything may import, and its modules may import each other.
-BASE = {"cmn_taichi", "actions", "config", "errors", "files", "grid", "runtime", "meshes"}
+BASE = {
+    "cmn_taichi",
+    "actions",
+    "config",
+    "errors",
+    "files",
+    "grid",
+    "runtime",
+    "open3d_loader",
+    "meshes",
+}
 LAYERS = [
     BASE,
     {"scene", "maps", "filter", "planning"},

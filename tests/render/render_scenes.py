@@ -1,7 +1,6 @@
 """Scenes and the Open3D oracle shared by the renderer's tests."""
 
 import numpy as np
-import pytest
 
 
 def box_triangles(lo, hi) -> np.ndarray:
@@ -49,7 +48,9 @@ def random_directions(rng: np.random.Generator, count: int) -> np.ndarray:
 def open3d_cast(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarray):
     """Open3D's RaycastingScene (Embree) on the same triangles and rays: (t, ids, uvs), with
     id -1 and t inf on a miss."""
-    o3d = pytest.importorskip("open3d")
+    from cmn_taichi.open3d_loader import import_open3d
+
+    o3d = import_open3d()
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(
         o3d.core.Tensor(np.asarray(triangles, np.float32).reshape(-1, 3)),

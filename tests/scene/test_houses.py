@@ -418,8 +418,9 @@ def test_dimensions_are_those_of_real_homes(houses):
 def test_each_door_is_as_wide_as_its_info_says_on_the_mesh(houses):
     """Open3D rays from each door's centre along its wall, 0.5 m above the floor: the opening
     between the jambs is the door's width."""
-    import open3d as o3d
+    from cmn_taichi.open3d_loader import import_open3d
 
+    o3d = import_open3d()
     for name, house in houses.items():
         triangles = _triangles(house, lambda _: True).astype(np.float32)
         scene = o3d.t.geometry.RaycastingScene()

@@ -1,14 +1,16 @@
 """The loader against files written by trimesh and by Open3D, in every format and up axis."""
 
 import numpy as np
-import open3d as o3d
 import pytest
 import trimesh
 from helpers import flatten, room_scene, rotate_to_up
 from PIL import Image
 
 from cmn_taichi.errors import CmnError
+from cmn_taichi.open3d_loader import import_open3d
 from cmn_taichi.scene.loading import load_mesh
+
+o3d = import_open3d()
 
 
 def _unique_rows(a: np.ndarray) -> np.ndarray:

@@ -159,9 +159,10 @@ def main(argv: list[str] | None = None) -> int:
         mesh = subdivide(mesh, args.subdivide)
     poses = random_poses(mesh_path, mesh, args.batch, args.seed)
 
-    import open3d as o3d
-
+    from cmn_taichi.open3d_loader import import_open3d
     from cmn_taichi.runtime import init_taichi
+
+    o3d = import_open3d()
 
     init_taichi("cpu", args.threads)  # before the render modules import taichi (stdout stays JSON)
     from cmn_taichi.render.panorama import PanoramaCamera, PanoramaRenderer, camera_rays

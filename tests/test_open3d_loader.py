@@ -44,3 +44,30 @@ def test_a_failed_import_says_what_is_missing_in_one_line(monkeypatch):
     message = str(error.value)
     assert "\n" not in message
     assert "libusb-1.0.so.0" in message and "pip install libusb-package" in message
+
+
+def test_every_open3d_import_goes_through_the_loader():
+    """No module of the package, its tests or its scripts imports Open3D but the loader (an
+    import elsewhere fails on a machine without the system libusb)."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    for path in [
+        *root.glob("cmn_taichi/**/*.py"),
+        *root.glob("tests/**/*.py"),
+        *root.glob("scripts/*.py"),
+    ]:
+        if path.name == "open3d_loader.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            elif isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "importorskip":
+                names = [a.value for a in node.args if isinstance(a, ast.Constant)]
+            if any(str(n).split(".")[0] == "open3d" for n in names):
+                offenders.append(f"{path.relative_to(root)}:{node.lineno}")
+    assert not offenders, offenders

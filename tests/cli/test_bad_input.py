@@ -13,6 +13,7 @@ banner kept off stdout.
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import json
 import logging
@@ -39,6 +40,13 @@ MODEL_03 = str(BUNDLED / "local_occupancy_mpp0.3.pt")
 CASES = [
     # --- mesh files
     ("missing mesh", ["maps", "missing.glb", "--out", "m"], "not found"),
+    ("corrupt navmesh", ["maps", "junk.navmesh", "--out", "m"], "not a Habitat navmesh"),
+    ("missing navmesh", ["maps", HOUSE, "--navmesh", "none.navmesh", "--out", "m"], "not found"),
+    (
+        "navmesh and no navmesh",
+        ["maps", HOUSE, "--navmesh", "junk.navmesh", "--no-navmesh", "--out", "m"],
+        "not allowed with",
+    ),
     ("a folder as mesh", ["maps", "folder", "--out", "m"], "is a folder"),
     ("empty glb", ["maps", "empty.glb", "--out", "m"], "cannot read mesh"),
     ("20-byte glb", ["maps", "short.glb", "--out", "m"], "cannot read mesh"),
@@ -187,6 +195,31 @@ CASES = [
     # --- evaluate options
     ("unknown method", ["evaluate", "--methods", "cmn,slam", "--out", "e"], "unknown method"),
     ("episodes zero", ["evaluate", "--episodes", "0", "--out", "e"], "at least 1"),
+    (
+        "navmesh without one mesh",
+        ["evaluate", "--navmesh", "junk.navmesh", *QUICK, "--out", "e"],
+        "exactly one --mesh",
+    ),
+    (
+        "missing episodes file",
+        ["evaluate", "--episodes-file", "none.json.gz", *QUICK, "--out", "e"],
+        "episodes file not found",
+    ),
+    (
+        "episodes file not json",
+        ["evaluate", "--episodes-file", "garbage.obj", *QUICK, "--out", "e"],
+        "cannot read episodes file",
+    ),
+    (
+        "episodes of a missing scene",
+        ["evaluate", "--episodes-file", "lost.json.gz", *QUICK, "--out", "e"],
+        "not found under",
+    ),
+    (
+        "episodes file and a mesh",
+        ["evaluate", "--episodes-file", "lost.json.gz", "--mesh", HOUSE, *QUICK, "--out", "e"],
+        "names its own scenes",
+    ),
     ("episodes negative", ["evaluate", "--episodes", "-3", "--out", "e"], "at least 1"),
     ("seed negative", ["evaluate", "--seed", "-5", "--out", "e"], "at least 0"),
     ("tree depth 14", ["evaluate", "--tree-depth", "14", "--out", "e"], "leaves per step"),
@@ -538,8 +571,11 @@ IN_PROCESSES = (
 def _make_files(folder: Path) -> None:
     """The inputs the cases name, written by other tools than ours where they are meshes."""
     import cv2
-    import open3d as o3d
     import trimesh
+
+    from cmn_taichi.open3d_loader import import_open3d
+
+    o3d = import_open3d()
 
     (folder / "folder").mkdir()
     (folder / "folder" / "something.txt").write_text("not an evaluation\n")
@@ -555,6 +591,18 @@ def _make_files(folder: Path) -> None:
     (folder / "empty.glb").write_bytes(b"")
     (folder / "short.glb").write_bytes(b"glTF\x02\x00\x00\x00" + bytes(12))
     (folder / "garbage.obj").write_text("this is not\nan obj file at all\n")
+    (folder / "junk.navmesh").write_bytes(b"MSET? no, just forty bytes of something else.")
+    lost = {
+        "episodes": [
+            {
+                "scene_id": "gibson/Nowhere.glb",
+                "start_position": [0, 0, 0],
+                "start_rotation": [0, 0, 0, 1],
+                "goals": [{"position": [1, 0, 1]}],
+            }
+        ]
+    }
+    (folder / "lost.json.gz").write_bytes(gzip.compress(json.dumps(lost).encode()))
     (folder / "garbage.ply").write_bytes(b"ply\nformat nonsense\n")
     (folder / "room.stl").write_text("solid nothing\nendsolid\n")
     (folder / "map.jpg").write_bytes(b"\xff\xd8\xff\xe0 a photo")

@@ -7,14 +7,15 @@ import json
 from pathlib import Path
 
 import numpy as np
-import open3d as o3d
 import pytest
 from helpers import apartment_scene, flatten, rotate_to_up
 
 from cmn_taichi.cli import main
+from cmn_taichi.open3d_loader import import_open3d
 from cmn_taichi.scene.catalog import resolve_house
 from cmn_taichi.sim.world import load_world
 
+o3d = import_open3d()
 QUICK = ["--task", "CG", "--no-figures", "--json"]
 
 

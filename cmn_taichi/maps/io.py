@@ -112,7 +112,7 @@ def _read(path: Path) -> tuple[np.ndarray, GridSpec | None]:
         return grid, None
     try:
         return grid, GridSpec.from_dict(json.loads(sidecar.read_text())["grid"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, OverflowError) as exc:  # e.g. rows: inf
         raise CmnError(f"cannot read map sidecar {sidecar}: {exc}") from None
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +128,39 @@ def add_up_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_navmesh_options(parser: argparse.ArgumentParser) -> None:
+    """A Habitat navmesh for the mesh: ``--navmesh FILE``, or ``--no-navmesh`` to ignore the
+    ``NAME.navmesh`` beside ``NAME.glb``."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "--navmesh",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="a Habitat .navmesh of the mesh: navigable space and coarse maps from it, as "
+        "Habitat makes them (default: NAME.navmesh beside NAME.glb, where there is one)",
+    )
+    group.add_argument(
+        "--no-navmesh",
+        action="store_true",
+        help="ignore a navmesh beside the mesh; cut navigable space out of the mesh",
+    )
+
+
+def navmesh_args(args: argparse.Namespace) -> dict:
+    """load_world's navmesh arguments from ``add_navmesh_options`` options."""
+    return {
+        "navmesh": getattr(args, "navmesh", None),
+        "find_navmesh": not getattr(args, "no_navmesh", False),
+    }
+
+
+def note_navmesh(world) -> None:
+    """Say on stderr which navmesh a world took, and which floor of it."""
+    if world.navmesh_note:
+        print(world.navmesh_note, file=sys.stderr)
+
+
 def add_coarse_options(parser: argparse.ArgumentParser) -> None:
     """How coarse maps are made (see :class:`cmn_taichi.config.CoarseMapConfig`)."""
     parser.add_argument(
@@ -232,9 +266,16 @@ def load_world_arg(
     """The world of the house that ``add_mesh_argument`` options name."""
     from cmn_taichi.sim.world import load_world
 
-    return load_world(
-        args.mesh, up=args.up, units=args.units, navigable_config=navigable, coarse_config=coarse
+    world = load_world(
+        args.mesh,
+        up=args.up,
+        units=args.units,
+        navigable_config=navigable,
+        coarse_config=coarse,
+        **navmesh_args(args),
     )
+    note_navmesh(world)
+    return world
 
 
 def metric_world(path: Path, inflate: float, coarse: CoarseMapConfig = CoarseMapConfig()):

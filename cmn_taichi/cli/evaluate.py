@@ -15,15 +15,19 @@ from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
     add_metric_map_options,
+    add_navmesh_options,
     add_up_flag,
     check_executor_options,
     check_output_folder,
+    check_writable,
     coarse_config,
     emit,
     integer,
     mesh_frame,
     metric_world,
     mpp_list,
+    navmesh_args,
+    note_navmesh,
     parse_xy,
     use_own_coarse_map,
 )
@@ -116,6 +120,7 @@ def register(subparsers) -> None:
         help="only the split's first N houses (default: all of them)",
     )
     add_up_flag(parser)
+    add_navmesh_options(parser)
     parser.add_argument(
         "--metric-map",
         type=Path,
@@ -145,8 +150,33 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--episodes",
         type=integer(1),
-        default=EvaluationConfig.episodes,
-        help="episodes per house and MPP (default %(default)s)",
+        default=None,
+        help=f"episodes per house and MPP (default {EvaluationConfig.episodes}; with "
+        "--episodes-file, every episode of each scene, or the first N)",
+    )
+    parser.add_argument(
+        "--episodes-file",
+        type=Path,
+        default=None,
+        metavar="FILE.json.gz",
+        help="run habitat-lab PointNav episodes instead of drawing them, each on the scene its "
+        "scene_id names (found under --scenes-dir), the start heading snapped to the nearest of "
+        "four; those the house or the coarse map cannot hold are dropped and counted "
+        "(default: none, episodes are drawn)",
+    )
+    parser.add_argument(
+        "--scenes-dir",
+        type=Path,
+        default=None,
+        help="where --episodes-file's scenes lie (default: the file's folder)",
+    )
+    parser.add_argument(
+        "--export-episodes",
+        type=Path,
+        default=None,
+        metavar="FILE.json.gz",
+        help="also write the run's episodes as a habitat-lab PointNav file, so that the same "
+        "episodes run in Habitat (default: none)",
     )
     parser.add_argument(
         "--seed",
@@ -196,6 +226,8 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(evaluation.total, evaluation.done, "evaluate", args.json) as bar:
         execute([evaluation], bar, args)
     summary, table = evaluation.finish()
+    if args.export_episodes is not None:
+        summary["exported"] = export_episodes(evaluation)
     emit(
         args,
         {**summary, "meshes": evaluation.frames, "out": str(args.out)},
@@ -220,13 +252,13 @@ class Evaluation:
     @property
     def total(self) -> int:
         """Episodes of the whole evaluation."""
-        args = self.args
-        return len(self.houses) * len(args.mpp) * len(self.methods) * args.episodes
+        per_house = sum(house.count(self.args) for house in self.houses)
+        return per_house * len(self.args.mpp) * len(self.methods)
 
     @property
     def done(self) -> int:
         """Episodes already in the folder."""
-        return self.total - len(self.jobs) * self.args.episodes
+        return self.total - sum(house.count(self.args) for house, _, _ in self.jobs)
 
     def add(self, job: JobResult) -> None:
         """A finished job's records and figures, into the folder."""
@@ -249,6 +281,11 @@ class Evaluation:
         ]
         results = summarise(chosen)
         table = markdown_table(results, args.task, self.methods, mpps)
+        dropped = [r for r in chosen if "dropped" in r and r["method"] == self.methods[0]]
+        if dropped:
+            reasons = sorted({r["dropped"] for r in dropped})
+            counts = ", ".join(f"{sum(r['dropped'] == w for r in dropped)} {w}" for w in reasons)
+            table += f"\nDropped from the episodes file: {counts}.\n"
         summary = {"results": results, "houses": names, "settings": self.settings}
         write_atomically(args.out / RESULTS, json.dumps(summary, indent=2) + "\n")
         write_atomically(args.out / TABLE, table)
@@ -267,11 +304,17 @@ def prepare(args: argparse.Namespace) -> Evaluation:
             f"Task HD imports each drawing at cells of {HD_MPP:g} m on average; drop --mpp"
         )
     args.mpp = (HD_MPP,) if args.task == "HD" else (args.mpp or DEFAULT_MPPS)
+    if args.episodes_file is None and args.episodes is None:
+        args.episodes = EvaluationConfig.episodes
+    if args.export_episodes is not None:
+        check_writable(args.export_episodes, args.force, (".gz", ".json"))
     settings = _settings(args)
     houses = _houses(args)  # checks the input files before anything is written
     settings["inputs"] = _input_digests(args, [house.name for house in houses])
     parameters = {m: METHODS[m].own_parameters(_configs(args)) for m in methods}
-    folder = _RunFolder(args.out, settings, args.force, {m: p for m, p in parameters.items() if p})
+    counts = {house.name: house.count(args) for house in houses}
+    own = {m: p for m, p in parameters.items() if p}
+    folder = _RunFolder(args.out, settings, args.force, own, counts)
     done = {(r["method"], r["mpp"], r["house"]) for r in folder.records}
     jobs = [
         (house, mpp, method)
@@ -304,7 +347,12 @@ def execute(evaluations: list[Evaluation], bar, options: argparse.Namespace) -> 
         evaluation.add(job)
         if first and evaluation.args.mesh and job.frame is not None and not evaluation.args.json:
             bar.write(f"{job.house}: {job.frame[1]}")
-        rate = sum(r["success"] for r in job.records) / len(job.records)
+        kept = [r for r in job.records if "dropped" not in r]
+        quiet = evaluation.args.json
+        if len(kept) < len(job.records) and job.method == evaluation.methods[0] and not quiet:
+            dropped, planned = len(job.records) - len(kept), len(job.records)
+            bar.write(f"{job.house} MPP {job.mpp}: {dropped} of {planned} episodes dropped")
+        rate = sum(r["success"] for r in kept) / max(len(kept), 1)
         task = evaluation.args.task
         bar.set_postfix_str(f"{task} {job.house} MPP {job.mpp} {job.method}: SR {100 * rate:.0f}%")
         bar.update(len(job.records))
@@ -316,6 +364,21 @@ def _settings(args: argparse.Namespace) -> dict:
     origin = parse_xy(args.map_origin, "--map-origin")
     if args.mesh and args.metric_map:
         raise CmnError("give --mesh or --metric-map, not both")
+    if args.episodes_file is not None:
+        if args.mesh or args.metric_map or args.houses is not None or args.task == "HD":
+            raise CmnError(
+                "--episodes-file names its own scenes; drop --mesh, --metric-map, --houses "
+                "(and Task HD, whose drawings are of the generated houses)"
+            )
+        if args.coarse_map is not None:
+            raise CmnError("--coarse-map needs one --mesh; give the episodes' scenes no map")
+    elif args.scenes_dir is not None:
+        raise CmnError("--scenes-dir is where --episodes-file's scenes lie; give the file")
+    if args.navmesh is not None and len(args.mesh) != 1:
+        raise CmnError(
+            "--navmesh is one mesh's; give exactly one --mesh (a navmesh beside each mesh, "
+            "NAME.navmesh by NAME.glb, is taken without it)"
+        )
     houses = len(args.mesh) + len(args.metric_map)
     if houses and args.houses is not None:
         raise CmnError("--houses counts the split's houses; drop it with --mesh or --metric-map")
@@ -346,7 +409,7 @@ def _settings(args: argparse.Namespace) -> dict:
             )
     elif args.models is not None:
         raise CmnError(f"--models serves the image tasks ({', '.join(IMAGE_TASKS)})")
-    return {
+    settings = {
         "task": args.task,
         "episodes": args.episodes,
         "seed": args.seed,
@@ -366,6 +429,14 @@ def _settings(args: argparse.Namespace) -> dict:
         "metric_maps": [str(p) for p in args.metric_map],
         "inflate": args.inflate if args.metric_map else None,
     }
+    # where given only, so that a run made before these options resumes as it was
+    optional = {
+        "episodes_file": args.episodes_file,
+        "navmesh": args.navmesh,
+        "no_navmesh": args.no_navmesh or None,
+    }
+    settings.update({k: str(v) if isinstance(v, Path) else v for k, v in optional.items() if v})
+    return settings
 
 
 def _methods(text: str) -> list[str]:
@@ -385,6 +456,11 @@ class HouseSource:
 
     name: str
     path: Path | None = None
+    pointnav: tuple = ()  # the episodes file's episodes on this scene (PointNavEpisode)
+
+    def count(self, args: argparse.Namespace) -> int:
+        """Episodes per (MPP, method) job: the file's on this scene, else --episodes."""
+        return len(self.pointnav) if self.pointnav else args.episodes
 
     def load(self, args: argparse.Namespace):
         """Its world as the run's options make it (Task HD: with its drawing; a --coarse-map
@@ -407,9 +483,12 @@ class HouseSource:
             stat = path.stat()
             return (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
 
-        options = ("task", "seed", "up", "units", "coarse_map", "map_origin", "inflate", "mpp")
+        options = ("task", "seed", "up", "units", "coarse_map", "map_origin", "inflate", "mpp",
+                   "navmesh", "no_navmesh")  # fmt: skip
         values = tuple(str(getattr(args, name, None)) for name in options)
-        return (*values, str(coarse_config(args)), stamp(self.path), stamp(args.coarse_map))
+        beside = None if self.path is None else self.path.with_suffix(".navmesh")
+        files = (self.path, args.coarse_map, getattr(args, "navmesh", None), beside)
+        return (*values, str(coarse_config(args)), *(stamp(f) for f in files))
 
     def _load(self, args: argparse.Namespace):
         from cmn_taichi.sim.drawings import use_sketch
@@ -423,7 +502,10 @@ class HouseSource:
         if args.metric_map:
             world = metric_world(self.path, args.inflate, coarse)
         else:
-            world = load_world(self.path, args.up, args.units, coarse_config=coarse)
+            world = load_world(
+                self.path, args.up, args.units, coarse_config=coarse, **navmesh_args(args)
+            )
+            note_navmesh(world)
         if args.coarse_map is not None:
             origin = parse_xy(args.map_origin, "--map-origin")
             use_own_coarse_map(world, args.coarse_map, args.mpp[0], origin)
@@ -446,6 +528,8 @@ def _houses(args: argparse.Namespace) -> list[HouseSource]:
                 f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
             )
         return [HouseSource(name) for name in names]
+    if args.episodes_file is not None:
+        return _scenes(args)
     if args.mesh:  # a file, or a house name as every command takes it
         from cmn_taichi.scene.catalog import resolve_house
 
@@ -462,6 +546,64 @@ def _houses(args: argparse.Namespace) -> list[HouseSource]:
         house.load(args)  # checked now; kept for this process's first job on it
         houses.append(house)
     return houses or [HouseSource(name) for name in house_names(args.split)[: args.houses]]
+
+
+def _scenes(args: argparse.Namespace) -> list[HouseSource]:
+    """The scenes of --episodes-file, each with its episodes (the first --episodes of them),
+    in the order they first appear; their meshes are read here, as --mesh files are."""
+    from cmn_taichi.sim.pointnav import find_scene, read_episodes
+
+    items = read_episodes(args.episodes_file)
+    scenes_dir = args.scenes_dir or args.episodes_file.parent
+    by_scene: dict[str, list] = {}
+    for item in items:
+        by_scene.setdefault(item.scene_id, []).append(item)
+    paths = {scene: find_scene(scene, scenes_dir) for scene in by_scene}
+    if len({p.stem for p in paths.values()}) != len(paths):
+        raise CmnError("two scenes of the episodes file share a name; rename one")
+    args.mesh = list(paths.values())
+    houses = []
+    for scene, path in paths.items():
+        house = HouseSource(path.stem, path, tuple(by_scene[scene][: args.episodes]))
+        house.load(args)
+        houses.append(house)
+    return houses
+
+
+def export_episodes(evaluation: Evaluation) -> dict:
+    """Write the run's episodes (each (house, MPP)'s, as its first method ran them; an episode
+    of the episodes file once, under its own id) to --export-episodes as habitat-lab PointNav
+    episodes; what was written."""
+    from cmn_taichi.sim.pointnav import habitat_height, to_pointnav, write_episodes
+
+    args = evaluation.args
+    first = evaluation.methods[0]
+    out, seen = [], set()
+    for house in evaluation.houses:
+        world = house.load(args)
+        height = habitat_height(world)
+        scene_id = f"{house.name}.glb" if house.path is None else _scene_id(house.path, args)
+        for record in evaluation.folder.records:
+            if record["house"] != house.name or record["method"] != first or "dropped" in record:
+                continue
+            episode_id = record.get("episode_id") or (
+                f"{house.name}_mpp{record['mpp']}_{record['episode']:03d}"
+            )
+            if (scene_id, episode_id) not in seen:
+                seen.add((scene_id, episode_id))
+                out.append(to_pointnav(episode_id, scene_id, record, height))
+    write_episodes(args.export_episodes, out)
+    return {"file": str(args.export_episodes), "episodes": len(out)}
+
+
+def _scene_id(path: Path, args: argparse.Namespace) -> str:
+    """A scene's id in an exported file: its path under --scenes-dir, else its file name."""
+    if args.scenes_dir is not None:
+        try:
+            return path.resolve().relative_to(args.scenes_dir.resolve()).as_posix()
+        except ValueError:
+            pass
+    return path.name
 
 
 def _configs(args: argparse.Namespace) -> RunConfig:
@@ -501,19 +643,40 @@ def evaluation_job(
     use_threads(args.arch, threads)
     world = house.load(args)
     configs = _configs(args)
-    episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
-    run = build_run(
-        world, args.task, method, mpp, configs, episodes=episodes, seed=args.seed,
-        models=args.models,
-    )  # fmt: skip
-    recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
-    results = run.run(recorders)
     common = {"task": args.task, "method": method, "mpp": mpp_key(mpp), "house": world.name}
-    records = [
-        {**common, "episode": i, **_in_file_frame(world, r.to_dict())}
-        for i, r in enumerate(results)
-    ]
-    figures = _figures(run.env, method, mpp, results, *recorders) if args.figures else {}
+    records: list[dict] = []  # a dropped episode of the episodes file's, then every one run
+    ids: list[str] = []
+    if house.pointnav:
+        from cmn_taichi.evaluation.runs import task_map
+        from cmn_taichi.sim.pointnav import to_episodes
+
+        converted = to_episodes(world, task_map(world, args.task, mpp), house.pointnav, configs.env)
+        ids = [item.episode_id for item in house.pointnav]
+        indices = [i for i, e in enumerate(converted) if not isinstance(e, str)]
+        episodes = [e for e in converted if not isinstance(e, str)]
+        records = [
+            {**common, "episode": i, "episode_id": ids[i], "dropped": why}
+            for i, why in enumerate(converted)
+            if isinstance(why, str)
+        ]
+    else:
+        episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
+        indices = list(range(len(episodes)))
+    figures: dict[str, bytes] = {}
+    if episodes:
+        run = build_run(
+            world, args.task, method, mpp, configs, episodes=episodes, seed=args.seed,
+            indices=indices, models=args.models,
+        )  # fmt: skip
+        recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
+        results = run.run(recorders)
+        for i, result in zip(indices, results, strict=True):
+            named = {"episode_id": ids[i]} if ids else {}
+            record = _in_file_frame(world, result.to_dict())
+            records.append({**common, "episode": i, **named, **record})
+        if args.figures:
+            figures = _figures(run.env, method, mpp, results, *recorders)
+    records.sort(key=lambda r: r["episode"])
     frame = mesh_frame(world.mesh) if world.mesh is not None else None
     seconds = time.perf_counter() - began
     return JobResult(world.name, mpp_key(mpp), method, records, figures, frame, seconds)
@@ -564,7 +727,9 @@ class _RunFolder:
     parameters is refused, as other settings are.
     """
 
-    def __init__(self, out: Path, settings: dict, force: bool, methods: dict):
+    def __init__(
+        self, out: Path, settings: dict, force: bool, methods: dict, counts: dict[str, int]
+    ):
         self.out, self.settings, self.started = out, settings, False
         self.methods = methods
         self.replace = False
@@ -593,7 +758,7 @@ class _RunFolder:
                 self.replace = True
             else:
                 self.started = True
-                self.records = _read_records(out / RECORDS, settings["episodes"])
+                self.records = _read_records(out / RECORDS, counts)
                 self.methods = {**earlier, **methods}
                 if self.methods != earlier:  # a method joins the run
                     self._write_run()
@@ -694,6 +859,10 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
     inputs: dict = {}
     for path in [*args.mesh, *args.metric_map]:
         inputs[path.stem] = digest(path, *_companions(path))
+    if args.navmesh is not None:
+        inputs["navmesh"] = digest(args.navmesh)
+    if args.episodes_file is not None:
+        inputs["episodes_file"] = digest(args.episodes_file)
     for name in names:
         if name in inputs:
             continue
@@ -748,7 +917,8 @@ def _model_paths(args: argparse.Namespace) -> dict[float, Path]:
 
 
 def _companions(path: Path) -> list[Path]:
-    """The files a map or mesh file brings along: a map's .json sidecar, a ROS map's image."""
+    """The files a map or mesh file brings along: a map's .json sidecar, a ROS map's image, a
+    mesh's navmesh beside it."""
     from cmn_taichi.maps.io import map_sidecar
 
     if path.suffix.lower() == ".yaml":
@@ -759,11 +929,12 @@ def _companions(path: Path) -> list[Path]:
             return [path.parent / str(image)] if image else []
         except Exception:  # the map loader reports a bad yaml in its own words
             return []
-    return [map_sidecar(path)]
+    return [map_sidecar(path), path.with_suffix(".navmesh")]
 
 
-def _read_records(path: Path, episodes: int) -> list[dict]:
-    """Records of whole batches only: a batch cut short by an interruption is run again."""
+def _read_records(path: Path, counts: dict[str, int]) -> list[dict]:
+    """Records of whole batches only (``counts``: a batch's episodes, by house): a batch cut
+    short by an interruption is run again."""
     if not path.is_file():
         return []
     records = []
@@ -775,7 +946,7 @@ def _read_records(path: Path, episodes: int) -> list[dict]:
     groups: dict = {}
     for r in records:
         groups.setdefault((r["method"], r["mpp"], r["house"]), []).append(r)
-    whole = [r for g in groups.values() if len(g) == episodes for r in g]
+    whole = [r for key, g in groups.items() if len(g) == counts.get(key[2]) for r in g]
     if len(whole) != len(records):
         path.write_text("".join(json.dumps(r) + "\n" for r in whole))
     return whole

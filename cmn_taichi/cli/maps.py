@@ -12,6 +12,7 @@ from cmn_taichi.cli.common import (
     add_mesh_argument,
     add_metric_map_options,
     add_navigable_options,
+    add_navmesh_options,
     check_output_folder,
     check_writable,
     coarse_config,
@@ -37,6 +38,7 @@ def register(subparsers) -> None:
         "--metric, take it as the house's metric map and write coarse maps from it.",
     )
     add_mesh_argument(parser)
+    add_navmesh_options(parser)
     parser.add_argument(
         "--mpp",
         type=mpp_list,
@@ -70,12 +72,13 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from cmn_taichi.maps.io import MAP_SUFFIXES
     from cmn_taichi.scene.loading import SUPPORTED_SUFFIXES
+    from cmn_taichi.sim.world import NAVMESH_SUFFIX
 
     suffix = Path(args.mesh).suffix.lower() if args.mesh is not None else ""
-    if suffix and suffix not in (*MAP_SUFFIXES, *SUPPORTED_SUFFIXES):
+    if suffix and suffix not in (*MAP_SUFFIXES, *SUPPORTED_SUFFIXES, NAVMESH_SUFFIX):
         raise CmnError(
-            f"cannot read {args.mesh}: maps reads meshes ({', '.join(SUPPORTED_SUFFIXES)}) and "
-            f"maps ({', '.join(MAP_SUFFIXES)})"
+            f"cannot read {args.mesh}: maps reads meshes ({', '.join(SUPPORTED_SUFFIXES)}), "
+            f"Habitat navmeshes ({NAVMESH_SUFFIX}) and maps ({', '.join(MAP_SUFFIXES)})"
         )
     is_map = suffix in MAP_SUFFIXES
     if args.metric and not is_map:
@@ -108,16 +111,18 @@ def run(args: argparse.Namespace) -> int:
         "mesh": source,
         **frame,
         "floor_height": space.floor_height,
+        "navmesh": world.navmesh_note or None,
         "largest_component_fraction": space.largest_component_fraction,
         "metric": _summary(metric),
         "coarse": {f"{mpp:g}": _summary(occ) for mpp, occ in coarse.items()},
         "files": files,
     }
-    where = (
-        f"obstacles grown by {args.inflate:g} m"
-        if world.mesh is None
-        else f"{frame_text}, floor at z = {space.floor_height:.2f} m"
-    )
+    if world.navmesh_floor is not None:
+        where = f"{frame_text + ', ' if frame_text else ''}floor at z = {space.floor_height:.2f} m"
+    elif world.mesh is None:
+        where = f"obstacles grown by {args.inflate:g} m"
+    else:
+        where = f"{frame_text}, floor at z = {space.floor_height:.2f} m"
     lines = [
         f"{source}: {where}, largest navigable component "
         f"{100 * space.largest_component_fraction:.1f}% of free floor",

@@ -17,6 +17,7 @@ from cmn_taichi.cli.common import (
     add_coarse_options,
     add_json_flag,
     add_metric_map_options,
+    add_navmesh_options,
     add_up_flag,
     check_output_folder,
     coarse_config,
@@ -25,6 +26,8 @@ from cmn_taichi.cli.common import (
     integer,
     mesh_frame,
     metric_world,
+    navmesh_args,
+    note_navmesh,
     number,
     parse_pose,
     parse_xy,
@@ -74,6 +77,7 @@ def register(subparsers) -> None:
         help="a .glb/.gltf/.obj/.ply house, or a bundled house name (default test_00)",
     )
     add_up_flag(where)
+    add_navmesh_options(where)
     where.add_argument(
         "--metric-map",
         type=Path,
@@ -276,7 +280,10 @@ def _world(args: argparse.Namespace):
     if args.metric_map is not None:
         world = metric_world(args.metric_map, args.inflate, coarse)
     else:
-        world = load_world(args.mesh, up=args.up, units=args.units, coarse_config=coarse)
+        world = load_world(
+            args.mesh, up=args.up, units=args.units, coarse_config=coarse, **navmesh_args(args)
+        )
+        note_navmesh(world)
     if args.task == "HD":
         args.mpp = HD_MPP
         return _with_drawing(args, world)

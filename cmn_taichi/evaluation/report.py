@@ -27,18 +27,24 @@ def house_averaged(records: list[dict], key: str) -> float:
 
 
 def summarise(records: list[dict]) -> dict:
-    """``results[task][method][mpp]`` = {sr, spl, episodes, houses}: house-averaged means."""
+    """``results[task][method][mpp]`` = {sr, spl, episodes, houses}: house-averaged means, and
+    ``dropped``, where episodes of an episodes file were dropped (records with ``dropped``,
+    which count in no mean)."""
     results: dict = {}
     keys = sorted({(r["task"], r["method"], r["mpp"]) for r in records})
     for task, method, mpp in keys:
-        chosen = [r for r in records if (r["task"], r["method"], r["mpp"]) == (task, method, mpp)]
-        results.setdefault(task, {}).setdefault(method, {})[mpp] = {
+        cell = [r for r in records if (r["task"], r["method"], r["mpp"]) == (task, method, mpp)]
+        chosen = [r for r in cell if "dropped" not in r]
+        entry = {
             "sr": house_averaged(chosen, "success"),
             "spl": house_averaged(chosen, "spl"),
             "spl_geodesic": house_averaged([_geodesic_spl(r) for r in chosen], "spl"),
             "episodes": len(chosen),
             "houses": len({r["house"] for r in chosen}),
         }
+        if len(chosen) < len(cell):
+            entry["dropped"] = len(cell) - len(chosen)
+        results.setdefault(task, {}).setdefault(method, {})[mpp] = entry
     return results
 
 

@@ -88,7 +88,7 @@ class EpisodeSampler:
                     "an obstacle, too near a wall for the robot, or off the house)"
                 )
         if start is not None and goal is not None:
-            episode = self._episode((start.x, start.y), goal, start.heading)
+            episode = self.episode_between((start.x, start.y), goal, start.heading)
             if isinstance(episode, str):
                 raise CmnError(
                     f"no episode from ({start.x:g}, {start.y:g}) to ({goal[0]:g}, {goal[1]:g}): "
@@ -100,7 +100,7 @@ class EpisodeSampler:
             start_xy = (start.x, start.y) if start is not None else self._navigable_point(rng)
             goal_xy = goal if goal is not None else self._navigable_point(rng)
             heading = start.heading if start is not None else None
-            episode = self._episode(start_xy, goal_xy, heading, rng)
+            episode = self.episode_between(start_xy, goal_xy, heading, rng)
             if not isinstance(episode, str):
                 return episode
             apart += episode == NOT_JOINED
@@ -121,7 +121,7 @@ class EpisodeSampler:
             f"in {tries} draws: {why}"
         )
 
-    def _episode(
+    def episode_between(
         self,
         start: tuple[float, float],
         goal: tuple[float, float],

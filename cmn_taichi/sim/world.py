@@ -16,6 +16,7 @@ import numpy as np
 
 from cmn_taichi.config import CoarseMapConfig, NavigableConfig, PanoramaCamera
 from cmn_taichi.errors import CmnError
+from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap, coarse_grid_map
 from cmn_taichi.scene.geodesic import GeodesicDistance
 from cmn_taichi.scene.mesh import TriangleMesh
@@ -25,6 +26,7 @@ from cmn_taichi.scene.navigable import (
     floor_height_of,
     navigable_space_of_map,
 )
+from cmn_taichi.scene.navmesh import NavmeshFloor
 
 
 @dataclass(eq=False)
@@ -37,6 +39,10 @@ class World:
             (:meth:`from_navigable_space`), which has no renderer.
         navigable_config: how navigable space is cut out of the mesh.
         coarse_config: how coarse maps are made from the metric map.
+        navmesh_floor: the floor of a Habitat navmesh the house comes with, or None. With one,
+            navigable space is the navmesh's, and point-sampled coarse maps are its
+            ``get_topdown_view`` (see :mod:`cmn_taichi.scene.navmesh`).
+        navmesh_note: where the navmesh came from and which floor was taken, for the user.
 
     A world may also hold a hand-drawn map of the house (:meth:`use_drawing`, Task HD), kept
     apart from its coarse maps.
@@ -46,6 +52,8 @@ class World:
     mesh: TriangleMesh | None
     navigable_config: NavigableConfig = NavigableConfig()
     coarse_config: CoarseMapConfig = CoarseMapConfig()
+    navmesh_floor: NavmeshFloor | None = None
+    navmesh_note: str = ""
     _coarse_maps: dict[float, OccupancyMap] = field(default_factory=dict, init=False, repr=False)
     _own_maps: set[float] = field(default_factory=set, init=False, repr=False)
     _drawing: OccupancyMap | None = field(default=None, init=False, repr=False)
@@ -75,7 +83,15 @@ class World:
 
     @cached_property
     def space(self) -> NavigableSpace:
-        """Navigable space on the fine grid."""
+        """Navigable space on the fine grid: the navmesh's where the house has one, else cut
+        out of the mesh."""
+        if self.navmesh_floor is not None:
+            from cmn_taichi.scene.navmesh import navigable_space_of_navmesh
+
+            offset = (0.0, 0.0, 0.0) if self.mesh is None else tuple(self.mesh.offset)
+            return navigable_space_of_navmesh(
+                self.navmesh_floor, self.navigable_config.cell_size, offset
+            )
         # A world without a mesh is made with its space (from_navigable_space), never computed.
         assert self.mesh is not None
         return compute_navigable_space(self.mesh, self.navigable_config)
@@ -138,12 +154,49 @@ class World:
         in the file's frame."""
         if meters_per_cell not in self._coarse_maps:
             config = self.coarse_config
+            if (
+                self.navmesh_floor is not None
+                and config.method == "point"
+                and config.anchor is None
+            ):
+                self._coarse_maps[meters_per_cell] = self._topdown_map(meters_per_cell)
+                return self._coarse_maps[meters_per_cell]
             if config.anchor is not None:
                 config = replace(config, anchor=self.from_file_frame(*config.anchor))
             self._coarse_maps[meters_per_cell] = coarse_grid_map(
                 self.metric, meters_per_cell, self.space.navigable_bounds(), config
             )
         return self._coarse_maps[meters_per_cell]
+
+    def _topdown_map(self, meters_per_cell: float) -> OccupancyMap:
+        """The navmesh's ``get_topdown_view`` at ``meters_per_cell`` and the floor's sampling
+        height, as a coarse map: occupied where not navigable, its cell centres the sample
+        points, and the config's occupied border around it.
+
+        Raises:
+            CmnError: the view has no sample or no free one.
+        """
+        assert self.navmesh_floor is not None
+        floor = self.navmesh_floor
+        view, xs, zs = floor.navmesh.topdown_view(meters_per_cell, floor.height)
+        if not view.any():
+            raise CmnError(
+                f"the navmesh's top-down view at {meters_per_cell:g} m per cell has no free "
+                f"cell (sampled at y = {floor.height:.2f} m)"
+            )
+        b = self.coarse_config.border_cells
+        grid = np.ones((view.shape[0] + 2 * b, view.shape[1] + 2 * b), dtype=np.uint8)
+        grid[b : b + view.shape[0], b : b + view.shape[1]] = ~view
+        dx, dy, _ = (0.0, 0.0, 0.0) if self.mesh is None else self.mesh.offset
+        x0, y0 = float(xs[0]) - dx, -float(zs[0]) - dy  # the first sample, in our frame
+        spec = GridSpec(
+            origin_x=x0 - (b + 0.5) * meters_per_cell,
+            origin_y=y0 + (b + 0.5) * meters_per_cell,
+            cell_size=float(meters_per_cell),
+            rows=grid.shape[0],
+            cols=grid.shape[1],
+        )
+        return OccupancyMap(grid, spec)
 
     def use_coarse_map(self, meters_per_cell: float, coarse_map: OccupancyMap) -> None:
         """Hand the robot ``coarse_map`` (made elsewhere, placed in the file's frame) instead of
@@ -196,6 +249,8 @@ def load_world(
     navigable_config: NavigableConfig = NavigableConfig(),
     coarse_config: CoarseMapConfig = CoarseMapConfig(),
     search_dirs: Sequence[Path] = (),
+    navmesh: str | Path | None = None,
+    find_navmesh: bool = True,
 ) -> World:
     """The world of a house.
 
@@ -206,22 +261,68 @@ def load_world(
             None for the default bundled house.
         up: the mesh file's up axis (see :func:`cmn_taichi.scene.loading.load_mesh`).
         units: the mesh file's length unit (m, cm or mm).
+        navmesh: a Habitat ``.navmesh`` of the house, whose navigable space and top-down views
+            the world then takes (see :mod:`cmn_taichi.scene.navmesh`); ``ref`` may also be a
+            ``.navmesh`` alone, for a world without a mesh (maps, Task CG).
+        find_navmesh: take ``NAME.navmesh`` beside a mesh file ``NAME.glb`` where one lies there
+            and no ``navmesh`` is given.
 
     Raises:
-        CmnError: no such file or house, or the file cannot be read.
+        CmnError: no such file or house, a file cannot be read, or the navmesh does not lie
+            on the mesh.
     """
     from cmn_taichi.scene.catalog import DEFAULT_HOUSE, resolve_house
     from cmn_taichi.scene.houses import house_names
     from cmn_taichi.scene.loading import load_mesh
 
     ref = DEFAULT_HOUSE if ref is None else ref
+    if Path(ref).suffix.lower() == NAVMESH_SUFFIX:
+        if navmesh is not None:
+            raise CmnError(f"{ref} is a navmesh already; give --navmesh with a mesh")
+        world = World(Path(ref).stem, None, navigable_config, coarse_config)
+        return _with_navmesh(world, Path(ref), "given")
     try:
         path = resolve_house(ref, search_dirs)
     except CmnError:
         if Path(ref).suffix or str(ref) not in house_names("all"):
             raise
-        return World(str(ref), generated_mesh(str(ref)), navigable_config, coarse_config)
-    return World(path.stem, load_mesh(path, up=up, units=units), navigable_config, coarse_config)
+        world = World(str(ref), generated_mesh(str(ref)), navigable_config, coarse_config)
+        return world if navmesh is None else _with_navmesh(world, Path(navmesh), "given")
+    world = World(path.stem, load_mesh(path, up=up, units=units), navigable_config, coarse_config)
+    beside = path.with_suffix(NAVMESH_SUFFIX)
+    if navmesh is not None:
+        return _with_navmesh(world, Path(navmesh), "given")
+    if find_navmesh and beside.is_file():
+        return _with_navmesh(world, beside, f"found beside {path.name}")
+    return world
+
+
+NAVMESH_SUFFIX = ".navmesh"
+
+
+def _with_navmesh(world: World, path: Path, how: str) -> World:
+    """``world`` on the navmesh ``path``: its floor nearest the configured floor height (in the
+    file's frame; else the largest), checked to lie on the world's mesh."""
+    from cmn_taichi.scene.habitat_frame import from_habitat
+    from cmn_taichi.scene.navmesh import choose_floor, read_navmesh
+
+    navmesh = read_navmesh(path)
+    height = world.navigable_config.floor_height  # our z in the file's frame is Habitat's y
+    floor = choose_floor(navmesh, height)
+    if world.mesh is not None:
+        corners = np.concatenate([p.corners for p in navmesh.polygons])
+        xy = from_habitat(corners)[:, :2] - world.mesh.offset[:2]
+        (x0, y0, _), (x1, y1, _) = world.mesh.bounds
+        centre = (xy.min(axis=0) + xy.max(axis=0)) / 2
+        if not (x0 - 0.5 <= centre[0] <= x1 + 0.5 and y0 - 0.5 <= centre[1] <= y1 + 0.5):
+            raise CmnError(
+                f"navmesh {path} does not lie on mesh {world.mesh.source} (its centre "
+                f"({centre[0]:.1f}, {centre[1]:.1f}) is outside the mesh's bounds; is the mesh's "
+                f"--up right? it took {world.mesh.up_axis})"
+            )
+    world.navmesh_floor = floor
+    world.navmesh_note = f"navigable space from the navmesh {path} ({how}): {floor.reason}"
+    return world
 
 
 def generated_mesh(name: str) -> TriangleMesh:

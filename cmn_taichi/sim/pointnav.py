@@ -1,0 +1,193 @@
+"""habitat-lab's PointNav episode files (``*.json.gz``), both ways: the episodes everyone else in
+the field runs, read into ours, and ours written so that the same episodes run in Habitat.
+
+A file holds ``{"episodes": [...]}``, each episode with ``episode_id``, ``scene_id`` (a scene's
+path as the dataset names it, e.g. ``data/scene_datasets/gibson/Allensville.glb``),
+``start_position`` [x, y, z] and ``start_rotation`` (a quaternion [x, y, z, w]) in Habitat's
+frame, ``goals`` (the first one's ``position`` is the goal) and ``info.geodesic_distance``
+(Habitat's, on its navmesh). Positions turn into our frame in
+:mod:`cmn_taichi.scene.habitat_frame`; the start heading is snapped to the nearest of the
+robot's four; an imported episode keeps the file's geodesic distance, and its l of SPL is
+measured here as for any episode. Episodes the house or the coarse map cannot hold (the start
+or goal off navigable space, start and goal not joined on the coarse map, the start within
+the goal radius) are dropped, each with its reason.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from cmn_taichi.config import EnvConfig
+from cmn_taichi.errors import CmnError
+from cmn_taichi.maps.coarse import OccupancyMap
+from cmn_taichi.scene.habitat_frame import (
+    from_habitat,
+    heading_from_rotation,
+    rotation_from_heading,
+    to_habitat,
+)
+from cmn_taichi.sim.episodes import Episode, EpisodeSampler
+from cmn_taichi.sim.world import World
+
+OFF_NAVIGABLE = "the start or the goal is off navigable space"
+
+
+@dataclass(frozen=True)
+class PointNavEpisode:
+    """One habitat-lab PointNav episode, in Habitat's frame."""
+
+    episode_id: str
+    scene_id: str
+    start: tuple[float, float, float]
+    rotation: tuple[float, float, float, float]  # [x, y, z, w]
+    goal: tuple[float, float, float]
+    geodesic_distance: float | None
+
+    @property
+    def scene_name(self) -> str:
+        """The scene's file stem, e.g. ``Allensville``."""
+        return Path(self.scene_id).stem
+
+
+def read_episodes(path: str | Path) -> list[PointNavEpisode]:
+    """The episodes of a habitat-lab PointNav file (``.json.gz``, or plain ``.json``).
+
+    Raises:
+        CmnError: the file is missing, unreadable, or an episode lacks what PointNav needs.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CmnError(f"episodes file not found: {path}")
+    try:
+        raw = path.read_bytes()
+        text = gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw
+        data = json.loads(text)
+    except (OSError, EOFError, ValueError) as exc:
+        raise CmnError(f"cannot read episodes file {path}: {exc}") from None
+    items = data.get("episodes") if isinstance(data, dict) else None
+    if not isinstance(items, list):
+        raise CmnError(f"episodes file {path} holds no 'episodes' list")
+    episodes = []
+    for i, item in enumerate(items):
+        try:
+            info = item.get("info") or {}
+            distance = info.get("geodesic_distance")
+            episodes.append(
+                PointNavEpisode(
+                    episode_id=str(item.get("episode_id", i)),
+                    scene_id=str(item["scene_id"]),
+                    start=_floats(item["start_position"], 3),
+                    rotation=_floats(item["start_rotation"], 4),
+                    goal=_floats(item["goals"][0]["position"], 3),
+                    geodesic_distance=None if distance is None else float(distance),
+                )
+            )
+        except (KeyError, IndexError, TypeError, ValueError) as exc:
+            raise CmnError(
+                f"episodes file {path}: episode {i} is not a PointNav episode ({exc!r} missing "
+                "or malformed; it needs scene_id, start_position, start_rotation, goals)"
+            ) from None
+    if not episodes:
+        raise CmnError(f"episodes file {path} holds no episode")
+    return episodes
+
+
+def _floats(values, count: int) -> tuple:
+    out = tuple(float(v) for v in values)
+    if len(out) != count or not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{count} finite numbers")
+    return out
+
+
+def find_scene(scene_id: str, scenes_dir: Path) -> Path:
+    """The scene file ``scene_id`` names, under ``scenes_dir``: the path as written, then with
+    its leading folders dropped one by one (``data/scene_datasets/gibson/X.glb`` is found as
+    ``gibson/X.glb`` or ``X.glb``), then any file of that name below.
+
+    Raises:
+        CmnError: no such file.
+    """
+    parts = Path(scene_id).parts
+    for start in range(len(parts)):
+        candidate = scenes_dir.joinpath(*parts[start:])
+        if candidate.is_file():
+            return candidate
+    found = sorted(scenes_dir.rglob(Path(scene_id).name)) if scenes_dir.is_dir() else []
+    if found:
+        return found[0]
+    raise CmnError(f"scene {scene_id} not found under {scenes_dir} (give --scenes-dir)")
+
+
+def to_episodes(
+    world: World,
+    coarse_map: OccupancyMap,
+    items: Sequence[PointNavEpisode],
+    config: EnvConfig = EnvConfig(),
+) -> list[Episode | str]:
+    """Each PointNav episode as ours in ``world`` with ``coarse_map``, or why it is dropped."""
+    sampler = EpisodeSampler(world, coarse_map, config)
+    out: list[Episode | str] = []
+    for item in items:
+        start = world.from_file_frame(*from_habitat(item.start)[:2])
+        goal = world.from_file_frame(*from_habitat(item.goal)[:2])
+        if not all(world.space.is_navigable(*p) for p in (start, goal)):
+            out.append(OFF_NAVIGABLE)
+            continue
+        heading = snap_heading(item.rotation)
+        episode = sampler.episode_between(
+            (float(start[0]), float(start[1])), (float(goal[0]), float(goal[1])), heading
+        )
+        if isinstance(episode, Episode) and item.geodesic_distance is not None:
+            episode = Episode(
+                episode.start, episode.goal, episode.shortest_path_length, item.geodesic_distance
+            )
+        out.append(episode)
+    return out
+
+
+def to_pointnav(episode_id: str, scene_id: str, record: dict, height: float) -> dict:
+    """A PointNav episode of an episode record (start [x, y, heading index], goal [x, y] in the
+    file's frame, its geodesic distance), at Habitat height ``height`` [m]."""
+    x, y, heading = record["start"]
+    gx, gy = record["goal"]
+    start = to_habitat([x, y, 0.0])
+    goal = to_habitat([gx, gy, 0.0])
+    start[1] = goal[1] = height
+    return {
+        "episode_id": episode_id,
+        "scene_id": scene_id,
+        "start_position": [float(v) for v in start],
+        "start_rotation": rotation_from_heading(int(heading) * math.pi / 2),
+        "info": {"geodesic_distance": float(record["geodesic_distance"])},
+        "goals": [{"position": [float(v) for v in goal], "radius": None}],
+        "shortest_paths": None,
+        "start_room": None,
+    }
+
+
+def write_episodes(path: str | Path, episodes: Sequence[dict]) -> None:
+    """Write PointNav ``episodes`` (:func:`to_pointnav`'s) as habitat-lab reads them: gzipped
+    JSON for ``.gz``, plain JSON otherwise."""
+    path = Path(path)
+    text = json.dumps({"episodes": list(episodes)}).encode()
+    data = gzip.compress(text, mtime=0) if path.suffix == ".gz" else text
+    path.write_bytes(data)
+
+
+def habitat_height(world: World) -> float:
+    """The height (Habitat's y) at which the world's robot stands: its navmesh floor's, else
+    its floor's in the file's frame."""
+    if world.navmesh_floor is not None:
+        return float(world.navmesh_floor.level.height)
+    offset = 0.0 if world.mesh is None else float(world.mesh.offset[2])
+    return float(world.floor_height) + offset
+
+
+def snap_heading(rotation) -> int:
+    """The nearest of the robot's four headings (0 east, 1 north, ...) to a Habitat rotation."""
+    return int(round(heading_from_rotation(rotation) / (math.pi / 2))) % 4

@@ -574,14 +574,13 @@ def export_episodes(evaluation: Evaluation) -> dict:
     """Write the run's episodes (each (house, MPP)'s, as its first method ran them; an episode
     of the episodes file once, under its own id) to --export-episodes as habitat-lab PointNav
     episodes; what was written."""
-    from cmn_taichi.sim.pointnav import habitat_height, to_pointnav, write_episodes
+    from cmn_taichi.sim.pointnav import habitat_heights, to_pointnav, write_episodes
 
     args = evaluation.args
     first = evaluation.methods[0]
     out, seen = [], set()
     for house in evaluation.houses:
         world = house.load(args)
-        height = habitat_height(world)
         scene_id = f"{house.name}.glb" if house.path is None else _scene_id(house.path, args)
         for record in evaluation.folder.records:
             if record["house"] != house.name or record["method"] != first or "dropped" in record:
@@ -591,7 +590,8 @@ def export_episodes(evaluation: Evaluation) -> dict:
             )
             if (scene_id, episode_id) not in seen:
                 seen.add((scene_id, episode_id))
-                out.append(to_pointnav(episode_id, scene_id, record, height))
+                heights = habitat_heights(world, [record["start"][:2], record["goal"]])
+                out.append(to_pointnav(episode_id, scene_id, record, tuple(heights)))
     write_episodes(args.export_episodes, out)
     return {"file": str(args.export_episodes), "episodes": len(out)}
 

@@ -163,12 +163,17 @@ class NavMesh:
 
     def is_navigable(self, points, max_y_delta: float = MAX_Y_DELTA) -> np.ndarray:
         """(N,) bool: Habitat's ``is_navigable`` of each of the (N, 3) points (Habitat frame)."""
+        return ~np.isnan(self.navigable_heights(points, max_y_delta))
+
+    def navigable_heights(self, points, max_y_delta: float = MAX_Y_DELTA) -> np.ndarray:
+        """(N,) for each of the (N, 3) points, the height of the navmesh's point nearest to it
+        (``snap_point``'s y) where the point is navigable (:meth:`is_navigable`), else NaN."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         best = np.full(len(p), np.inf)  # the nearest polygon's distance so far
-        vertical = np.full(len(p), np.inf)  # |dy| of its closest point
+        height = np.full(len(p), np.nan)  # the height of its closest point
         horizontal = np.full(len(p), np.inf)  # its horizontal distance
         if len(p) == 0 or not self.polygons:
-            return np.zeros(len(p), dtype=bool)
+            return height
         # only a nearest polygon this near can leave a point navigable (see the module's note)
         reach = float(np.hypot(max_y_delta, HORIZONTAL_TOLERANCE)) + 1e-3
         buckets = _Buckets(p)
@@ -178,11 +183,12 @@ class NavMesh:
             ids = buckets.within(low, high)
             if ids.size == 0:
                 continue
-            d, dy, dh = _distances(polygon, p[ids])
+            d, y, dh = _distances(polygon, p[ids])
             nearer = d < best[ids]
             ids = ids[nearer]
-            best[ids], vertical[ids], horizontal[ids] = d[nearer], dy[nearer], dh[nearer]
-        return (vertical <= max_y_delta) & (horizontal <= HORIZONTAL_TOLERANCE)
+            best[ids], height[ids], horizontal[ids] = d[nearer], y[nearer], dh[nearer]
+        navigable = (np.abs(p[:, 1] - height) <= max_y_delta) & (horizontal <= HORIZONTAL_TOLERANCE)
+        return np.where(navigable, height, np.nan)
 
     def topdown_view(self, meters_per_pixel: float, height: float, eps: float = MAX_Y_DELTA):
         """Habitat's ``pathfinder.get_topdown_view(meters_per_pixel, height, eps)``: a bool grid,
@@ -369,23 +375,22 @@ class _Buckets:
 
 
 def _distances(polygon: Polygon, p: np.ndarray):
-    """For (M, 3) points: findNearestPoly's distance to ``polygon``, and the vertical and
-    horizontal distances to its closest point."""
+    """For (M, 3) points: findNearestPoly's distance to ``polygon``, and the height and the
+    horizontal distance of its closest point."""
     over = _point_in_polygon(p, polygon.corners.astype(np.float64))
     d = np.empty(len(p))
-    dy = np.empty(len(p))
+    y = np.empty(len(p))
     dh = np.zeros(len(p))
     if over.any():
-        height = _height_over(polygon, p[over])
-        dy[over] = np.abs(p[over, 1] - height)
-        d[over] = np.maximum(dy[over] - polygon.climb, 0.0) ** 2
+        y[over] = _height_over(polygon, p[over])
+        d[over] = np.maximum(np.abs(p[over, 1] - y[over]) - polygon.climb, 0.0) ** 2
     if (~over).any():
         closest, dh_out = _nearest_on_edges(polygon.edges[polygon.boundary], p[~over])
         diff = p[~over] - closest
         d[~over] = np.einsum("ij,ij->i", diff, diff)
-        dy[~over] = np.abs(diff[:, 1])
+        y[~over] = closest[:, 1]
         dh[~over] = dh_out
-    return d, dy, dh
+    return d, y, dh
 
 
 def _point_in_polygon(p: np.ndarray, corners: np.ndarray) -> np.ndarray:

@@ -22,6 +22,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from cmn_taichi.config import EnvConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.maps.coarse import OccupancyMap
@@ -150,14 +152,13 @@ def to_episodes(
     return out
 
 
-def to_pointnav(episode_id: str, scene_id: str, record: dict, height: float) -> dict:
+def to_pointnav(episode_id: str, scene_id: str, record: dict, heights: tuple) -> dict:
     """A PointNav episode of an episode record (start [x, y, heading index], goal [x, y] in the
-    file's frame, its geodesic distance), at Habitat height ``height`` [m]."""
+    file's frame, its geodesic distance), its start and goal at Habitat heights ``heights``."""
     x, y, heading = record["start"]
     gx, gy = record["goal"]
-    start = to_habitat([x, y, 0.0])
-    goal = to_habitat([gx, gy, 0.0])
-    start[1] = goal[1] = height
+    start = to_habitat([x, y, heights[0]])
+    goal = to_habitat([gx, gy, heights[1]])
     return {
         "episode_id": episode_id,
         "scene_id": scene_id,
@@ -179,13 +180,19 @@ def write_episodes(path: str | Path, episodes: Sequence[dict]) -> None:
     path.write_bytes(data)
 
 
-def habitat_height(world: World) -> float:
-    """The height (Habitat's y) at which the world's robot stands: its navmesh floor's, else
-    its floor's in the file's frame."""
-    if world.navmesh_floor is not None:
-        return float(world.navmesh_floor.level.height)
-    offset = 0.0 if world.mesh is None else float(world.mesh.offset[2])
-    return float(world.floor_height) + offset
+def habitat_heights(world: World, points) -> list[float]:
+    """The Habitat heights (y) at which the robot stands at (N, 2) points of the file's frame:
+    the navmesh's surface under each (its nearest point, as ``snap_point`` finds it) for a
+    world on a navmesh, else the floor's height."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    floor = world.navmesh_floor
+    if floor is None:
+        offset = 0.0 if world.mesh is None else float(world.mesh.offset[2])
+        return [float(world.floor_height) + offset] * len(points)
+    query = to_habitat(np.column_stack([points, np.zeros(len(points))]))
+    query[:, 1] = floor.height
+    heights = floor.navmesh.navigable_heights(query)
+    return [float(h) if np.isfinite(h) else float(floor.level.height) for h in heights]
 
 
 def snap_heading(rotation) -> int:

@@ -69,8 +69,14 @@ def test_a_habitat_episodes_file_runs_on_its_scenes(tmp_path, scenes, capsys):
     path.write_bytes(gzip.compress(json.dumps(data).encode()))
     out = tmp_path / "run"
     args = ["evaluate", "--episodes-file", str(path), "--scenes-dir", str(scenes), *QUICK]
-    assert main([*args, "--out", str(out)]) == 0
+    exported = tmp_path / "again.json.gz"
+    assert main([*args, "--export-episodes", str(exported), "--out", str(out)]) == 0
     report = json.loads(capsys.readouterr().out)
+    written = json.loads(gzip.decompress(exported.read_bytes()))["episodes"]
+    assert [e["episode_id"] for e in written] == ["ep0", "ep1"]  # the kept ones, by their ids
+    assert written[0]["scene_id"] == "gibson/room.glb"  # under --scenes-dir
+    np.testing.assert_allclose(written[0]["start_position"], [0.5, 0.05, -0.5], atol=1e-6)
+    np.testing.assert_allclose(written[0]["goals"][0]["position"], [3.5, 0.05, -2.5], atol=1e-6)
     assert report["houses"] == ["room"]
     cell = report["results"]["CG"]["cmn"]["0.5"]
     assert cell["episodes"] == 2 and cell["dropped"] == 2

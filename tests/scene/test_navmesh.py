@@ -87,6 +87,9 @@ def test_heights_come_from_the_detail_mesh(tmp_path):
     hump.centre = (1.0, 0.3, 1.0)
     mesh = read_navmesh(write_navmesh(tmp_path / "h.navmesh", [Tile([hump])]))
     assert mesh.is_navigable([[1.0, 0.7, 1.0], [0.05, 0.7, 0.05]]).tolist() == [True, False]
+    heights = mesh.navigable_heights([[1.0, 0.7, 1.0], [0.5, 0.0, 1.0], [0.05, 0.7, 0.05]])
+    np.testing.assert_allclose(heights[:2], [0.3, 0.15], atol=1e-6)  # on the fan's faces
+    assert np.isnan(heights[2])
 
 
 def test_two_floors_are_two_levels_and_each_is_navigable_at_its_height(tmp_path):
@@ -152,3 +155,46 @@ def test_the_frames_turn_both_ways():
     # a quarter turn left about +y looks along -x: west
     s = np.sqrt(0.5)
     assert habitat_frame.heading_from_rotation([0, s, 0, s]) == pytest.approx(np.pi)
+
+
+def test_navigability_matches_detours_rules_point_by_point(tmp_path):
+    """Random navmeshes (convex polygons of 3-6 corners on floors 0, 0.15, 0.45 and 2.8 m up,
+    overlapping, some with a raised or sunk detail vertex) against a plain per-point transcript
+    of Detour's findNearestPoly and Habitat's isNavigable that searches every polygon in the
+    query box: the same answer at random points and at points within 2 cm of edges."""
+    from detour_oracle import is_navigable as oracle
+
+    rng = np.random.default_rng(7)
+    for trial in range(4):
+        polys = []
+        for _ in range(25):
+            n = int(rng.integers(3, 7))
+            centre = rng.uniform(0, 6, 2)
+            y = float(rng.choice([0.0, 0.15, 0.45, 2.8]) + rng.normal(0, 0.01))
+            angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+            radius = rng.uniform(0.3, 1.2)
+            corners = [
+                (centre[0] + radius * np.cos(a), y, centre[1] + radius * np.sin(a)) for a in angles
+            ]
+            poly = Poly(corners)
+            if rng.random() < 0.4:
+                poly.centre = (float(centre[0]), y + float(rng.normal(0, 0.15)), float(centre[1]))
+            polys.append(poly)
+        mesh = read_navmesh(write_navmesh(tmp_path / f"r{trial}.navmesh", [Tile(polys)]))
+        points = [
+            np.append(rng.uniform(-1, 7, 1), [rng.uniform(-0.6, 3.4), rng.uniform(-1, 7)])
+            for _ in range(300)
+        ]
+        for polygon in mesh.polygons[:10]:  # beside edges, within the 1 cm tolerance and beyond
+            for a, b in polygon.edges[polygon.boundary][:3].astype(float):
+                t = rng.uniform()
+                on = a + t * (b - a)
+                normal = np.array([b[2] - a[2], 0.0, a[0] - b[0]])
+                normal /= np.linalg.norm(normal) + 1e-12
+                for offset in (-0.02, -0.009, 0.009, 0.02):
+                    points.append(on + offset * normal + [0, rng.uniform(-0.3, 0.3), 0])
+        points = np.array(points)
+        got = mesh.is_navigable(points)
+        want = [oracle(mesh, p) for p in points]
+        assert got.tolist() == want, f"trial {trial}: {np.flatnonzero(got != np.array(want))}"
+        assert 0.1 < np.mean(want) < 0.9  # both answers occur

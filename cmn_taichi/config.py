@@ -74,6 +74,8 @@ class CoarseMapConfig:
 
 
 SPL_REFERENCES = ("actions", "geodesic")
+CROP_AT = ("sample", "nearest-free")
+CELL_OFFSETS = ("sample", "authors")
 
 
 @dataclass(frozen=True)
@@ -87,10 +89,20 @@ class EnvConfig:
     grid_observation_size: int = 3  # Task CG: n x n coarse cells around the robot [cells]
     max_sampling_tries: int = 10_000  # start/goal draws before episode sampling gives up
     spl_reference: str = "actions"  # l of SPL: "actions" (the authors') or "geodesic"
+    # Task CG's crop, and the goal's cell: around the robot's cell ("sample"), or around the
+    # free cell nearest to it where that cell is occupied ("nearest-free", the authors' code)
+    crop_at: str = "sample"
+    # the robot's cell: the one of the nearest sample point ("sample"), or the authors' code's
+    # floor((x - min) / MPP) + 2 with its border, half a cell south-east of it ("authors")
+    cell_offset: str = "sample"
 
     def __post_init__(self) -> None:
         if self.spl_reference not in SPL_REFERENCES:
             raise CmnError(f"unknown SPL reference {self.spl_reference!r}; use actions or geodesic")
+        if self.crop_at not in CROP_AT:
+            raise CmnError(f"unknown crop placement {self.crop_at!r}; use {' or '.join(CROP_AT)}")
+        if self.cell_offset not in CELL_OFFSETS:
+            raise CmnError(f"unknown cell offset {self.cell_offset!r}; use sample or authors")
 
 
 @dataclass(frozen=True)
@@ -146,10 +158,17 @@ class AgentConfig:
     w_trans: float = 1.0  # weight of the predictive log-belief in eq. 3
     tree_depth: int = 2  # k of the lookahead tree (3^k leaves)
     likelihood: str = "soft"  # "soft": eq. 2; "exact": the authors' grid score (1.01 / 0.01)
+    # the heuristic path's moves: 8-connected, or 4-connected as the authors' Dijkstra
+    path_connectivity: int = 8
+    # the authors' code scores the observation from before the action, after moving the belief
+    # by it (and chooses the first action from the uniform belief); ours, the one after
+    lagged_update: bool = False
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
             raise CmnError(f"unknown likelihood {self.likelihood!r}; use soft or exact")
+        if self.path_connectivity not in (4, 8):
+            raise CmnError(f"path connectivity is 4 or 8, not {self.path_connectivity}")
 
 
 @dataclass(frozen=True)

@@ -41,8 +41,9 @@ class Localizer(Protocol):
     def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
         """The episodes ``moved`` (B,) took a move_forward along ``headings`` (B,)."""
 
-    def correct(self, local_occupancy: np.ndarray) -> None:
-        """(B, n, n) local occupancy of the coarse map's scale, in the map frame."""
+    def correct(self, local_occupancy: np.ndarray, chosen: np.ndarray | None = None) -> None:
+        """(B, n, n) local occupancy of the coarse map's scale, in the map frame, weighs every
+        slot's belief, or only the ``chosen`` (B,) slots' (the grid filter's alone)."""
 
     def estimate(self, episode: int) -> tuple[int, int]:
         """The location estimate of ``episode``: a cell of :attr:`map`."""
@@ -152,10 +153,10 @@ class GridLocalizer(_BatchFilterLocalizer):
         self.filter.predict(headings, p)
         self._belief = None
 
-    def correct(self, local_occupancy: np.ndarray) -> None:
+    def correct(self, local_occupancy: np.ndarray, chosen: np.ndarray | None = None) -> None:
         if self.map is not self.coarse_map:
             local_occupancy = self._upsampled(np.asarray(local_occupancy))
-        self.filter.correct(local_occupancy)
+        self.filter.correct(local_occupancy, chosen)
         self._belief = None
 
     def _upsampled(self, local_occupancy: np.ndarray) -> np.ndarray:
@@ -218,7 +219,9 @@ class ParticleLocalizer(_BatchFilterLocalizer):
         self.filter.predict(headings, moved, self.step)
         self._belief = None
 
-    def correct(self, local_occupancy: np.ndarray) -> None:
+    def correct(self, local_occupancy: np.ndarray, chosen: np.ndarray | None = None) -> None:
+        if chosen is not None and not np.all(chosen):
+            raise ValueError("the particle filter weighs every slot's particles at once")
         self.filter.correct(local_occupancy)
         self._belief = None
 

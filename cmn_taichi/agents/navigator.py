@@ -19,13 +19,27 @@ from cmn_taichi.planning.planner import GoalPlanner
 class Navigator:
     """Localize, then plan towards the goal from the location estimate, for B slots."""
 
-    def __init__(self, occupancy: OccupancySource, localizer: Localizer, tree_depth: int = 2):
+    def __init__(
+        self,
+        occupancy: OccupancySource,
+        localizer: Localizer,
+        tree_depth: int = 2,
+        connectivity: int = 8,
+        lagged: bool = False,
+    ):
+        """``connectivity``: the heuristic path's moves (4 or 8); ``lagged``: weigh the belief,
+        moved by the last action, by the observation from before it, as the authors' code
+        does (the first action then comes from the uniform belief)."""
         self.occupancy, self.localizer, self.tree_depth = occupancy, localizer, tree_depth
+        self.connectivity, self.lagged = connectivity, lagged
 
     def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
         self.batch = batch
         self.localizer.reset(coarse_map, batch)
-        self.planner = GoalPlanner(self.localizer.map.grid, batch, self.tree_depth)
+        self.planner = GoalPlanner(
+            self.localizer.map.grid, batch, self.tree_depth, self.connectivity
+        )
+        self.previous: np.ndarray | None = None  # the last step's local occupancy (lagged)
         self.rngs: list[np.random.Generator | None] = [None] * batch
         self.last_actions = np.full(batch, -1)
         self.estimates = np.full((batch, 2), -1, dtype=np.int64)
@@ -48,7 +62,14 @@ class Navigator:
         if np.any(moved):
             self.localizer.predict(headings, moved)
         self.local_occupancy = self.occupancy(observations, active)
-        self.localizer.correct(self.local_occupancy)
+        if not self.lagged:
+            self.localizer.correct(self.local_occupancy)
+        else:
+            acted = active & (self.last_actions >= 0)  # a slot's first step has no earlier one
+            if acted.any():
+                assert self.previous is not None  # set at every slot's earlier step
+                self.localizer.correct(self.previous, acted)
+            self.previous = np.array(self.local_occupancy, copy=True)
 
         actions = np.full(self.batch, MOVE_FORWARD)
         lost, planned, next_cells = [], [], []

@@ -5,11 +5,21 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from cmn_taichi.config import COARSE_METHODS, CoarseMapConfig, NavigableConfig, RobotConfig
+from cmn_taichi.config import (
+    CELL_OFFSETS,
+    COARSE_METHODS,
+    CROP_AT,
+    AgentConfig,
+    CoarseMapConfig,
+    EnvConfig,
+    NavigableConfig,
+    RobotConfig,
+)
 from cmn_taichi.errors import CmnError
 from cmn_taichi.scene.loading import UNITS
 
@@ -159,6 +169,66 @@ def note_navmesh(world) -> None:
     """Say on stderr which navmesh a world took, and which floor of it."""
     if world.navmesh_note:
         print(world.navmesh_note, file=sys.stderr)
+
+
+PROTOCOLS = ("ours", "authors-code")
+
+
+def add_protocol_options(parser) -> None:
+    """The authors' code's four choices that ours differ from, one by one or all at once
+    (``--protocol authors-code``)."""
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default="ours",
+        help="authors-code: all four of the authors' code's choices below at once (default "
+        "%(default)s)",
+    )
+    parser.add_argument(
+        "--lagged-update",
+        action="store_true",
+        help="weigh the belief, moved by the last action, by the observation from before it, "
+        "as the authors' code does (default: the observation after it)",
+    )
+    parser.add_argument(
+        "--path-connectivity",
+        type=int,
+        choices=(4, 8),
+        default=None,
+        help="moves of the heuristic path: 4 as the authors' Dijkstra, or 8 (default 8)",
+    )
+    parser.add_argument(
+        "--crop-at",
+        choices=CROP_AT,
+        default=None,
+        help="Task CG's crop around the robot's cell (sample), or around the free cell nearest "
+        "to it where that is occupied, as the authors' code (default sample)",
+    )
+    parser.add_argument(
+        "--cell-offset",
+        choices=CELL_OFFSETS,
+        default=None,
+        help="the robot's cell: the nearest sample point's, or the authors' code's "
+        "floor((x - min) / MPP) + 2, half a cell south-east (default sample)",
+    )
+
+
+def protocol_configs(args: argparse.Namespace, env: EnvConfig, agent: AgentConfig):
+    """``env`` and ``agent`` with the ``add_protocol_options`` choices: each given one, and
+    with ``--protocol authors-code`` the authors' code's for the rest."""
+    authors = getattr(args, "protocol", "ours") == "authors-code"
+    connectivity = args.path_connectivity or (4 if authors else agent.path_connectivity)
+    env = replace(
+        env,
+        crop_at=args.crop_at or ("nearest-free" if authors else env.crop_at),
+        cell_offset=args.cell_offset or ("authors" if authors else env.cell_offset),
+    )
+    agent = replace(
+        agent,
+        path_connectivity=connectivity,
+        lagged_update=args.lagged_update or authors or agent.lagged_update,
+    )
+    return env, agent
 
 
 def add_coarse_options(parser: argparse.ArgumentParser) -> None:

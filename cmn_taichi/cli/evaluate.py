@@ -16,6 +16,7 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     add_metric_map_options,
     add_navmesh_options,
+    add_protocol_options,
     add_up_flag,
     check_executor_options,
     check_output_folder,
@@ -29,6 +30,7 @@ from cmn_taichi.cli.common import (
     navmesh_args,
     note_navmesh,
     parse_xy,
+    protocol_configs,
     use_own_coarse_map,
 )
 from cmn_taichi.config import (
@@ -48,6 +50,9 @@ from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
+PROTOCOL_FIELDS = ("crop_at", "cell_offset", "path_connectivity", "lagged_update")
+"""The authors' code's choices, kept in run.json where a run takes them (and out of the code's
+digest, whose defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
@@ -198,6 +203,7 @@ def register(subparsers) -> None:
         "grid-observation score (1.01 for an exact match, 0.01 otherwise)",
     )
     parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
+    add_protocol_options(parser)
     parser.add_argument(
         "--spl-reference",
         choices=SPL_REFERENCES,
@@ -429,11 +435,20 @@ def _settings(args: argparse.Namespace) -> dict:
         "metric_maps": [str(p) for p in args.metric_map],
         "inflate": args.inflate if args.metric_map else None,
     }
+    configs = _configs(args)
+    if configs.agent.lagged_update and "mcse" in _methods(args.methods):
+        raise CmnError("the lagged update is the authors' CMN code's; drop it or MCSE")
     # where given only, so that a run made before these options resumes as it was
     optional = {
         "episodes_file": args.episodes_file,
         "navmesh": args.navmesh,
         "no_navmesh": args.no_navmesh or None,
+        **{
+            name: getattr(config, name)
+            for config, defaults in ((configs.env, EnvConfig()), (configs.agent, AgentConfig()))
+            for name in PROTOCOL_FIELDS
+            if hasattr(config, name) and getattr(config, name) != getattr(defaults, name)
+        },
     }
     settings.update({k: str(v) if isinstance(v, Path) else v for k, v in optional.items() if v})
     return settings
@@ -608,10 +623,12 @@ def _scene_id(path: Path, args: argparse.Namespace) -> str:
 
 def _configs(args: argparse.Namespace) -> RunConfig:
     """The episode rules and navigators' parameters of the options."""
-    return RunConfig(
-        env=EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference),
-        agent=AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood),
+    env, agent = protocol_configs(
+        args,
+        EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference),
+        AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood),
     )
+    return RunConfig(env=env, agent=agent)
 
 
 @dataclass
@@ -880,7 +897,7 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
 
         inputs["predictor"] = runtime_version()
     defaults = [
-        dataclasses.asdict(cls())
+        {k: v for k, v in dataclasses.asdict(cls()).items() if k not in PROTOCOL_FIELDS}
         for cls in (
             config.RobotConfig,
             config.NavigableConfig,

@@ -18,6 +18,7 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     add_metric_map_options,
     add_navmesh_options,
+    add_protocol_options,
     add_up_flag,
     check_output_folder,
     coarse_config,
@@ -31,6 +32,7 @@ from cmn_taichi.cli.common import (
     number,
     parse_pose,
     parse_xy,
+    protocol_configs,
     use_own_coarse_map,
 )
 from cmn_taichi.config import (
@@ -39,6 +41,7 @@ from cmn_taichi.config import (
     TASKS,
     AgentConfig,
     CoarseMapConfig,
+    EnvConfig,
     NavigableConfig,
     RunConfig,
 )
@@ -188,6 +191,7 @@ def register(subparsers) -> None:
     what.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
+    add_protocol_options(what)
 
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -428,7 +432,8 @@ def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     from cmn_taichi.evaluation.runs import build_run
 
     figures = not args.no_figures and world.mesh is not None
-    configs = RunConfig(agent=AgentConfig(tree_depth=args.tree_depth))
+    env, agent = protocol_configs(args, EnvConfig(), AgentConfig(tree_depth=args.tree_depth))
+    configs = RunConfig(env=env, agent=agent)
     run = build_run(
         world,
         args.task,

@@ -60,40 +60,47 @@ class MethodSpec:
         return json.loads(json.dumps(dataclasses.asdict(getattr(configs, self.parameters))))
 
 
-def _cmn(configs: RunConfig, occupancy):
-    from cmn_taichi.agents.localizer import GridLocalizer
+def _navigator(configs: RunConfig, occupancy, localizer):
+    """The navigator of ``localizer`` with the run's planner and update order."""
     from cmn_taichi.agents.navigator import Navigator
 
-    return Navigator(occupancy, GridLocalizer(configs.agent), configs.agent.tree_depth)
+    agent = configs.agent
+    return Navigator(
+        occupancy, localizer, agent.tree_depth, agent.path_connectivity, agent.lagged_update
+    )
+
+
+def _cmn(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.localizer import GridLocalizer
+
+    return _navigator(configs, occupancy, GridLocalizer(configs.agent))
 
 
 def _rmn(configs: RunConfig, occupancy):
     """The authors' RMN on its rescaled map: their exact match, w_obs = w_trans = 1, p = 1."""
     from cmn_taichi.agents.localizer import GridLocalizer
-    from cmn_taichi.agents.navigator import Navigator
 
     authors = replace(configs.agent, w_obs=1.0, w_trans=1.0, likelihood="exact")
-    localizer = GridLocalizer(authors, noisy=False)
-    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+    return _navigator(configs, occupancy, GridLocalizer(authors, noisy=False))
 
 
 def _rmn_matched(configs: RunConfig, occupancy):
     from cmn_taichi.agents.localizer import GridLocalizer
-    from cmn_taichi.agents.navigator import Navigator
 
     localizer = GridLocalizer(configs.agent, rescale_to=configs.env.forward_step, noisy=False)
-    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+    return _navigator(configs, occupancy, localizer)
 
 
 def _mcse(configs: RunConfig, occupancy):
     from cmn_taichi.agents.localizer import ParticleLocalizer
-    from cmn_taichi.agents.navigator import Navigator
 
     exact = configs.agent.likelihood == "exact"
+    if configs.agent.lagged_update:
+        raise CmnError("the lagged update is the authors' CMN code's; MCSE weighs as it moves")
     localizer = ParticleLocalizer(
         configs.mcse, configs.env.forward_step, configs.agent.w_obs, exact
     )
-    return Navigator(occupancy, localizer, configs.agent.tree_depth)
+    return _navigator(configs, occupancy, localizer)
 
 
 def _rnd(configs: RunConfig, occupancy):

@@ -405,14 +405,20 @@ class BatchBayesFilter:
         )
         self._belief, self._scratch = self._scratch, self._belief
 
-    def correct(self, local_occupancy) -> None:
-        """Eqs. 2 and 3 for every episode; ``local_occupancy`` as
-        :meth:`MeasurementModel.compute` takes it."""
+    def correct(self, local_occupancy, chosen: np.ndarray | None = None) -> None:
+        """Eqs. 2 and 3 for every episode, or only the ``chosen`` (B,) ones (the others keep
+        their beliefs); ``local_occupancy`` as :meth:`MeasurementModel.compute` takes it."""
+        kept = None if chosen is None else ~np.asarray(chosen, dtype=bool)
+        before = self.belief() if kept is not None and kept.any() else None
         self.measurement.compute(local_occupancy)
         likelihood = self.measurement.values
         _weigh(self._belief, likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans)
         _normalise(self._scratch, self._row_sums, self._belief, self._totals)
         self._belief, self._scratch = self._scratch, self._belief
+        if before is not None:
+            after = self._belief.to_numpy()
+            after[kept] = before[kept]
+            self._belief.from_numpy(after)
 
     def reset_to_likelihood(self, episodes: np.ndarray) -> None:
         """Restart the given episodes' beliefs from their last measurement likelihood alone

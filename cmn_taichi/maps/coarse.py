@@ -153,19 +153,33 @@ def _sampled_occupancy(metric: OccupancyMap, spec: GridSpec) -> np.ndarray:
     return occupied
 
 
-class NearestFreeCell:
-    """The free cell of a coarse map nearest to a world point (the cell holding the point where
-    that one is free), as the authors place the robot and the goal on the map."""
+def robot_cells(spec: GridSpec, xy: np.ndarray, offset: str = "sample") -> np.ndarray:
+    """(N, 2) cells (row, col) of (N, 2) world points on a point-sampled map, kept on the grid:
+    the cell holding each point, whose sample point (its centre) is the nearest ("sample"); or
+    the authors' code's ``floor((x - min) / MPP) + 2`` with the border, the cell whose centre is
+    up to a cell south-east of the point ("authors")."""
+    row, col = spec.world_to_grid(xy[:, 0], xy[:, 1])
+    shift = 0.5 if offset == "authors" else 0.0
+    rows = np.clip(np.floor(row + shift).astype(np.int64), 0, spec.rows - 1)
+    cols = np.clip(np.floor(col + shift).astype(np.int64), 0, spec.cols - 1)
+    return np.column_stack([rows, cols])
 
-    def __init__(self, coarse_map: OccupancyMap):
-        self.spec = coarse_map.spec
+
+class NearestFreeCell:
+    """The free cell of a coarse map nearest to a world point's cell (:func:`robot_cells`: that
+    one where it is free), as the authors place the robot and the goal on the map."""
+
+    def __init__(self, coarse_map: OccupancyMap, offset: str = "sample"):
+        self.spec, self.offset = coarse_map.spec, offset
         self._index = ndimage.distance_transform_edt(
             coarse_map.grid != 0, return_distances=False, return_indices=True
         )
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
         """(N, 2) cells (row, col) of the (N, 2) world points ``xy`` [m]."""
-        rows, cols = self.spec.world_to_cell(xy[:, 0], xy[:, 1])
-        rows = np.clip(rows, 0, self.spec.rows - 1)
-        cols = np.clip(cols, 0, self.spec.cols - 1)
+        return self.of_cells(robot_cells(self.spec, np.asarray(xy), self.offset))
+
+    def of_cells(self, cells: np.ndarray) -> np.ndarray:
+        """(N, 2) the free cells nearest to (N, 2) cells of the map."""
+        rows, cols = cells[:, 0], cells[:, 1]
         return np.column_stack([self._index[0][rows, cols], self._index[1][rows, cols]])

@@ -11,10 +11,11 @@ from cmn_taichi.planning.tree_planner import heuristic_vector, plan_actions
 
 class GoalPlanner:
     """Actions towards one goal cell per slot on ``grid`` (1 = occupied), for ``batch`` slots
-    whose goals are set as their episodes begin (:meth:`set_goals`)."""
+    whose goals are set as their episodes begin (:meth:`set_goals`); the heuristic path over
+    ``connectivity`` moves."""
 
-    def __init__(self, grid: np.ndarray, batch: int, tree_depth: int = 2):
-        self.grid, self.tree_depth = grid, tree_depth
+    def __init__(self, grid: np.ndarray, batch: int, tree_depth: int = 2, connectivity: int = 8):
+        self.grid, self.tree_depth, self.connectivity = grid, tree_depth, connectivity
         self._by_goal: dict[tuple[int, int], ShortestPaths] = {}  # episodes often share a goal
         self.paths: list[ShortestPaths | None] = [None] * batch
 
@@ -23,7 +24,7 @@ class GoalPlanner:
         for slot, cell in zip(slots, goal_cells, strict=True):
             goal = (int(cell[0]), int(cell[1]))
             if goal not in self._by_goal:
-                self._by_goal[goal] = ShortestPaths(self.grid, goal)
+                self._by_goal[goal] = ShortestPaths(self.grid, goal, self.connectivity)
             self.paths[slot] = self._by_goal[goal]
 
     def next_cell(self, slot: int, estimate: tuple[int, int]) -> tuple[int, int] | None:

@@ -3,7 +3,8 @@
 The paper runs A* from the location estimate to the goal at every step. The goal is fixed for an
 episode, so one Dijkstra search outward from the goal (SciPy's) gives the cost-to-go of every
 cell at once; following it downhill from any cell is a shortest (A*-optimal) path. Moves are
-8-connected (diagonals cost sqrt 2) and never cut the corner of an occupied cell.
+8-connected (diagonals cost sqrt 2) and never cut the corner of an occupied cell, or
+4-connected, as the authors' code searches.
 """
 
 from __future__ import annotations
@@ -18,9 +19,13 @@ _COSTS = tuple(float(np.hypot(dr, dc)) for dr, dc in MOVES)
 
 
 class ShortestPaths:
-    """Cost-to-go from every free cell of ``coarse_map`` to ``goal`` (inf where cut off)."""
+    """Cost-to-go from every free cell of ``coarse_map`` to ``goal`` (inf where cut off), over
+    ``connectivity`` (4 or 8) moves."""
 
-    def __init__(self, coarse_map: np.ndarray, goal: tuple[int, int]):
+    def __init__(self, coarse_map: np.ndarray, goal: tuple[int, int], connectivity: int = 8):
+        if connectivity not in (4, 8):
+            raise ValueError(f"connectivity is 4 or 8, not {connectivity}")
+        self.moves = MOVES[:connectivity]
         self.free = coarse_map == 0
         self.goal = (int(goal[0]), int(goal[1]))
         if not self._is_free(*self.goal):
@@ -37,7 +42,7 @@ class ShortestPaths:
         if cell == self.goal or not self.reachable(cell):
             return None
         best, best_cost = None, self.cost_to_go[cell]
-        for (dr, dc), step in zip(MOVES, _COSTS, strict=True):
+        for (dr, dc), step in zip(self.moves, _COSTS, strict=False):
             nr, nc = cell[0] + dr, cell[1] + dc
             if self._can_move(cell[0], cell[1], dr, dc):
                 cost = step + self.cost_to_go[nr, nc]
@@ -76,7 +81,7 @@ class ShortestPaths:
 
         index = np.arange(rows * cols).reshape(rows, cols)
         sources, targets, lengths = [], [], []
-        for (dr, dc), step in zip(MOVES, _COSTS, strict=True):
+        for (dr, dc), step in zip(self.moves, _COSTS, strict=False):
             allowed = self.free & free_at(dr, dc)
             if dr != 0 and dc != 0:  # a diagonal move never cuts an occupied corner
                 allowed &= free_at(dr, 0) & free_at(0, dc)

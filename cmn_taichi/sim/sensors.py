@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from cmn_taichi.actions import map_to_egocentric
 from cmn_taichi.config import EnvConfig, PanoramaCamera
-from cmn_taichi.maps.coarse import OccupancyMap
+from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap, robot_cells
 from cmn_taichi.sim.world import World
 
 
@@ -39,20 +39,30 @@ class GridSensor:
     """Task CG: the n x n crop of the coarse map around the robot's true cell, egocentric
     (forward at the top row); outside the map counts as occupied."""
 
-    def __init__(self, coarse_map: OccupancyMap, size: int = EnvConfig.grid_observation_size):
+    def __init__(
+        self,
+        coarse_map: OccupancyMap,
+        size: int = EnvConfig.grid_observation_size,
+        crop_at: str = EnvConfig.crop_at,
+        cell_offset: str = EnvConfig.cell_offset,
+    ):
+        """``crop_at``, ``cell_offset``: where the crop is centred (see :class:`EnvConfig`)."""
         if size < 1 or size % 2 == 0:
             raise ValueError(f"the grid observation's size must be odd and positive, got {size}")
         self.coarse_map, self.size = coarse_map, size
+        self.cell_offset = cell_offset
+        self._nearest_free = NearestFreeCell(coarse_map) if crop_at == "nearest-free" else None
         self._padded = np.pad(coarse_map.grid, size // 2, constant_values=1)
 
     def spaces(self) -> dict[str, spaces.Space]:
         return {"grid": spaces.Box(0, 1, (self.size, self.size), np.uint8)}
 
     def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
-        rows, cols = self.coarse_map.spec.world_to_cell(xy[:, 0], xy[:, 1])
-        # the coarse map covers navigable space; clipping only guards its last half cell
-        rows = np.clip(rows, 0, self.coarse_map.spec.rows - 1)
-        cols = np.clip(cols, 0, self.coarse_map.spec.cols - 1)
+        # the coarse map covers navigable space; the cells are clipped to guard its last half cell
+        cells = robot_cells(self.coarse_map.spec, np.asarray(xy), self.cell_offset)
+        if self._nearest_free is not None:
+            cells = self._nearest_free.of_cells(cells)
+        rows, cols = cells[:, 0], cells[:, 1]
         offsets = np.arange(self.size)
         # padding shifts the map by size // 2, so the crop around (r, c) starts at (r, c)
         crops = self._padded[

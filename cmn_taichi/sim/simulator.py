@@ -38,7 +38,9 @@ def make_sensors(
         )
     sensors: list[Sensor] = [HeadingSensor()]
     if observation in ("grid", "both"):
-        sensors.append(GridSensor(coarse_map, config.grid_observation_size))
+        sensors.append(
+            GridSensor(coarse_map, config.grid_observation_size, config.crop_at, config.cell_offset)
+        )
     if observation in ("panorama", "both"):
         sensors.append(PanoramaSensor(world, camera, depth))
     return sensors
@@ -71,7 +73,7 @@ class Simulator:
         self.sensors = list(sensors)
         self.sampler = EpisodeSampler(world, coarse_map, config)
         self.motion = self.sampler.motion  # one motion model for drawing and stepping episodes
-        self._nearest_free = NearestFreeCell(coarse_map)
+        self._nearest_free = NearestFreeCell(coarse_map, config.cell_offset)
         b = num_episodes
         self.episodes: list[Episode | None] = [None] * b
         self.xy = np.zeros((b, 2))

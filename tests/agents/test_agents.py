@@ -311,3 +311,42 @@ def test_rmn_matched_places_every_goal_on_a_free_rescaled_cell(taichi_cpu):
     rows, cols = occupancy.spec.world_to_cell(*fine.spec.cell_to_world(r, c))
     expected = grid[np.clip(rows, 0, 14), np.clip(cols, 0, 18)]
     np.testing.assert_array_equal(fine.grid, expected)
+
+
+def test_the_lagged_update_weighs_by_the_observation_from_before_the_action(taichi_cpu):
+    """The authors' order (--lagged-update): the first action comes from the uniform belief,
+    nothing weighed; at the next step the belief, moved by that action (a turn: it stays), is
+    weighed by the first observation, and by it alone (the NumPy reference's eq. 3). Without
+    the lag, both observations weigh it."""
+    from cmn_taichi.actions import TURN_LEFT
+    from cmn_taichi.config import AgentConfig, RunConfig
+    from cmn_taichi.filter.bayes import corrected_belief, measurement_likelihood, uniform_belief
+
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    first, second = _observation((1, 1), EAST), _observation((1, 3), EAST)
+    beliefs = {}
+    for lagged in (True, False):
+        agent = make_agent("cmn", RunConfig(agent=AgentConfig(lagged_update=lagged)))
+        agent.reset(occupancy, 1)
+        agent.start(np.array([0]), np.array([(2, 5)]), [np.random.default_rng(0)])
+        active = np.array([True])
+        agent.act(first, active)
+        if lagged:
+            np.testing.assert_allclose(agent.state().belief[0], uniform_belief(MAP), atol=1e-7)
+        agent.last_actions[:] = TURN_LEFT  # the first action: a turn, which moves no belief
+        agent.act(second, active)
+        beliefs[lagged] = agent.state().belief[0]
+    padded = np.pad(MAP, 1, constant_values=1)  # the crops in the map frame
+    crops = [padded[r : r + 3, c : c + 3] for r, c in ((1, 1), (1, 3))]
+    once = corrected_belief(uniform_belief(MAP), measurement_likelihood(crops[0], MAP), 2.0, 1.0)
+    np.testing.assert_allclose(beliefs[True], once, atol=1e-6)
+    twice = corrected_belief(once, measurement_likelihood(crops[1], MAP), 2.0, 1.0)
+    np.testing.assert_allclose(beliefs[False], twice, atol=1e-6)
+
+
+def test_mcse_has_no_lagged_update():
+    from cmn_taichi.config import AgentConfig, RunConfig
+    from cmn_taichi.errors import CmnError
+
+    with pytest.raises(CmnError, match="lagged update"):
+        make_agent("mcse", RunConfig(agent=AgentConfig(lagged_update=True)))

@@ -196,6 +196,11 @@ CASES = [
     ("unknown method", ["evaluate", "--methods", "cmn,slam", "--out", "e"], "unknown method"),
     ("episodes zero", ["evaluate", "--episodes", "0", "--out", "e"], "at least 1"),
     (
+        "mcse lagged",
+        ["evaluate", "--methods", "mcse", "--lagged-update", *QUICK[:2], "--out", "e"],
+        "lagged update",
+    ),
+    (
         "navmesh without one mesh",
         ["evaluate", "--navmesh", "junk.navmesh", *QUICK, "--out", "e"],
         "exactly one --mesh",

@@ -270,3 +270,31 @@ def test_processes_and_ray_give_the_same_files_as_a_run_here(tmp_path, house, ca
             assert (tmp_path / name / file).read_bytes() == (tmp_path / "here" / file).read_bytes()
     records = (tmp_path / "here" / "episodes.jsonl").read_text().splitlines()
     assert len(records) == 3 * 2 * 4
+
+
+def test_the_authors_code_choices_are_recorded_only_where_taken(
+    tmp_path, house, capsys, taichi_cpu
+):
+    """--protocol authors-code takes all four of the authors' code's choices, and run.json says
+    so; a run without them records none (so that a run made before the options resumes); one
+    given alone is recorded alone."""
+    base = ["evaluate", "--mesh", house, *SMALL, "--json"]
+    runs = {
+        "ours": [],
+        "authors": ["--protocol", "authors-code"],
+        "path": ["--path-connectivity", "4"],
+    }
+    settings = {}
+    for name, flags in runs.items():
+        assert main([*base, *flags, "--out", str(tmp_path / name)]) == 0
+        settings[name] = json.loads(capsys.readouterr().out)["settings"]
+    fields = ("crop_at", "cell_offset", "path_connectivity", "lagged_update")
+    assert not any(f in settings["ours"] for f in fields)
+    assert {f: settings["authors"][f] for f in fields} == {
+        "crop_at": "nearest-free",
+        "cell_offset": "authors",
+        "path_connectivity": 4,
+        "lagged_update": True,
+    }
+    assert [f for f in fields if f in settings["path"]] == ["path_connectivity"]
+    assert settings["ours"]["inputs"]["code"] == settings["authors"]["inputs"]["code"]

@@ -85,3 +85,22 @@ def test_deeper_trees_still_choose_forward_when_aligned():
     # with one step only forward moves the robot, so a depth-1 tree cannot turn
     assert plan_action(NORTH, np.array([1.0, 0.0]), depth=1) == MOVE_FORWARD
     assert plan_action(NORTH, np.array([1.0, 0.0]), depth=3) == TURN_RIGHT
+
+
+def test_four_connected_paths_move_along_the_axes_only():
+    """An open 4 x 4 room: from one corner to the other costs 6 straight moves when 4-connected
+    (the authors' Dijkstra), 3 diagonals (3 sqrt 2) when 8-connected; every step of a
+    4-connected path changes one coordinate by one."""
+    from cmn_taichi.planning.shortest_path import ShortestPaths
+
+    room = np.ones((6, 6), np.uint8)
+    room[1:5, 1:5] = 0
+    four = ShortestPaths(room, (4, 4), connectivity=4)
+    eight = ShortestPaths(room, (4, 4))
+    assert four.cost_to_go[1, 1] == pytest.approx(6.0)
+    assert eight.cost_to_go[1, 1] == pytest.approx(3 * np.sqrt(2))
+    path = four.path((1, 1))
+    assert len(path) == 7
+    assert all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in itertools.pairwise(path))
+    with pytest.raises(ValueError, match="4 or 8"):
+        ShortestPaths(room, (4, 4), connectivity=6)

@@ -78,3 +78,38 @@ def test_observations_are_fresh_arrays():
 def test_even_sizes_are_refused():
     with pytest.raises(ValueError, match="odd"):
         GridSensor(OccupancyMap(MAP, SPEC), size=4)
+
+
+def test_the_authors_cell_is_half_a_cell_south_east():
+    """--cell-offset authors: the authors' code's c = floor((x - min_x) / MPP) + 2 and
+    r = floor((z - min_z) / MPP) + 2 (Habitat's z runs south), with min the first sample point,
+    the centre of cell (1, 1) of a map with its one-cell border."""
+    from cmn_taichi.maps.coarse import robot_cells
+
+    spec = GridSpec(0.0, 3.0, 0.3, 10, 10)
+    min_x, max_y = 0.45, 2.55  # the first sample point: cell (1, 1)'s centre
+    rng = np.random.default_rng(3)
+    xy = np.column_stack([rng.uniform(0.5, 2.5, 200), rng.uniform(0.5, 2.5, 200)])
+    authors = robot_cells(spec, xy, "authors")
+    np.testing.assert_array_equal(authors[:, 1], np.floor((xy[:, 0] - min_x) / 0.3) + 2)
+    np.testing.assert_array_equal(authors[:, 0], np.floor((max_y - xy[:, 1]) / 0.3) + 2)
+    np.testing.assert_array_equal(robot_cells(spec, xy), np.column_stack(spec.world_to_cell(*xy.T)))
+
+
+def test_the_crop_at_the_nearest_free_cell():
+    """--crop-at nearest-free: a robot whose cell is occupied sees the crop of the free cell
+    nearest to it; on a free cell, its own."""
+    sensor = GridSensor(OccupancyMap(MAP, SPEC), 3, crop_at="nearest-free")
+    free = (1.05, 1.05)  # x 1.05: column 3, y 1.05: row 1, a free cell
+    own = GridSensor(OccupancyMap(MAP, SPEC), 3)
+    at = np.array([CENTRE, free])
+    np.testing.assert_array_equal(
+        sensor.observe(at, np.array([NORTH] * 2))["grid"],
+        own.observe(at, np.array([NORTH] * 2))["grid"],
+    )
+    wall = np.array([[0.45, 1.05]])  # cell (1, 1): occupied; its nearest free cell is (2, 1)
+    below = np.array([[0.45, 0.75]])  # cell (2, 1)
+    np.testing.assert_array_equal(
+        sensor.observe(wall, np.array([NORTH]))["grid"],
+        own.observe(below, np.array([NORTH]))["grid"],
+    )

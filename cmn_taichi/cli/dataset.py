@@ -16,6 +16,7 @@ from cmn_taichi.cli.common import (
     integer,
     length,
 )
+from cmn_taichi.config import CROP_AT
 
 
 def register(subparsers) -> None:
@@ -45,6 +46,13 @@ def register(subparsers) -> None:
         default=256,
         help="samples per shard, one house each (default %(default)s)",
     )
+    parser.add_argument(
+        "--label-at",
+        choices=CROP_AT,
+        default="sample",
+        help="the label: the crop around the robot's cell (default %(default)s), or around "
+        "the free cell nearest to it where that one is occupied, as the authors place it",
+    )
     add_executor_options(parser, "the shards")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)
@@ -58,7 +66,9 @@ def run(args: argparse.Namespace) -> int:
     from cmn_taichi.evaluation.executors import run_jobs
     from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
 
-    manifest = plan(args.split, args.mpp, args.samples, args.seed, args.shard_size)
+    manifest = plan(
+        args.split, args.mpp, args.samples, args.seed, args.shard_size, label_at=args.label_at
+    )
     check_executor_options(args)
     check_output_folder(args.out)
     check_folder(args.out, manifest, args.force)  # before the progress bar starts

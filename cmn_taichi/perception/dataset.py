@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cmn_taichi.config import CoarseMapConfig, PanoramaCamera
+from cmn_taichi.config import CROP_AT, CoarseMapConfig, PanoramaCamera
 from cmn_taichi.errors import CmnError
 
 MANIFEST = "manifest.json"
@@ -39,8 +39,18 @@ def shard_name(index: int) -> str:
     return f"shard_{index:05d}.npz"
 
 
-def plan(split: str, mpp: float, samples: int, seed: int, shard_size: int = SHARD_SIZE) -> dict:
+def plan(
+    split: str,
+    mpp: float,
+    samples: int,
+    seed: int,
+    shard_size: int = SHARD_SIZE,
+    label_at: str = "sample",
+) -> dict:
     """What a dataset is, before any of it is rendered: its settings and shard plan.
+    ``label_at`` places the label as Task CG's crop (:class:`EnvConfig`'s ``crop_at``): around
+    the robot's cell, or around the free cell nearest to it where that one is occupied (the
+    authors' placement), which the manifest then records.
 
     Raises:
         CmnError: a count or MPP out of range, or an unknown split.
@@ -63,7 +73,11 @@ def plan(split: str, mpp: float, samples: int, seed: int, shard_size: int = SHAR
         {"file": shard_name(k), "house": houses[k % len(houses)], "count": size}
         for k, size in enumerate(sizes)
     ]
+    if label_at not in CROP_AT:
+        raise CmnError(f"unknown label placement {label_at!r}; use {' or '.join(CROP_AT)}")
+    placement = {} if label_at == "sample" else {"label_at": label_at}  # older manifests have none
     return {
+        **placement,
         "split": split,
         "mpp": float(mpp),
         "samples": int(samples),
@@ -86,9 +100,12 @@ def shard_seed(manifest: dict, index: int) -> np.random.SeedSequence:
     )
 
 
-def render_samples(world, coarse_map, count: int, rng: np.random.Generator, camera=None) -> dict:
+def render_samples(
+    world, coarse_map, count: int, rng: np.random.Generator, camera=None, label_at="sample"
+) -> dict:
     """``count`` samples in ``world``: poses uniform over its navigable space (a fine cell, then
-    a point in it) with a uniform heading of the four; their panoramas and labels.
+    a point in it) with a uniform heading of the four; their panoramas and labels (placed as
+    ``label_at`` says, see :func:`plan`).
 
     Returns:
         ``panorama`` (count, 4, H, W, 3) uint8, ``label`` (count, 3, 3) uint8 egocentric,
@@ -104,7 +121,7 @@ def render_samples(world, coarse_map, count: int, rng: np.random.Generator, came
     jitter = (rng.random((count, 2)) - 0.5) * spec.cell_size
     xy = np.column_stack([x + jitter[:, 0], y + jitter[:, 1]])
     headings = rng.integers(4, size=count)
-    labels = GridSensor(coarse_map, LABEL_SIZE).observe(xy, headings)["grid"]
+    labels = GridSensor(coarse_map, LABEL_SIZE, crop_at=label_at).observe(xy, headings)["grid"]
     renderer = world.renderer(camera)
     panoramas = np.empty((count, 4, camera.height, camera.width, 3), np.uint8)
     for start in range(0, count, RENDER_BATCH):
@@ -225,7 +242,9 @@ def _render(manifest: dict, index: int, load_world: Callable | None) -> tuple[by
         _last_world = ((shard["house"], load_world), world)
     world = _last_world[1]
     rng = np.random.default_rng(shard_seed(manifest, index))
-    arrays = render_samples(world, world.coarse_map(manifest["mpp"]), shard["count"], rng)
+    coarse_map = world.coarse_map(manifest["mpp"])
+    label_at = manifest.get("label_at", "sample")
+    arrays = render_samples(world, coarse_map, shard["count"], rng, label_at=label_at)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
     return buffer.getvalue(), content_hash(arrays)

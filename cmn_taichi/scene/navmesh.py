@@ -69,11 +69,10 @@ DETAIL = np.dtype(
     [("vert_base", "<u4"), ("tri_base", "<u4"), ("vert_count", "u1"), ("tri_count", "u1"),
      ("pad", "u2")]
 )  # fmt: skip
-LINK_SIZE, BV_NODE_SIZE, OFF_MESH_SIZE = 12, 16, 36
+LINK_SIZE = 12  # dtLink's bytes (the links are skipped; what follows them is read)
 WALKABLE_FLAG = 0x01  # Habitat's POLYFLAGS_WALK, the only flag its filter includes
 OFF_MESH_TYPE = 1  # DT_POLYTYPE_OFFMESH_CONNECTION
 MIN_POLY_AREA = 1e-5  # [m^2]: Habitat disables smaller polygons
-SEARCH_HALF_EXTENTS = (2.0, 4.0, 2.0)  # Habitat's projectToPoly box [m]
 HORIZONTAL_TOLERANCE = 1e-2  # isNavigable: the projected point within this in x, z [m]
 MAX_Y_DELTA = 0.5  # isNavigable's and get_topdown_view's default [m]
 _HEIGHT_EPS = 1e-6  # dtClosestHeightPointTriangle's degenerate-triangle threshold

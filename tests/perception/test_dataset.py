@@ -132,3 +132,31 @@ def test_the_dataset_command_writes_a_split(tmp_path, capsys, taichi_cpu):
     assert report["shards"] == 3 and report["houses"] == ["val_00", "val_01", "val_02"]
     manifest, load = read_dataset(out)
     assert manifest["mpp"] == 0.3 and sum(len(load(k)["label"]) for k in range(3)) == 5
+
+
+def test_labels_at_the_nearest_free_cell_have_a_free_centre(taichi_cpu):
+    """--label-at nearest-free, on a bundled house at MPP 0.5, where navigable space reaches
+    into occupied cells: where the robot's cell is free the label is its crop, as by default;
+    where it is occupied, the crop of the nearest free cell (brute force over every free cell,
+    where it is unique), whose centre is free, which the filter can match."""
+    from cmn_taichi.sim.world import load_world
+
+    world = load_world("test_00")
+    coarse = world.coarse_map(0.5)
+    samples = render_samples(world, coarse, 64, np.random.default_rng(1), label_at="nearest-free")
+    free = np.argwhere(coarse.grid == 0)
+    moved = 0
+    for (x, y, heading), label in zip(samples["pose"], samples["label"], strict=True):
+        r, c = (int(v) for v in coarse.spec.world_to_cell(x, y))
+        if coarse.grid[r, c] != 0:
+            distances = np.hypot(free[:, 0] - r, free[:, 1] - c)
+            nearest = np.flatnonzero(distances == distances.min())
+            if len(nearest) > 1:
+                continue  # a tie: the placement is the authors' list order, not checked here
+            r, c = free[nearest[0]]
+            moved += 1
+        np.testing.assert_array_equal(label, _by_hand(coarse.grid, int(r), int(c), int(heading)))
+        assert label[1, 1] == 0
+    assert moved >= 3  # the case the option is for does occur
+    manifest = plan("train", 0.5, 10, 0, label_at="nearest-free")
+    assert manifest["label_at"] == "nearest-free" and "label_at" not in plan("train", 0.5, 10, 0)

@@ -148,6 +148,7 @@ class Lighting:
 
 
 LIKELIHOODS = ("soft", "exact")
+TRANSITION_PS = ("uniform", "step")
 
 
 @dataclass(frozen=True)
@@ -163,10 +164,16 @@ class AgentConfig:
     # the authors' code scores the observation from before the action, after moving the belief
     # by it (and chooses the first action from the uniform belief); ours, the one after
     lagged_update: bool = False
+    # eq. 1's p for CMN: "uniform", drawn U[0, 1] at every forward step (the paper's); "step",
+    # the share of a cell one forward step covers (forward step / MPP), a test of whether CMN's
+    # mean move of half a cell is what costs it at large cells
+    transition_p: str = "uniform"
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
             raise CmnError(f"unknown likelihood {self.likelihood!r}; use soft or exact")
+        if self.transition_p not in TRANSITION_PS:
+            raise CmnError(f"unknown transition p {self.transition_p!r}; use uniform or step")
         if self.path_connectivity not in (4, 8):
             raise CmnError(f"path connectivity is 4 or 8, not {self.path_connectivity}")
 

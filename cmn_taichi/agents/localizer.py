@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from cmn_taichi.config import AgentConfig, MCSEConfig
+from cmn_taichi.config import AgentConfig, EnvConfig, MCSEConfig
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
 from cmn_taichi.maps.rescale import rescale_nearest
 
@@ -109,8 +109,11 @@ class GridLocalizer(_BatchFilterLocalizer):
         config: AgentConfig = AgentConfig(),
         rescale_to: float | None = None,
         noisy: bool = True,
+        forward_step: float = EnvConfig.forward_step,
     ):
+        """``forward_step`` [m] sets p with ``config.transition_p`` "step"."""
         self.config, self.rescale_to, self.noisy = config, rescale_to, noisy
+        self.forward_step = forward_step
 
     def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
         from cmn_taichi.runtime import ensure_taichi
@@ -148,8 +151,11 @@ class GridLocalizer(_BatchFilterLocalizer):
 
     def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
         p = np.zeros(self.batch)
-        for b in np.flatnonzero(moved):  # eq. 1's p, drawn anew at every step of each episode
-            p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0
+        if self.noisy and self.config.transition_p == "step":
+            p[moved] = min(1.0, self.forward_step / self.map.spec.cell_size)
+        else:
+            for b in np.flatnonzero(moved):  # eq. 1's p, drawn anew at every step of each episode
+                p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0
         self.filter.predict(headings, p)
         self._belief = None
 

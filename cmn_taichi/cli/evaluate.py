@@ -40,6 +40,7 @@ from cmn_taichi.config import (
     LIKELIHOODS,
     SPL_REFERENCES,
     TASKS,
+    TRANSITION_PS,
     AgentConfig,
     EnvConfig,
     EvaluationConfig,
@@ -50,9 +51,9 @@ from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
-PROTOCOL_FIELDS = ("crop_at", "cell_offset", "path_connectivity", "lagged_update")
-"""The authors' code's choices, kept in run.json where a run takes them (and out of the code's
-digest, whose defaults they do not change)."""
+VARIANT_FIELDS = ("crop_at", "cell_offset", "path_connectivity", "lagged_update", "transition_p")
+"""Options that vary the method (the authors' code's choices, eq. 1's p), kept in run.json where
+a run takes them (and out of the code's digest, whose defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
@@ -204,6 +205,13 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
     add_protocol_options(parser)
+    parser.add_argument(
+        "--transition-p",
+        choices=TRANSITION_PS,
+        default=AgentConfig.transition_p,
+        help="CMN's p of eq. 1: uniform, drawn U[0, 1] at every forward step as the paper "
+        "(default %(default)s); step, the share of a cell one step covers (0.15 / MPP)",
+    )
     parser.add_argument(
         "--spl-reference",
         choices=SPL_REFERENCES,
@@ -446,7 +454,7 @@ def _settings(args: argparse.Namespace) -> dict:
         **{
             name: getattr(config, name)
             for config, defaults in ((configs.env, EnvConfig()), (configs.agent, AgentConfig()))
-            for name in PROTOCOL_FIELDS
+            for name in VARIANT_FIELDS
             if hasattr(config, name) and getattr(config, name) != getattr(defaults, name)
         },
     }
@@ -626,7 +634,11 @@ def _configs(args: argparse.Namespace) -> RunConfig:
     env, agent = protocol_configs(
         args,
         EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference),
-        AgentConfig(tree_depth=args.tree_depth, likelihood=args.likelihood),
+        AgentConfig(
+            tree_depth=args.tree_depth,
+            likelihood=args.likelihood,
+            transition_p=args.transition_p,
+        ),
     )
     return RunConfig(env=env, agent=agent)
 
@@ -897,7 +909,7 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
 
         inputs["predictor"] = runtime_version()
     defaults = [
-        {k: v for k, v in dataclasses.asdict(cls()).items() if k not in PROTOCOL_FIELDS}
+        {k: v for k, v in dataclasses.asdict(cls()).items() if k not in VARIANT_FIELDS}
         for cls in (
             config.RobotConfig,
             config.NavigableConfig,

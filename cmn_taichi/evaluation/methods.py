@@ -73,7 +73,8 @@ def _navigator(configs: RunConfig, occupancy, localizer):
 def _cmn(configs: RunConfig, occupancy):
     from cmn_taichi.agents.localizer import GridLocalizer
 
-    return _navigator(configs, occupancy, GridLocalizer(configs.agent))
+    localizer = GridLocalizer(configs.agent, forward_step=configs.env.forward_step)
+    return _navigator(configs, occupancy, localizer)
 
 
 def _rmn(configs: RunConfig, occupancy):

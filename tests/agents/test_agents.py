@@ -350,3 +350,20 @@ def test_mcse_has_no_lagged_update():
 
     with pytest.raises(CmnError, match="lagged update"):
         make_agent("mcse", RunConfig(agent=AgentConfig(lagged_update=True)))
+
+
+def test_transition_p_step_moves_the_share_of_a_cell_a_step_covers(taichi_cpu):
+    """--transition-p step: eq. 1 (the NumPy reference) with p = 0.15 / MPP, here 0.5 at MPP
+    0.3, on every move, drawing nothing."""
+    from cmn_taichi.config import AgentConfig, RunConfig
+    from cmn_taichi.filter.bayes import predictive_belief
+
+    agent = make_agent("cmn", RunConfig(agent=AgentConfig(transition_p="step")))
+    localizer = agent.localizer
+    occupancy = OccupancyMap(MAP, GridSpec(0.0, 1.5, 0.3, *MAP.shape))
+    _start(localizer, occupancy)
+    for _ in range(2):
+        before = localizer.belief()[0].astype(np.float64)
+        localizer.predict(np.array([EAST]), np.array([True]))
+        expected = predictive_belief(before, MAP, EAST, 0.15 / 0.3)
+        np.testing.assert_allclose(localizer.belief()[0], expected, atol=1e-7)

@@ -15,10 +15,10 @@ error is that of the mean of the paired differences.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
-import sys
 from pathlib import Path
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
@@ -46,13 +46,9 @@ def run_variant(name: str, flags: list[str], args: argparse.Namespace) -> Path:
     argv += ["--episodes", str(args.episodes), "--split", "test", "--seed", str(args.seed)]
     argv += ["--houses", str(args.houses), "--workers", str(args.workers), *flags]
     argv += ["--out", str(folder), "--json"]
-    out = sys.stdout
-    sys.stdout = open(os.devnull, "w")  # evaluate's JSON; the records are read from the folder
-    try:
+    # evaluate's JSON goes nowhere: the records are read from the folder
+    with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
         status = main(argv)
-    finally:
-        sys.stdout.close()
-        sys.stdout = out
     if status != 0:
         raise SystemExit(f"evaluate failed for {name}")
     return folder

@@ -117,12 +117,10 @@ def run(args: argparse.Namespace) -> int:
         "coarse": {f"{mpp:g}": _summary(occ) for mpp, occ in coarse.items()},
         "files": files,
     }
-    if world.navmesh_floor is not None:
-        where = f"{frame_text + ', ' if frame_text else ''}floor at z = {space.floor_height:.2f} m"
-    elif world.mesh is None:
+    if world.mesh is None and world.navmesh_floor is None:  # a metric map
         where = f"obstacles grown by {args.inflate:g} m"
     else:
-        where = f"{frame_text}, floor at z = {space.floor_height:.2f} m"
+        where = ", ".join(filter(None, [frame_text, f"floor at z = {space.floor_height:.2f} m"]))
     lines = [
         f"{source}: {where}, largest navigable component "
         f"{100 * space.largest_component_fraction:.1f}% of free floor",

@@ -125,13 +125,22 @@ def point_sampled_spec(
         )
     cols = int(np.ceil((x_max - ax) / meters_per_cell + 0.5 - 1e-9))
     rows = int(np.ceil((ay - y_min) / meters_per_cell + 0.5 - 1e-9))
-    b = config.border_cells
+    return sample_grid_spec((ax, ay), meters_per_cell, rows, cols, config.border_cells)
+
+
+def sample_grid_spec(
+    anchor: tuple[float, float], meters_per_cell: float, rows: int, cols: int, border: int
+) -> GridSpec:
+    """The grid of ``rows`` x ``cols`` sample points ``meters_per_cell`` apart, each a cell's
+    centre, the first at ``anchor`` (the north-west one), inside ``border`` cells on every
+    side."""
+    ax, ay = anchor
     return GridSpec(
-        origin_x=float(ax - (b + 0.5) * meters_per_cell),
-        origin_y=float(ay + (b + 0.5) * meters_per_cell),
+        origin_x=float(ax - (border + 0.5) * meters_per_cell),
+        origin_y=float(ay + (border + 0.5) * meters_per_cell),
         cell_size=float(meters_per_cell),
-        rows=rows + 2 * b,
-        cols=cols + 2 * b,
+        rows=rows + 2 * border,
+        cols=cols + 2 * border,
     )
 
 

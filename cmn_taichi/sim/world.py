@@ -16,8 +16,7 @@ import numpy as np
 
 from cmn_taichi.config import CoarseMapConfig, NavigableConfig, PanoramaCamera
 from cmn_taichi.errors import CmnError
-from cmn_taichi.grid import GridSpec
-from cmn_taichi.maps.coarse import OccupancyMap, coarse_grid_map
+from cmn_taichi.maps.coarse import OccupancyMap, coarse_grid_map, sample_grid_spec
 from cmn_taichi.scene.geodesic import GeodesicDistance
 from cmn_taichi.scene.mesh import TriangleMesh
 from cmn_taichi.scene.navigable import (
@@ -185,18 +184,11 @@ class World:
                 f"cell (sampled at y = {floor.height:.2f} m)"
             )
         b = self.coarse_config.border_cells
-        grid = np.ones((view.shape[0] + 2 * b, view.shape[1] + 2 * b), dtype=np.uint8)
-        grid[b : b + view.shape[0], b : b + view.shape[1]] = ~view
+        grid = np.pad((~view).astype(np.uint8), b, constant_values=1)
         dx, dy, _ = (0.0, 0.0, 0.0) if self.mesh is None else self.mesh.offset
-        x0, y0 = float(xs[0]) - dx, -float(zs[0]) - dy  # the first sample, in our frame
-        spec = GridSpec(
-            origin_x=x0 - (b + 0.5) * meters_per_cell,
-            origin_y=y0 + (b + 0.5) * meters_per_cell,
-            cell_size=float(meters_per_cell),
-            rows=grid.shape[0],
-            cols=grid.shape[1],
-        )
-        return OccupancyMap(grid, spec)
+        first = (float(xs[0]) - dx, -float(zs[0]) - dy)  # the first sample, in our frame
+        rows, cols = view.shape
+        return OccupancyMap(grid, sample_grid_spec(first, meters_per_cell, rows, cols, b))
 
     def use_coarse_map(self, meters_per_cell: float, coarse_map: OccupancyMap) -> None:
         """Hand the robot ``coarse_map`` (made elsewhere, placed in the file's frame) instead of

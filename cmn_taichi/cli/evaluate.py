@@ -47,7 +47,7 @@ from cmn_taichi.config import (
     RunConfig,
 )
 from cmn_taichi.errors import CmnError
-from cmn_taichi.evaluation.methods import METHODS
+from cmn_taichi.evaluation.methods import METHODS, METHODS_VERSION
 from cmn_taichi.files import write_atomically
 from cmn_taichi.runtime import ARCHS
 
@@ -89,7 +89,7 @@ def register(subparsers) -> None:
         type=Path,
         default=None,
         help="Task CI: a folder of local-occupancy checkpoints named local_occupancy_mpp<M>.pt, "
-        "one per MPP (RMN's at the forward step, 0.15) (default: the bundled models)",
+        "one per MPP (rmn-step-model's at the forward step, 0.15) (default: the bundled models)",
     )
     parser.add_argument(
         "--methods",
@@ -923,7 +923,9 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
 
         defaults.append(dataclasses.asdict(SketchStyle()))
     code = json.dumps(
-        [__version__, GENERATOR_VERSION, STREAMS_VERSION, defaults], sort_keys=True, default=str
+        [__version__, GENERATOR_VERSION, STREAMS_VERSION, METHODS_VERSION, defaults],
+        sort_keys=True,
+        default=str,
     )
     inputs["code"] = hashlib.sha256(code.encode()).hexdigest()
     return inputs
@@ -931,7 +933,7 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
 
 def _model_paths(args: argparse.Namespace) -> dict[float, Path]:
     """The local-occupancy checkpoint each MPP of an image task needs, by MPP: each coarse
-    map's, and for the authors' RMN the forward step's (its map's cells), checked to exist."""
+    map's, and for rmn-step-model the forward step's (its map's cells), checked to exist."""
     from cmn_taichi.perception.checkpoint import find, load_checked
 
     if args.task not in IMAGE_TASKS:

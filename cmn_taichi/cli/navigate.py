@@ -152,7 +152,7 @@ def register(subparsers) -> None:
         type=Path,
         default=None,
         help="Tasks CI and HD: the local-occupancy checkpoint for the map's MPP (Task HD: "
-        f"{HD_MPP:g}; RMN: 0.15) (default: the bundled one)",
+        f"{HD_MPP:g}; rmn-step-model: 0.15) (default: the bundled one)",
     )
     what.add_argument(
         "--start",
@@ -328,7 +328,7 @@ def _with_drawing(args: argparse.Namespace, world):
 
 def _check_model(args: argparse.Namespace, mpp: float) -> None:
     """Refuse a missing local-occupancy model of Tasks CI and HD, or one of another MPP (for
-    RMN, of its 0.15 m cells), before any work."""
+    rmn-step-model, of its 0.15 m cells), before any work."""
     spec = METHODS[args.method]
     if args.task not in IMAGE_TASKS or not spec.sees_images:
         return

@@ -16,7 +16,7 @@ from cmn_taichi.cli.common import (
     integer,
     length,
 )
-from cmn_taichi.config import TrainConfig
+from cmn_taichi.config import CROP_AT, TrainConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
 
@@ -63,6 +63,12 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--test-samples", type=integer(1), default=2304, help="(default %(default)s)"
+    )
+    parser.add_argument(
+        "--label-at",
+        choices=CROP_AT,
+        default="sample",
+        help="the datasets' labels (see dataset --label-at; default %(default)s)",
     )
     parser.add_argument(
         "--architecture",
@@ -169,7 +175,7 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
     todo = []
     for split, samples in sizes.items():
         folder = args.data / f"{split}_{args.mpp:g}"
-        manifest = plan(split, args.mpp, samples, DATA_SEEDS[split])
+        manifest = plan(split, args.mpp, samples, DATA_SEEDS[split], label_at=args.label_at)
         remedy = (
             f"this run needs {samples} {split} samples with seed {DATA_SEEDS[split]}: choose "
             "another --data, or remove that folder"
@@ -231,6 +237,7 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
                 "samples": len(split),
                 "houses": sorted({s["house"] for s in split.manifest["shards"]}),
                 "seed": split.manifest["seed"],
+                "label_at": split.manifest.get("label_at", "sample"),
                 "shards_sha256": [s["sha256"] for s in split.manifest["shards"]],
             }
             for name, split in splits.items()

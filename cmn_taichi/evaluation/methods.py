@@ -34,7 +34,10 @@ class MethodSpec:
             model (RND is blind).
         tasks: the tasks it has a form for.
         rescaled: it is handed the task's map rescaled to cells of one forward step with the
-            privileged MPP (the authors' RMN), and its model reads cells of that size.
+            privileged MPP (the authors' RMN).
+        model_cells: the cells its local-occupancy model was trained on: ``"map"``, those of
+            the task's map (the authors' RMN runners load CMN's checkpoint even on the
+            rescaled map), or ``"step"``, those of one forward step.
         parameters: the field of :class:`~cmn_taichi.config.RunConfig` holding its own
             parameters, None where it has none.
     """
@@ -46,11 +49,12 @@ class MethodSpec:
     sees_images: bool = True
     tasks: tuple[str, ...] = TASKS
     rescaled: bool = False
+    model_cells: str = "map"
     parameters: str | None = None
 
     def model_mpp(self, mpp: float, configs: RunConfig) -> float:
         """The MPP of the local-occupancy model it reads panoramas with, on maps of ``mpp``."""
-        return configs.env.forward_step if self.rescaled else mpp
+        return configs.env.forward_step if self.model_cells == "step" else mpp
 
     def own_parameters(self, configs: RunConfig) -> dict:
         """Its own parameters as a run folder records them: round-tripped through JSON, so
@@ -110,6 +114,11 @@ def _rnd(configs: RunConfig, occupancy):
     return RandomAgent()
 
 
+METHODS_VERSION = 2
+"""Raised whenever a method's definition changes what its episodes are, so that a run folder of
+an older definition is not resumed (version 2: RMN reads panoramas with the coarse map's
+model)."""
+
 METHODS: dict[str, MethodSpec] = {
     spec.name: spec
     for spec in (
@@ -124,9 +133,20 @@ METHODS: dict[str, MethodSpec] = {
             "RMN",
             "the authors' Rescaled Map Navigator: the coarse map resized bilinearly to cells of "
             "one forward step (occupied where >= 0.8), its own 3 x 3 crop as the observation, "
-            "exact match, w_obs = 1, p = 1",
+            "exact match, w_obs = 1, p = 1; in Tasks CI and HD it reads panoramas with the "
+            "coarse map's model, as the authors' runners do",
             _rmn,
             rescaled=True,
+        ),
+        MethodSpec(
+            "rmn-step-model",
+            "RMN, 0.15 m model",
+            "RMN reading panoramas with a model trained on cells of one forward step, its "
+            "rescaled map's own (ours; Tasks CI and HD)",
+            _rmn,
+            tasks=("CI", "HD"),
+            rescaled=True,
+            model_cells="step",
         ),
         MethodSpec(
             "rmn-matched",

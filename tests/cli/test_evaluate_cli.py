@@ -298,3 +298,27 @@ def test_the_authors_code_choices_are_recorded_only_where_taken(
     }
     assert [f for f in fields if f in settings["path"]] == ["path_connectivity"]
     assert settings["ours"]["inputs"]["code"] == settings["authors"]["inputs"]["code"]
+
+
+def test_rmn_reads_the_coarse_maps_model_and_the_step_model_variant_its_own(
+    tmp_path, house, capsys, taichi_cpu
+):
+    """The authors' RMN runners load CMN's checkpoint on the rescaled map: with only the MPP
+    0.5 model in --models, RMN runs Task CI and the run records that model alone, while
+    rmn-step-model, which reads panoramas with the 0.15 m model, is refused before any work."""
+    from cmn_taichi.perception.checkpoint import BUNDLED, bundled_name
+
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / bundled_name(0.5)).write_bytes((BUNDLED / bundled_name(0.5)).read_bytes())
+    common = ["evaluate", "--task", "CI", "--mesh", house, "--mpp", "0.5", "--episodes", "1"]
+    out = tmp_path / "rmn"
+    args = [*common, "--methods", "rmn", "--models", str(models), "--out", str(out)]
+    assert main(args) == 0
+    inputs = json.loads((out / "run.json").read_text())["inputs"]
+    assert [k for k in inputs if k.startswith("model_")] == ["model_0.5"]
+    capsys.readouterr()
+    step = [*common, "--methods", "rmn-step-model", "--models", str(models)]
+    assert main([*step, "--out", str(tmp_path / "step")]) == 2
+    assert "no local-occupancy model for MPP 0.15" in capsys.readouterr().err
+    assert not (tmp_path / "step").exists()

@@ -41,6 +41,7 @@ def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, caps
     assert model["epochs"] == 2 and model["best_epoch"] in (1, 2) and model["seed"] == 0
     assert set(model["test"]["trivial"]) == {"all free", "training mean"}
     assert model["data"]["train"]["samples"] == 40 and model["data"]["test"]["samples"] == 9
+    assert {split["label_at"] for split in model["data"].values()} == {"sample"}
     loaded = checkpoint.load(out)
     assert loaded.mpp == 0.5 and loaded.record["test"]["accuracy"] == model["test"]["accuracy"]
 
@@ -58,6 +59,18 @@ def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, caps
     assert [m["seed"] for m in report["models"]] == [0, 1]
     assert (tmp_path / "s_seed0.pt").is_file() and (tmp_path / "s_seed1.pt").is_file()
     assert "test_accuracy_stdev" in report
+
+
+def test_train_on_other_labels_refuses_the_datasets_there(tmp_path, data, capsys):
+    """--label-at nearest-free wants datasets labelled so: those in --data are labelled at the
+    sample cell, and are neither trained on nor replaced."""
+    before = sorted(p.name for p in (data / "train_0.5").iterdir())
+    args = ["train", *TINY, "--data", str(data), "--label-at", "nearest-free"]
+    assert main([*args, "--out", str(tmp_path / "m.pt")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "choose another --data" in err
+    assert sorted(p.name for p in (data / "train_0.5").iterdir()) == before
+    assert not (tmp_path / "m.pt").exists()
 
 
 def test_the_bundled_models_are_listed_with_their_test_scores(capsys):

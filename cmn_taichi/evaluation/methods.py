@@ -15,6 +15,7 @@ import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Literal
 
 from cmn_taichi.config import TASKS, RunConfig
 from cmn_taichi.errors import CmnError
@@ -49,7 +50,7 @@ class MethodSpec:
     sees_images: bool = True
     tasks: tuple[str, ...] = TASKS
     rescaled: bool = False
-    model_cells: str = "map"
+    model_cells: Literal["map", "step"] = "map"
     parameters: str | None = None
 
     def model_mpp(self, mpp: float, configs: RunConfig) -> float:

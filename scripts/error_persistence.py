@@ -10,8 +10,14 @@ t) for the same world cell seen at both steps (split by what the step did: a for
 stayed in the robot's cell, a turn, a step into another cell), and how many consecutive steps an
 error lasts.
 
+Two ways of changing the errors can be put in the predictor's place (``--prediction``):
+``mirror-average``, each prediction averaged with that of the mirrored panorama, flipped back
+(the consistency of a view and its mirror: fewer errors, but the same ones from step to step),
+and ``dropout-sample``, the network's dropout left on, so that each step's prediction is one
+sample of it (errors less persistent, but more of them).
+
     python scripts/error_persistence.py [--mpp 0.4,0.5] [--split val] [--episodes 20]
-        [--houses 3] [--models DIR] [--seed 0] [--json]
+        [--houses 3] [--models DIR] [--seed 0] [--prediction as-trained] [--json]
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ import os
 from collections import defaultdict
 
 import numpy as np
+
+from cmn_taichi.filter.upsampling import PREDICTION_SIZE
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
@@ -39,6 +47,64 @@ def predicted_cells(prediction: np.ndarray) -> np.ndarray:
     np.add.at(cells, (index[:, None], index[None, :]), rounded)
     np.add.at(counts, (index[:, None], index[None, :]), 1)
     return cells / counts > 0.5
+
+
+class ChangedPrediction:
+    """An occupancy source of Task CI whose predictions :meth:`predict` makes (egocentric),
+    turned into the map frame by the heading."""
+
+    last = np.zeros((0, PREDICTION_SIZE, PREDICTION_SIZE), np.float32)
+
+    def predict(self, panoramas: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def __call__(self, observations, active):
+        from cmn_taichi.actions import egocentric_to_map
+
+        panoramas = observations["panorama"]
+        if len(self.last) != len(panoramas):
+            self.last = np.zeros((len(panoramas), PREDICTION_SIZE, PREDICTION_SIZE), np.float32)
+        chosen = np.flatnonzero(active)
+        if chosen.size:
+            headings = np.asarray(observations["heading"], np.int64)[chosen]
+            self.last[chosen] = egocentric_to_map(self.predict(panoramas[chosen]), headings)
+        return self.last.copy()
+
+
+class MirrorAverage(ChangedPrediction):
+    """Each prediction averaged with that of the mirrored panorama, flipped back."""
+
+    def __init__(self, model) -> None:
+        from cmn_taichi.perception.inference import Predictor
+
+        self.predictor = Predictor(model)
+
+    def predict(self, panoramas: np.ndarray) -> np.ndarray:
+        from cmn_taichi.perception.training import mirror_panoramas
+
+        mirrored = self.predictor(np.ascontiguousarray(mirror_panoramas(panoramas)))
+        return (self.predictor(panoramas) + mirrored[..., ::-1]) / 2
+
+
+class DropoutSample(ChangedPrediction):
+    """The network with its dropout left on (torch, seeded): one sample of it per step."""
+
+    def __init__(self, model, seed: int) -> None:
+        import torch
+
+        torch.manual_seed(seed)
+        self.model = model.eval()
+        for module in self.model.modules():
+            if isinstance(module, torch.nn.Dropout):
+                module.train()
+
+    def predict(self, panoramas: np.ndarray) -> np.ndarray:
+        import torch
+
+        from cmn_taichi.perception.model import to_input
+
+        with torch.inference_mode():
+            return torch.sigmoid(self.model(to_input(panoramas))).numpy()
 
 
 class Recording:
@@ -126,6 +192,7 @@ def summarise(per_episode: list[list[tuple[dict, tuple]]]) -> dict:
 
 def measure(args: argparse.Namespace, mpp: float) -> dict:
     from cmn_taichi.evaluation.runs import build_run, episode_set
+    from cmn_taichi.perception.checkpoint import for_map
     from cmn_taichi.scene.houses import house_names
     from cmn_taichi.sim.world import load_world
 
@@ -137,7 +204,12 @@ def measure(args: argparse.Namespace, mpp: float) -> dict:
         run = build_run(
             world, "CI", "cmn", mpp, episodes=episodes, seed=args.seed, models=args.models
         )
-        recording = Recording(run.agent.occupancy, run)
+        source = run.agent.occupancy
+        if args.prediction == "mirror-average":
+            source = MirrorAverage(for_map(mpp, args.models).model)
+        elif args.prediction == "dropout-sample":
+            source = DropoutSample(for_map(mpp, args.models).model, args.seed)
+        recording = Recording(source, run)
         run.agent.occupancy = recording
         results = run.run([recording])
         successes += [r.success for r in results]
@@ -146,6 +218,7 @@ def measure(args: argparse.Namespace, mpp: float) -> dict:
     summary = summarise(per_episode)
     summary["sr"] = float(np.mean(successes))
     summary["episodes"] = len(successes)
+    summary["successes"] = [bool(s) for s in successes]  # episode by episode, for pairing
     return summary
 
 
@@ -157,6 +230,11 @@ def main() -> None:
     parser.add_argument("--houses", type=int, default=3)
     parser.add_argument("--models", default=None, help="a folder of checkpoints (default bundled)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--prediction",
+        choices=("as-trained", "mirror-average", "dropout-sample"),
+        default="as-trained",
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 

@@ -177,8 +177,8 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
         folder = args.data / f"{split}_{args.mpp:g}"
         manifest = plan(split, args.mpp, samples, DATA_SEEDS[split], label_at=args.label_at)
         remedy = (
-            f"this run needs {samples} {split} samples with seed {DATA_SEEDS[split]}: choose "
-            "another --data, or remove that folder"
+            f"this run needs {samples} {split} samples with seed {DATA_SEEDS[split]}, labels at "
+            f"the {args.label_at} cell: choose another --data, or remove that folder"
         )  # never replaced from here: it may be someone's long render
         previous = check_folder(folder, manifest, force=False, remedy=remedy)
         finished = previous is not None and all(s.get("sha256") for s in previous["shards"])

@@ -271,7 +271,8 @@ def check_folder(
     if previous is not None and _settings(previous) != _settings(manifest) and not force:
         raise CmnError(
             f"{out} holds another dataset ({previous.get('split')}, MPP {previous.get('mpp')}, "
-            f"{previous.get('samples')} samples, seed {previous.get('seed')}); {remedy}"
+            f"{previous.get('samples')} samples, seed {previous.get('seed')}, labels at the "
+            f"{previous.get('label_at', 'sample')} cell); {remedy}"
         )
     if previous is None and out.exists() and any(out.iterdir()) and not force:
         raise CmnError(f"{out} is not empty and holds no dataset; choose another folder")

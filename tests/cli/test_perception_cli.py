@@ -69,6 +69,7 @@ def test_train_on_other_labels_refuses_the_datasets_there(tmp_path, data, capsys
     assert main([*args, "--out", str(tmp_path / "m.pt")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "choose another --data" in err
+    assert "labels at the sample cell" in err and "labels at the nearest-free cell" in err
     assert sorted(p.name for p in (data / "train_0.5").iterdir()) == before
     assert not (tmp_path / "m.pt").exists()
 

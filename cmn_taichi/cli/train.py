@@ -225,6 +225,7 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
 
     from cmn_taichi.perception import training
     from cmn_taichi.perception.checkpoint import load, save
+    from cmn_taichi.perception.dataset import label_placement
     from cmn_taichi.perception.labels import accuracy, occupied_iou, trivial_predictors
     from cmn_taichi.perception.model import build
 
@@ -237,7 +238,7 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
                 "samples": len(split),
                 "houses": sorted({s["house"] for s in split.manifest["shards"]}),
                 "seed": split.manifest["seed"],
-                "label_at": split.manifest.get("label_at", "sample"),
+                "label_at": label_placement(split.manifest),
                 "shards_sha256": [s["sha256"] for s in split.manifest["shards"]],
             }
             for name, split in splits.items()

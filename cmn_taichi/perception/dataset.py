@@ -92,6 +92,12 @@ def plan(
     }
 
 
+def label_placement(manifest: dict) -> str:
+    """Where a dataset's labels lie (:func:`plan`'s ``label_at``): "sample" where the manifest
+    names none, as manifests written before the option do."""
+    return manifest.get("label_at", "sample")
+
+
 def shard_seed(manifest: dict, index: int) -> np.random.SeedSequence:
     """The seed of shard ``index``: its poses depend on nothing else."""
     split = zlib.crc32(manifest["split"].encode())
@@ -243,7 +249,7 @@ def _render(manifest: dict, index: int, load_world: Callable | None) -> tuple[by
     world = _last_world[1]
     rng = np.random.default_rng(shard_seed(manifest, index))
     coarse_map = world.coarse_map(manifest["mpp"])
-    label_at = manifest.get("label_at", "sample")
+    label_at = label_placement(manifest)
     arrays = render_samples(world, coarse_map, shard["count"], rng, label_at=label_at)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
@@ -272,7 +278,7 @@ def check_folder(
         raise CmnError(
             f"{out} holds another dataset ({previous.get('split')}, MPP {previous.get('mpp')}, "
             f"{previous.get('samples')} samples, seed {previous.get('seed')}, labels at the "
-            f"{previous.get('label_at', 'sample')} cell); {remedy}"
+            f"{label_placement(previous)} cell); {remedy}"
         )
     if previous is None and out.exists() and any(out.iterdir()) and not force:
         raise CmnError(f"{out} is not empty and holds no dataset; choose another folder")

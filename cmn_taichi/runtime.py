@@ -1,11 +1,26 @@
-"""Taichi initialisation, done once by the CLI or a test fixture, never at import."""
+"""Taichi's runtime in this process: initialised once by the CLI or a test fixture (never at
+import), replaced in a child forked from a process that ran Taichi, and the ndarrays made again
+in each runtime (:class:`TaichiCopies`).
+
+A forked child holds a copy of its parent's Taichi runtime but none of its worker threads (a fork
+copies the forking thread alone), so the first parallel kernel it launches there waits for ever
+for the threads of the CPU backend's pool, and tearing that runtime down waits for them too
+(``taichi::ThreadPool``). This is how ``gym.make_vec(..., vectorization_mode="async")`` hung
+after a panorama env had rendered in the parent. A fork handler, registered when this module is
+imported, marks such an inherited runtime, and keeps it alive to the end of the process;
+:func:`ensure_taichi` then initialises a new one in the child, as in a fresh process.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
 
 ARCHS = ("cpu", "cuda", "vulkan", "metal", "opengl", "gpu")
 
@@ -48,14 +63,99 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
 
 def ensure_taichi(arch: str = "cpu", num_threads: int | None = None) -> None:
     """Initialise Taichi on ``arch`` (with ``num_threads`` CPU threads, None for all cores)
-    unless something (the CLI, a test fixture, the user's own ``ti.init``) already did:
-    re-initialising would destroy the data others hold."""
+    unless something in this process (the CLI, a test fixture, the user's own ``ti.init``)
+    already did: re-initialising would destroy the data others hold. A runtime inherited
+    through a fork is no one's here, and is replaced (see the module's documentation).
+
+    Raises:
+        CmnError: the inherited runtime ran on a GPU, whose context a fork does not carry
+            over: such a child must be started with the ``spawn`` or ``forkserver`` method.
+    """
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     with stdout_to_stderr():
         from taichi.lang import impl
 
-    if impl.get_runtime().prog is None:
-        init_taichi(arch, num_threads=num_threads)
+    program = impl.get_runtime().prog
+    if program is not None and not any(program is old for old in _INHERITED):
+        return
+    if program is not None and program.config().arch.name not in ("x64", "arm64"):
+        from cmn_taichi.errors import CmnError
+
+        raise CmnError(
+            f"this process was forked from one that ran Taichi on {program.config().arch.name}, "
+            "and a GPU context does not survive a fork: start it with the 'spawn' or "
+            "'forkserver' method (gym.make_vec(..., vector_kwargs={'context': 'forkserver'}))"
+        )
+    # ti.init finalises the inherited runtime (its C++ side allows one at a time), and the
+    # reference _forked_child holds keeps it from being destroyed.
+    init_taichi(arch, num_threads=num_threads)
+
+
+_INHERITED: list[Any] = []  # Taichi programs this process inherited through a fork
+
+
+def _forked_child() -> None:
+    """In a forked child: mark the Taichi program inherited, if any, for :func:`ensure_taichi`,
+    and make it immortal: its destructor would wait for the worker threads the fork did not
+    copy (also at the child's exit, if it exits through Python's finalisation)."""
+    impl = sys.modules.get("taichi.lang.impl")
+    program = None if impl is None else impl.get_runtime().prog
+    if program is not None:
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(program))
+        _INHERITED.append(program)
+
+
+if hasattr(os, "register_at_fork"):  # not on Windows, which cannot fork
+    os.register_at_fork(after_in_child=_forked_child)
+
+
+class TaichiCopies:
+    """Host arrays and their copies as Taichi ndarrays of the Taichi runtime in use.
+
+    An ndarray belongs to the runtime it was made on: it does not pickle, and a new
+    ``ti.init`` (or a forked child's, :func:`ensure_taichi`) leaves it unusable. So the host
+    arrays are kept, the ndarrays are made on construction and again on first use in each new
+    runtime (which :func:`ensure_taichi` starts on the CPU if there is none), and the copies
+    pickle as their host arrays alone.
+
+    An (N,) host array becomes an ndarray of N scalars, an (N, K) one of N K-vectors, of the
+    host array's dtype (float32, int32 or uint8); N must be positive.
+    """
+
+    def __init__(self, *host: np.ndarray) -> None:
+        self.host = tuple(np.ascontiguousarray(array) for array in host)
+        self._runtime: object | None = None
+        self._ndarrays: tuple = ()
+        self.ndarrays()
+
+    def ndarrays(self) -> tuple:
+        """The ndarrays on the runtime in use, in the order of the host arrays."""
+        ensure_taichi()
+        from taichi.lang import impl
+
+        runtime = impl.get_runtime()  # every ti.init makes a new one
+        if runtime is not self._runtime:
+            self._ndarrays = tuple(_ndarray(array) for array in self.host)
+            self._runtime = runtime
+        return self._ndarrays
+
+    def __getstate__(self) -> dict:
+        return {"host": self.host}
+
+    def __setstate__(self, state: dict) -> None:
+        self.host, self._runtime, self._ndarrays = state["host"], None, ()
+
+
+def _ndarray(host: np.ndarray) -> Any:
+    import taichi as ti
+
+    dtype = {"float32": ti.f32, "int32": ti.i32, "uint8": ti.u8}[host.dtype.name]
+    if host.ndim == 1:
+        array = ti.ndarray(dtype, shape=host.shape[0])
+    else:
+        array = ti.Vector.ndarray(host.shape[1], dtype, shape=host.shape[0])
+    array.from_numpy(host)
+    return array
 
 
 @contextlib.contextmanager

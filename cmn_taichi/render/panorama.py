@@ -30,6 +30,7 @@ from cmn_taichi.render.raycast import (
     trace_packet,
     triangle_index,
 )
+from cmn_taichi.runtime import TaichiCopies
 from cmn_taichi.scene.mesh import TriangleMesh
 
 VIEW_NAMES = ("front", "left", "back", "right")
@@ -115,69 +116,48 @@ def _check_poses(poses: np.ndarray) -> np.ndarray:
     return poses
 
 
-def _upload(data: np.ndarray, dtype, rows: int) -> ti.Ndarray:
-    """A Taichi ndarray holding ``data`` ((N,) scalars or (N, K) vectors), zero-padded to
-    ``rows`` rows (Taichi ndarrays need one row at least)."""
+def _padded(data: np.ndarray, rows: int) -> np.ndarray:
+    """``data`` zero-padded to ``rows`` rows (Taichi ndarrays need one row at least)."""
     padded = np.zeros((rows, *data.shape[1:]), data.dtype)
     padded[: data.shape[0]] = data
-    if data.ndim == 1:
-        arr = ti.ndarray(dtype, shape=rows)
-    else:
-        arr = ti.Vector.ndarray(data.shape[1], dtype, shape=rows)
-    arr.from_numpy(padded)
-    return arr
+    return padded
 
 
-class SurfaceColors:
-    """The mesh's colour definition (:meth:`TriangleMesh.color_at`) as Taichi ndarrays.
+def surface_colors(mesh: TriangleMesh) -> TaichiCopies:
+    """The mesh's colour definition (:meth:`TriangleMesh.color_at`) as the rendering kernel
+    reads it, in this order:
 
-    Attributes:
-        corner_colors: (F, 9) vertex colours of each face's corners.
-        corner_uvs: (F, 6) texture coordinates of each face's corners (OBJ convention).
-        materials: (F,) material of each face.
-        normals: (F, 3) unit face normals.
-        base_colors: (M, 3) material base colours.
-        textures: (M, 3) int32 per material: first texel in ``texels``, width, height (0: none).
-        texels: (T, 3) uint8 every texture's texels, row by row.
+    - corner_colors: (F, 9) float32 vertex colours of each face's corners.
+    - corner_uvs: (F, 6) float32 texture coordinates of each face's corners (OBJ convention).
+    - materials: (F,) int32 material of each face.
+    - normals: (F, 3) float32 unit face normals.
+    - base_colors: (M, 3) float32 material base colours.
+    - textures: (M, 3) int32 per material: first texel in ``texels``, width, height (0: none).
+    - texels: (T, 3) uint8 every texture's texels, row by row.
     """
-
-    def __init__(self, mesh: TriangleMesh) -> None:
-        if not mesh.materials:
-            raise CmnError("the mesh has no materials")
-        faces = mesh.faces.astype(np.int64)
-        rows = max(mesh.num_faces, 1)
-        self.corner_colors = _upload(
-            mesh.vertex_colors[faces].reshape(-1, 9).astype(np.float32), ti.f32, rows
-        )
-        self.corner_uvs = _upload(mesh.uv[faces].reshape(-1, 6).astype(np.float32), ti.f32, rows)
-        self.materials = _upload(mesh.face_materials.astype(np.int32), ti.i32, rows)
-        self.normals = _upload(mesh.face_normals().astype(np.float32), ti.f32, rows)
-        textures = np.zeros((len(mesh.materials), 3), np.int32)
-        texels = [np.zeros((1, 3), np.uint8)]  # texel 0 unused: no texture has offset 0
-        offset = 1
-        for m, material in enumerate(mesh.materials):
-            if material.texture is not None:
-                h, w = material.texture.shape[:2]
-                textures[m] = offset, w, h
-                texels.append(material.texture[..., :3].reshape(-1, 3).astype(np.uint8))
-                offset += w * h
-        base = np.stack([np.asarray(m.base_color, np.float32)[:3] for m in mesh.materials])
-        self.base_colors = _upload(base, ti.f32, len(base))
-        self.textures = _upload(textures, ti.i32, len(textures))
-        self.texels = _upload(np.concatenate(texels), ti.u8, offset)
-
-    @property
-    def arrays(self) -> tuple[ti.Ndarray, ...]:
-        """The ndarrays in the order the rendering kernel takes them."""
-        return (
-            self.corner_colors,
-            self.corner_uvs,
-            self.materials,
-            self.normals,
-            self.base_colors,
-            self.textures,
-            self.texels,
-        )
+    if not mesh.materials:
+        raise CmnError("the mesh has no materials")
+    faces = mesh.faces.astype(np.int64)
+    rows = max(mesh.num_faces, 1)
+    textures = np.zeros((len(mesh.materials), 3), np.int32)
+    texels = [np.zeros((1, 3), np.uint8)]  # texel 0 unused: no texture has offset 0
+    offset = 1
+    for m, material in enumerate(mesh.materials):
+        if material.texture is not None:
+            h, w = material.texture.shape[:2]
+            textures[m] = offset, w, h
+            texels.append(material.texture[..., :3].reshape(-1, 3).astype(np.uint8))
+            offset += w * h
+    base = np.stack([np.asarray(m.base_color, np.float32)[:3] for m in mesh.materials])
+    return TaichiCopies(
+        _padded(mesh.vertex_colors[faces].reshape(-1, 9).astype(np.float32), rows),
+        _padded(mesh.uv[faces].reshape(-1, 6).astype(np.float32), rows),
+        _padded(mesh.face_materials.astype(np.int32), rows),
+        _padded(mesh.face_normals().astype(np.float32), rows),
+        base,
+        textures,
+        np.concatenate(texels),
+    )
 
 
 @ti.func
@@ -274,7 +254,9 @@ def _render(
 class PanoramaRenderer:
     """Renders batches of panoramas of one mesh.
 
-    Taichi must be initialised (:func:`cmn_taichi.runtime.init_taichi`) before construction.
+    Taichi is initialised on the CPU if nothing did before (:func:`cmn_taichi.runtime.init_taichi`
+    chooses another backend). A renderer pickles: its Taichi ndarrays are made again where it is
+    next used (:class:`~cmn_taichi.runtime.TaichiCopies`).
     """
 
     def __init__(
@@ -292,7 +274,7 @@ class PanoramaRenderer:
         self.camera = camera or PanoramaCamera()
         self.lighting = lighting or Lighting()
         self.caster = caster or RayCaster(mesh.triangles())
-        self.surface = SurfaceColors(mesh)
+        self.surface = surface_colors(mesh)
 
     def render(self, poses: np.ndarray) -> Panoramas:
         """Render the panorama of every pose, in one kernel launch.
@@ -313,9 +295,8 @@ class PanoramaRenderer:
         eyes = np.concatenate([poses[:, :2], np.full((len(poses), 1), eye_z)], axis=1)
         tan_x, tan_y = cam.half_extent
         _render(
-            self.caster.nodes,
-            self.caster.tris,
-            *self.surface.arrays,
+            *self.caster.scene.ndarrays(),
+            *self.surface.ndarrays(),
             eyes.astype(np.float32),
             view_axes(poses),
             tan_x,

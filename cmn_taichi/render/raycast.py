@@ -4,7 +4,8 @@ Rays are traced in packets of :data:`PACKET_SIZE`: a packet walks the BVH once, 
 node that any of its rays enters, and each node and triangle test runs over all rays of the
 packet in one inner loop that the compiler vectorises. For coherent rays (neighbouring pixels of
 a camera) this is several times faster than tracing rays one by one. The scene lives in two
-Taichi ndarrays, so one compiled kernel serves every mesh.
+Taichi ndarrays, so one compiled kernel serves every mesh; a caster keeps their host copies, so it
+pickles and survives a new Taichi runtime (:class:`~cmn_taichi.runtime.TaichiCopies`).
 
 (No ``from __future__ import annotations`` here: Taichi reads the kernels' annotations as types.)
 """
@@ -17,6 +18,7 @@ import taichi as ti
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.render.bvh import Bvh, build_bvh
+from cmn_taichi.runtime import TaichiCopies
 
 PACKET_SIZE = 16
 """Rays traced together (4 x 4 pixels of a panorama view)."""
@@ -288,12 +290,13 @@ def _cast_rays(
 class RayCaster:
     """A triangle mesh on the Taichi side, ready for closest-hit queries.
 
-    Taichi must be initialised (:func:`cmn_taichi.runtime.init_taichi`) before construction.
+    Taichi is initialised on the CPU if nothing did before (:func:`cmn_taichi.runtime.init_taichi`
+    chooses another backend).
 
     Attributes:
         bvh: the tree over the triangles.
-        nodes: Taichi ndarray of the packed nodes (see :func:`pack_scene`).
-        tris: Taichi ndarray of the packed triangles.
+        scene: the packed nodes and triangles (see :func:`pack_scene`); ``scene.ndarrays()``
+            are the Taichi ndarrays the kernels read.
         num_triangles: F.
         build_time_s: wall time of the BVH build [s].
     """
@@ -310,11 +313,7 @@ class RayCaster:
         self.bvh = build_bvh(triangles, max_leaf_size=max_leaf_size)
         self.build_time_s = time.perf_counter() - start
         self.num_triangles = int(triangles.shape[0])
-        nodes, tris = pack_scene(triangles, self.bvh)
-        self.nodes = ti.Vector.ndarray(NODE_WIDTH, ti.f32, shape=nodes.shape[0])
-        self.nodes.from_numpy(nodes)
-        self.tris = ti.Vector.ndarray(TRIANGLE_WIDTH, ti.f32, shape=tris.shape[0])
-        self.tris.from_numpy(tris)
+        self.scene = TaichiCopies(*pack_scene(triangles, self.bvh))
 
     def cast(self, origins: np.ndarray, directions: np.ndarray, t_max: float = np.inf) -> RayHits:
         """Closest hit of every ray.
@@ -343,8 +342,7 @@ class RayCaster:
         )
         if n:
             _cast_rays(
-                self.nodes,
-                self.tris,
+                *self.scene.ndarrays(),
                 origins,
                 directions,
                 min(float(t_max), NO_HIT),

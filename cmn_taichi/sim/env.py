@@ -6,6 +6,11 @@ the vector environment (:mod:`.vector_env`).
 A robot is dropped at an unknown place in a house it has never seen and given the house's coarse
 map with the goal marked (paper V); it knows its heading, not where it is.
 
+The env pickles (its renderer's Taichi ndarrays are made again where it is next used) and runs
+in Gymnasium's async vector env (``gym.make_vec(..., vectorization_mode="async")``) under any
+start method: a child forked from a process that ran Taichi replaces the runtime it inherited
+(:mod:`cmn_taichi.runtime`).
+
 ## Action Space
 
 ``Discrete(3)``: 0 ``move_forward`` (0.15 m), 1 ``turn_left`` (90 degrees), 2 ``turn_right``.
@@ -52,7 +57,7 @@ from gymnasium import error, spaces
 from cmn_taichi.config import EnvConfig, PanoramaCamera
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.measures import measure_all
-from cmn_taichi.sim.vector_env import make_simulator
+from cmn_taichi.sim.vector_env import make_simulator, reset_options
 from cmn_taichi.sim.world import World
 
 _ONLY = np.zeros(1, np.int64)  # the simulator's one slot
@@ -89,9 +94,13 @@ class CoarseMapNavEnv(gym.Env[dict[str, np.ndarray | int], np.int64]):
 
         Returns:
             (observation, info)
+
+        Raises:
+            TypeError: ``options`` is not a dict.
+            ValueError: an unknown option.
         """
+        options = reset_options(options)
         super().reset(seed=None if seed is None else int(seed))
-        options = dict(options or {})
         episode = options.pop("episode", None)
         if options:
             raise ValueError(f"unknown reset options: {', '.join(options)}")

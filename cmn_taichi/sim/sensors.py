@@ -11,6 +11,9 @@ from typing import Protocol
 import numpy as np
 from gymnasium import spaces
 
+# runtime registers a fork handler, which must be in place before a process that ran Taichi
+# forks (as an async vector env of panorama envs does)
+import cmn_taichi.runtime  # noqa: F401
 from cmn_taichi.actions import map_to_egocentric
 from cmn_taichi.config import EnvConfig, PanoramaCamera
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap, robot_cells

@@ -63,6 +63,7 @@ evaluation runs a fixed set (:func:`cmn_taichi.evaluation.runner.run_episodes`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,19 @@ def make_simulator(
         coarse_map = world.coarse_map(mpp)
     sensors = make_sensors(world, coarse_map, observation, config, camera, depth)
     return Simulator(world, coarse_map, num_envs, sensors, config)
+
+
+def reset_options(options: object) -> dict:
+    """A copy of ``reset``'s ``options`` (None: none) for both environments to take keys from.
+
+    Raises:
+        TypeError: ``options`` is not a dict.
+    """
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise TypeError(f"reset options must be a dict, not {type(options).__name__}")
+    return dict(options)
 
 
 class CoarseMapNavVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndarray]):
@@ -149,8 +163,12 @@ class CoarseMapNavVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndar
 
         Returns:
             (observations, info)
+
+        Raises:
+            TypeError: ``options`` is not a dict.
+            ValueError: an unknown option, or a reset mask or episodes that do not fit.
         """
-        options = dict(options or {})
+        options = reset_options(options)
         mask = options.pop("reset_mask", None)
         if mask is not None:
             mask = np.asarray(mask)

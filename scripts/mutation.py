@@ -6,7 +6,8 @@ test suite notices each.
 Each mutant replaces one snippet of one source file (the snippet must occur exactly once, so a
 mutant whose code has moved on is reported ``stale`` instead of silently passing) in a copy of
 the repository, and runs the tests that cover that code with ``pytest -x``. A mutant is
-``killed`` when a test fails, ``survived`` when all pass. Every bug of issue 13 is in the set.
+``killed`` when a test fails, ``survived`` when all pass. Every bug of issue 13 is in the set,
+and two of each kind of bug that issue 24 found the tests missed.
 It takes several minutes; CI does not run it, and changes to the core should.
 """
 
@@ -39,6 +40,12 @@ class Mutant:
 SIM = ("tests/sim", "tests/agents", "tests/evaluation")
 FILTER = ("tests/filter", "tests/agents")
 MAPS = ("tests/maps", "tests/sim")
+# Issue 24's mutants: the test file written for them first, then no folder that holds it
+# (pytest would collect that folder's files in name order, and -x report whichever failed first)
+MODEL_INPUT = ("tests/perception/test_model_input.py",)
+TURNS = ("tests/filter/test_turns_leave_belief.py", "tests/agents")
+GEODESIC = ("tests/scene/test_geodesic_by_hand.py", "tests/scene/test_geodesic.py", "tests/sim")
+EPISODE_RULES = ("tests/sim/test_episode_rules.py", "tests/agents", "tests/evaluation")
 
 MUTANTS = (
     # --- the bugs of issue 13
@@ -363,6 +370,102 @@ MUTANTS = (
         "        self.filter.reset(np.asarray(slots, dtype=np.int64))\n",
         "        pass\n",
         ("tests/evaluation", "tests/agents"),
+    ),
+    # --- issue 24: kinds of bug the tests missed, two of each
+    Mutant(
+        "panoramas fed 0-255, not 0-1",
+        "cmn_taichi/perception/model.py",
+        "x = x.permute(0, 1, 4, 2, 3).float().div_(255.0)",
+        "x = x.permute(0, 1, 4, 2, 3).float()",
+        MODEL_INPUT,
+    ),
+    Mutant(
+        "panoramas fed without dividing by ImageNet's deviation",
+        "cmn_taichi/perception/model.py",
+        "return (x - mean) / std",
+        "return x - mean",
+        MODEL_INPUT,
+    ),
+    Mutant(
+        "panoramas fed in BGR order",
+        "cmn_taichi/perception/model.py",
+        "x = x.permute(0, 1, 4, 2, 3).float().div_(255.0)",
+        "x = x.flip(-1).permute(0, 1, 4, 2, 3).float().div_(255.0)",
+        MODEL_INPUT,
+    ),
+    Mutant(
+        "ImageNet's mean in BGR order",
+        "cmn_taichi/perception/model.py",
+        "IMAGENET_MEAN = (0.485, 0.456, 0.406)",
+        "IMAGENET_MEAN = (0.406, 0.456, 0.485)",
+        MODEL_INPUT,
+    ),
+    Mutant(
+        "turns move the belief as forward steps do",
+        "cmn_taichi/agents/navigator.py",
+        "moved = (self.last_actions == MOVE_FORWARD) & active",
+        "moved = (self.last_actions >= 0) & active",
+        TURNS,
+    ),
+    Mutant(
+        "episodes that did not move get p = 1",
+        "cmn_taichi/agents/localizer.py",
+        "p = np.zeros(self.batch)",
+        "p = np.ones(self.batch)",
+        TURNS,
+    ),
+    Mutant(
+        "geodesic distance on the 8 king moves alone",
+        "cmn_taichi/scene/geodesic.py",
+        "    (1, 2, ((0, 1), (1, 1))),\n"
+        "    (2, 1, ((1, 0), (1, 1))),\n"
+        "    (1, -2, ((0, -1), (1, -1))),\n"
+        "    (2, -1, ((1, 0), (1, -1))),\n",
+        "",
+        GEODESIC,
+    ),
+    Mutant(
+        "geodesic distance without diagonal moves",
+        "cmn_taichi/scene/geodesic.py",
+        "    (1, 1, ((0, 1), (1, 0))),\n    (1, -1, ((0, -1), (1, 0))),\n",
+        "",
+        GEODESIC,
+    ),
+    Mutant(
+        "knight moves cut corners",
+        "cmn_taichi/scene/geodesic.py",
+        "(2, 1, ((1, 0), (1, 1))),",
+        "(2, 1, ((1, 0),)),",
+        GEODESIC,
+    ),
+    Mutant(
+        "episodes: coarse map joined 8-connected",
+        "cmn_taichi/sim/episodes.py",
+        "self._components = ndimage.label(coarse_map.grid == 0)[0]",
+        "self._components = ndimage.label(coarse_map.grid == 0, structure=np.ones((3, 3)))[0]",
+        EPISODE_RULES,
+    ),
+    Mutant(
+        "episodes: coarse map joined along rows only",
+        "cmn_taichi/sim/episodes.py",
+        "self._components = ndimage.label(coarse_map.grid == 0)[0]",
+        "self._components = ndimage.label(coarse_map.grid == 0, structure=[[0, 0, 0], [1, 1, 1], "
+        "[0, 0, 0]])[0]",
+        EPISODE_RULES,
+    ),
+    Mutant(
+        "horizon of 499 steps",
+        "cmn_taichi/config.py",
+        "horizon: int = 500  # [steps]",
+        "horizon: int = 499  # [steps]",
+        EPISODE_RULES,
+    ),
+    Mutant(
+        "truncated one step after the horizon",
+        "cmn_taichi/sim/simulator.py",
+        "truncated = ~success & (self.steps[indices] >= self.config.horizon)",
+        "truncated = ~success & (self.steps[indices] > self.config.horizon)",
+        EPISODE_RULES,
     ),
 )
 

@@ -13,6 +13,13 @@ TASKS = ("CG", "CI", "HD")  # the paper's tasks (Table I)
 IMAGE_TASKS = ("CI", "HD")  # the tasks whose local occupancy is predicted from the panorama
 HD_MPP = 0.3  # Task HD: a drawing is imported at cells of this size on average [m], and read
 # by this MPP's local-occupancy model
+MAX_GRID_CELLS = 100_000_000
+"""The most cells a grid may hold (a metric map cut out of a mesh, a map file, a ROS map's
+image): a 500 m square at 5 cm cells. Every array made of a grid is as large, so a bigger one is
+refused before it is allocated."""
+MIN_CELL_SIZE = 0.001
+"""The finest cell of a map file [m]: a millimetre, finer than any SLAM map or floor plan; the
+robot's radius in cells, and so every dilation by it, grows as the cells shrink."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +42,8 @@ class NavigableConfig:
     cell_size: float = 0.05  # fine grid cell [m]
     obstacle_min_height: float = 0.1  # geometry lower than this above the floor is stepped over [m]
     floor_tolerance: float = 0.05  # an upward face within this of the floor height is floor [m]
-    floor_height: float | None = None  # [m]; None: the height holding the most upward-facing area
+    # [m]; None: the house's one floor (scene.navigable.storey_floors), refused with several
+    floor_height: float | None = None
     robot: RobotConfig = RobotConfig()
 
 

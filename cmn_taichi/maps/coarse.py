@@ -13,6 +13,11 @@ from cmn_taichi.config import CoarseMapConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
 
+MIN_CELLS_ACROSS = 3
+"""The fewest cells a coarse map may have across navigable space, along each axis (inside its
+border): a coarser map is a few cells larger than the house, less than the 3 x 3 crop that
+Task CG observes around the robot."""
+
 
 @dataclass
 class OccupancyMap:
@@ -77,8 +82,9 @@ def coarse_grid_map(
             a ``config.border_cells`` wide occupied border surrounds it.
 
     Raises:
-        CmnError: the cells are not finite and positive, are finer than the metric map's, or
-            leave no cell free.
+        CmnError: the cells are not finite and positive, are finer than the metric map's, are so
+            coarse that fewer than :data:`MIN_CELLS_ACROSS` of them span navigable space along
+            an axis, or leave no cell free.
     """
     if not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
         raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
@@ -97,10 +103,20 @@ def coarse_grid_map(
     b = config.border_cells
     if b > 0:
         grid[:b, :] = grid[-b:, :] = grid[:, :b] = grid[:, -b:] = 1
+    width, depth = bounds[1] - bounds[0], bounds[3] - bounds[2]
+    rows, cols = spec.rows - 2 * b, spec.cols - 2 * b
+    if min(rows, cols) < MIN_CELLS_ACROSS:
+        n = MIN_CELLS_ACROSS
+        raise CmnError(
+            f"the coarse map at {meters_per_cell:g} m per cell has {rows} x {cols} cells"
+            f"{' and no free cell' if grid.all() else ''} over navigable space of {width:.2f} x "
+            f"{depth:.2f} m; a coarse map needs at least {n} x {n} across it (an MPP of "
+            f"{min(width, depth) / n:.2f} or less)"
+        )
     if grid.all():
         raise CmnError(
             f"the coarse map at {meters_per_cell:g} m per cell has no free cell (navigable space "
-            f"is {bounds[1] - bounds[0]:.2f} x {bounds[3] - bounds[2]:.2f} m)"
+            f"is {width:.2f} x {depth:.2f} m)"
         )
     return OccupancyMap(grid, spec)
 

@@ -16,7 +16,14 @@ The steps, each robust to what a phone photo of a sheet on a table brings:
    crop's edge without crossing ink, outside the drawn outer boundary, is occupied (the authors
    flood-fill from the image corner); where that fill leaks into the house through a gap in the
    outer wall, gaps are closed first;
-5. **cells**: the crop is resampled to ``cells`` on its long side; a cell is occupied when ink
+5. **a drawing, not noise**: a map is a few strokes that enclose rooms. It is no drawing where
+   its ink is many small pieces (the ten largest hold under half of it: noise, grain, texture),
+   where its longest piece spans under twelve stroke widths (specks: those of the generated
+   houses' drawings span 76-121, of the tests' hand-made ones 16 and more, the specks left of
+   noise 4-8), or where it encloses rooms of under a fifth of its area (a house's rooms are
+   most of its plan: the drawings of the 45 generated houses, scanned or photographed,
+   enclose 47 % or more, noise that gets this far 15 % at most);
+6. **cells**: the crop is resampled to ``cells`` on its long side; a cell is occupied when ink
    or outside covers more than half of what a stroke crossing it would cover (half the stroke
    width over the cell size, within [0.05, 0.5]), so that thin pen lines keep every wall they
    draw while a door gap of a cell stays open.
@@ -35,6 +42,9 @@ from cmn_taichi.errors import CmnError
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MARK_COLOURS = ("goal", "start")  # red and green marks
 MIN_CELLS, MAX_CELLS = 8, 400
+STROKE_PIECES, MIN_STROKE_SHARE = 10, 0.5  # the largest pieces of ink, and their least share
+MIN_STROKE_LENGTH = 12  # stroke widths the longest piece of ink spans at least (a wall)
+MIN_ROOMS = 0.2  # the least share of the drawing's area that its strokes enclose as rooms
 PHONE_FOCAL = 0.78  # focal length over the photo's long side: a phone's main camera, 65 degrees
 
 
@@ -84,7 +94,8 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
     its long side.
 
     Raises:
-        CmnError: no drawing on the sheet, an outer boundary left open, or no free cell.
+        CmnError: no drawing on the sheet (no ink, ink that is specks rather than strokes, or
+            strokes that enclose almost no rooms), an outer boundary left open, or no free cell.
     """
     if not MIN_CELLS <= cells <= MAX_CELLS:
         raise CmnError(f"cells must be {MIN_CELLS} to {MAX_CELLS}, got {cells}")
@@ -96,10 +107,18 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
     ink = _without_specks(ink, width)
     if not ink.any():
         raise CmnError("no drawing found on the sheet: no dark strokes or shapes")
+    _check_strokes(ink, width)
     ys, xs = np.nonzero(ink)
     x0, x1, y0, y1 = int(xs.min()), int(xs.max()) + 1, int(ys.min()), int(ys.max()) + 1
     drawing = ink[y0:y1, x0:x1]  # the grid spans the drawing, edge to edge
-    occupied = drawing | _outside(drawing)
+    outside = _outside(drawing)
+    rooms = float(np.mean(~drawing & ~outside))
+    if rooms < MIN_ROOMS:
+        raise CmnError(
+            f"no drawing found on the sheet: its ink encloses rooms of {100 * rooms:.0f}% of its "
+            f"area, where a house plan's cover at least {100 * MIN_ROOMS:.0f}% (blots or noise?)"
+        )
+    occupied = drawing | outside
     cell = max(drawing.shape) / cells
     shape = (
         max(int(round(drawing.shape[0] / cell)), 1),
@@ -150,7 +169,10 @@ def find_sheet(image: np.ndarray) -> tuple[np.ndarray, bool]:
     quad = cv2.approxPolyDP(hull, 0.02 * cv2.arcLength(hull, True), True).reshape(-1, 2)
     if len(quad) != 4:
         quad = cv2.boxPoints(cv2.minAreaRect(hull))
-    corners = _clockwise(quad.astype(np.float32) / scale)
+    # a box around the sheet may reach past the photo's edge, where no corner can be refined
+    corners = np.clip(
+        _clockwise(quad.astype(np.float32) / scale), 0, np.array([w - 1, h - 1], np.float32)
+    )
     # refined on the full photo: the proportions rest on where the corners are
     full = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     window = max(int(round(3 / scale)), 5)
@@ -273,6 +295,32 @@ def _without_specks(ink: np.ndarray, width: float) -> np.ndarray:
     edge = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
     keep[np.unique(edge)] = False
     return keep[labels]
+
+
+def _check_strokes(ink: np.ndarray, width: float) -> None:
+    """Refuse ink that is not strokes of ``width`` [px]. A hand's lines run on and meet, and a
+    wall is a line many times longer than wide: a drawing is a few pieces of ink (walls,
+    furniture, a label), its longest spanning the house, while noise or a textured surface
+    thresholded is thousands of specks, or the few of them left once specks are dropped.
+
+    Raises:
+        CmnError: the :data:`STROKE_PIECES` largest pieces hold under :data:`MIN_STROKE_SHARE`
+            of the ink, or the longest piece spans under :data:`MIN_STROKE_LENGTH` widths.
+    """
+    count, _, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), connectivity=8)
+    areas = np.sort(stats[1:, cv2.CC_STAT_AREA])[::-1]
+    share = float(areas[:STROKE_PIECES].sum() / areas.sum())
+    if share < MIN_STROKE_SHARE:
+        raise CmnError(
+            f"no drawing found on the sheet: its ink is {count - 1:,} specks, not strokes (the "
+            f"{STROKE_PIECES} largest hold {100 * share:.0f}% of it; noise or texture?)"
+        )
+    longest = int(np.max(stats[1:, [cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT]]))
+    if longest < MIN_STROKE_LENGTH * width:
+        raise CmnError(
+            f"no drawing found on the sheet: its longest stroke spans {longest} px, under "
+            f"{MIN_STROKE_LENGTH} stroke widths ({width:.0f} px): specks or blots, not lines"
+        )
 
 
 def _outside(drawing: np.ndarray) -> np.ndarray:

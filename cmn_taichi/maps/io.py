@@ -5,11 +5,13 @@ the ROS ``map_server`` format (.yaml and .pgm, :mod:`cmn_taichi.maps.ros`)."""
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from cmn_taichi.config import MAX_GRID_CELLS, MIN_CELL_SIZE
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
@@ -64,16 +66,22 @@ def load_map(
 
     Raises:
         CmnError: unreadable file, unknown format, missing or disagreeing cell size, a sidecar
-            that does not fit its grid, an empty map or one with no free cell.
+            that does not fit its grid, an empty map or one with no free cell, cells finer than
+            :data:`MIN_CELL_SIZE`, or more of them than :data:`MAX_GRID_CELLS` (or, for a .npy,
+            than its file holds), refused from the file's header before it is read.
     """
     path = Path(path)
     if not path.is_file():
         raise CmnError(f"map file not found: {path}")
+    if meters_per_cell is not None and not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
+        raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
+    if meters_per_cell is not None and meters_per_cell < MIN_CELL_SIZE:
+        raise CmnError(
+            f"meters per cell must be at least {MIN_CELL_SIZE:g}, got {meters_per_cell:g}"
+        )
     grid, stored = _read(path)
     if meters_per_cell is None and stored is None:
         raise CmnError(f"map {path} has no sidecar .json; give its meters per cell (--mpp)")
-    if meters_per_cell is not None and not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
-        raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
     if stored is not None:
         _check_stored(stored, grid.shape, path)
         if meters_per_cell is not None and not np.isclose(meters_per_cell, stored.cell_size):
@@ -117,10 +125,16 @@ def _read(path: Path) -> tuple[np.ndarray, GridSpec | None]:
 
 
 def _check_stored(stored: GridSpec, shape: tuple[int, ...], path: Path) -> None:
-    """A sidecar (or ROS yaml) must place a grid of this shape with finite, positive cells."""
+    """A sidecar (or ROS yaml) must place a grid of this shape with finite cells of at least
+    :data:`MIN_CELL_SIZE`."""
     values = (stored.origin_x, stored.origin_y, stored.cell_size)
     if not all(np.isfinite(v) for v in values) or stored.cell_size <= 0:
         raise CmnError(f"map {path}: its placement is not finite with positive cells: {values}")
+    if stored.cell_size < MIN_CELL_SIZE:
+        raise CmnError(
+            f"map {path}: its cells of {stored.cell_size:g} m are finer than the "
+            f"{MIN_CELL_SIZE:g} m a map's may be"
+        )
     if (stored.rows, stored.cols) != tuple(shape):
         raise CmnError(
             f"map {path} is {shape[0]} x {shape[1]} cells but its sidecar says "
@@ -137,6 +151,7 @@ def _checked(occupancy: OccupancyMap, path: Path) -> OccupancyMap:
 
 
 def _grid_from_npy(path: Path) -> np.ndarray:
+    _check_npy_header(path)
     try:
         array = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:  # EOFError: an empty or cut-short file
@@ -149,9 +164,71 @@ def _grid_from_npy(path: Path) -> np.ndarray:
     return (array >= 0.5).astype(np.uint8)
 
 
+def _check_npy_header(path: Path) -> None:
+    """Refuse a .npy whose header claims a 2-D numeric array of more than
+    :data:`MAX_GRID_CELLS` cells, or more bytes than the file holds, before it is allocated."""
+    try:
+        with path.open("rb") as file:
+            version = np.lib.format.read_magic(file)
+            read_header = {
+                (1, 0): np.lib.format.read_array_header_1_0,
+                (2, 0): np.lib.format.read_array_header_2_0,
+            }.get(version)
+            if read_header is None:  # 3.0 only adds field names, of which a grid has none
+                raise ValueError(f".npy format version {version[0]}.{version[1]} is not a grid's")
+            shape, _, dtype = read_header(file)
+            data_at = file.tell()
+    except (OSError, ValueError, EOFError) as exc:
+        raise CmnError(f"cannot read map {path}: {exc}") from None
+    if len(shape) != 2 or dtype.kind not in "buif":
+        raise CmnError(f"map {path} must be a 2-D numeric array, got {dtype} {shape}")
+    cells = int(shape[0]) * int(shape[1])
+    if cells > MAX_GRID_CELLS:
+        raise CmnError(
+            f"map {path} is {shape[0]:,} x {shape[1]:,} cells, more than the "
+            f"{MAX_GRID_CELLS:,} a map may hold"
+        )
+    held = path.stat().st_size - data_at
+    if cells * dtype.itemsize > held:
+        raise CmnError(
+            f"map {path} claims {shape[0]:,} x {shape[1]:,} cells of {dtype} "
+            f"({cells * dtype.itemsize:,} bytes) but holds {held:,} bytes: it is cut short"
+        )
+
+
 def _grid_from_image(path: Path) -> np.ndarray:
+    open_image(path).close()  # its size, from its header
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # we say it in one line
     image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if image is None:
         raise CmnError(f"cannot read map image {path}")
     return (image < 128).astype(np.uint8)  # dark pixels are occupied, as on a drawn map
+
+
+def open_image(path: Path, what: str = "map image"):
+    """``path`` opened with Pillow, its header read and its pixels not yet decoded.
+
+    Raises:
+        CmnError: not an image Pillow reads, or one of more than :data:`MAX_GRID_CELLS` pixels
+            (``what`` names it).
+    """
+    import re
+
+    from PIL import Image, UnidentifiedImageError
+
+    too_large = f"more than the {MAX_GRID_CELLS:,} cells a map may hold"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # bounded below
+            image = Image.open(path)
+    except Image.DecompressionBombError as exc:  # twice Pillow's own bound, and above ours
+        pixels = re.search(r"\((\d+) pixels\)", str(exc))
+        size = f" ({int(pixels[1]):,} pixels)" if pixels else ""
+        raise CmnError(f"{what} {path} has {too_large}{size}") from None
+    except (OSError, UnidentifiedImageError, ValueError) as exc:
+        raise CmnError(f"cannot read {what} {path}: {exc}") from None
+    width, height = image.size
+    if width * height > MAX_GRID_CELLS:
+        image.close()
+        raise CmnError(f"{what} {path} is {width:,} x {height:,} pixels, {too_large}")
+    return image

@@ -10,6 +10,7 @@ wheel; :func:`bundled` lists them and :func:`for_map` picks the one of a coarse 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +36,19 @@ class Checkpoint:
 
     @property
     def mpp(self) -> float:
-        return float(self.record["mpp"])
+        """The MPP of the coarse maps it was trained for.
+
+        Raises:
+            CmnError: the record holds none, or one that is not a positive number.
+        """
+        where = f"checkpoint {self.path or ''}"
+        if "mpp" not in self.record:
+            raise CmnError(f"{where} is damaged: it has no 'mpp'")
+        mpp = self.record["mpp"]
+        number = isinstance(mpp, (int, float)) and not isinstance(mpp, bool)
+        if not (number and math.isfinite(mpp) and mpp > 0):
+            raise CmnError(f"{where} is damaged: its MPP is {mpp!r}, not a positive number")
+        return float(mpp)
 
     def check_mpp(self, mpp: float) -> None:
         """Raises CmnError unless the checkpoint was trained for coarse maps of ``mpp``."""
@@ -71,7 +84,9 @@ def load(path: str | Path) -> Checkpoint:
     """The checkpoint in ``path``, its network in evaluation mode with float32 weights.
 
     Raises:
-        CmnError: no such file, not a checkpoint of this format, or weights that do not fit.
+        CmnError: no such file, not a checkpoint of this format, one without the entries of
+            :data:`ENTRIES` (or with values of other types), weights that are not finite (NaN
+            or inf: training diverged, or the file is damaged) or that do not fit.
     """
     path = Path(path)
     if not path.is_file():
@@ -82,18 +97,56 @@ def load(path: str | Path) -> Checkpoint:
         raise CmnError(f"cannot read checkpoint {path}: {str(exc).splitlines()[0]}") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CmnError(f"{path} is not a cmn_taichi local-occupancy checkpoint")
+    _check_entries(payload, path)
     if tuple(payload["views"]) != VIEWS or payload["input_size"] != INPUT_SIZE:
         raise CmnError(
             f"{path} takes views {payload['views']} of {payload['input_size']} px; this version "
             f"takes {list(VIEWS)} of {INPUT_SIZE} px"
         )
+    state = payload["state_dict"]
+    bad = [name for name, value in state.items() if not torch.isfinite(value).all()]
+    if bad:
+        more = f" and {len(bad) - 3} more" if len(bad) > 3 else ""
+        raise CmnError(
+            f"checkpoint {path} holds weights that are not finite (NaN or inf) in "
+            f"{', '.join(bad[:3])}{more}: its training diverged or the file is damaged"
+        )
     try:
         model = build(payload["architecture"], payload["config"])
-        model.load_state_dict({k: v.float() for k, v in payload["state_dict"].items()})
+        model.load_state_dict({k: v.float() for k, v in state.items()})
     except (KeyError, TypeError, RuntimeError) as exc:
-        raise CmnError(f"checkpoint {path} does not fit its network: {exc}") from None
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise CmnError(f"checkpoint {path} does not fit its network: {first}") from None
     record = {k: v for k, v in payload.items() if k != "state_dict"}
     return Checkpoint(model.eval(), record, path)
+
+
+ENTRIES: dict[str, tuple[type, ...]] = {
+    "architecture": (str,),
+    "config": (dict,),
+    "input_size": (int,),
+    "views": (list, tuple),
+    "state_dict": (dict,),
+}
+"""The entries a checkpoint must hold to be loaded, and their types (its ``mpp``, which only
+some uses read, is checked where it is read: :attr:`Checkpoint.mpp`)."""
+
+
+def _check_entries(payload: dict, path: Path) -> None:
+    """Refuse a checkpoint missing an entry of :data:`ENTRIES`, or with one of another type, or
+    with weights that are not tensors."""
+    for key, kinds in ENTRIES.items():
+        if key not in payload:
+            raise CmnError(f"checkpoint {path} is damaged: it has no {key!r}")
+        value = payload[key]
+        if not isinstance(value, kinds) or isinstance(value, bool):
+            names = " or ".join(kind.__name__ for kind in kinds)
+            raise CmnError(
+                f"checkpoint {path} is damaged: its {key!r} is {type(value).__name__}, not {names}"
+            )
+    strays = [str(k) for k, v in payload["state_dict"].items() if not isinstance(v, torch.Tensor)]
+    if strays:
+        raise CmnError(f"checkpoint {path} is damaged: not a tensor: {', '.join(strays[:3])}")
 
 
 def bundled() -> list[Path]:

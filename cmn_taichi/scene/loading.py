@@ -4,7 +4,8 @@ Scene graphs are flattened with their transforms; colour is kept as vertex colou
 sampled at UVs, or material base colours. Real scans come in either up axis whatever their format
 (glTF's specification says y up, yet Habitat takes gravity along -z for the .glb scenes of
 Gibson and Matterport3D), so with ``up="auto"`` the loader decides by the geometry: floors and
-ceilings are the large flat surfaces of a house, and a storey is 2-4 m high. It reports what it
+ceilings are the large flat surfaces of a house, and a storey is 2-4 m high (a house of several
+is a stack of them, floor above ceiling). It reports what it
 took, and why, in ``TriangleMesh.up_axis`` and ``up_reason``. Lengths are in metres (``units``
 scales files in millimetres or centimetres); a house of implausible size is refused with the
 likely cause, and one placed far from the origin (surveyed coordinates) is recentred before its
@@ -151,9 +152,12 @@ def choose_up_axis(triangles: np.ndarray) -> tuple[str, str]:
     A storey is 2-4 m high (:data:`STOREY`) while a house, or even a room, is wider: up is the
     axis that spans a storey, the least extent where several do. Floors and ceilings are large
     and flat, so the axis must carry a fair share of the flat triangle area (a third of the most
-    along any axis); where no axis qualifies (several storeys, an odd scan), up is the axis along
-    which the most flat area faces. (Flat area alone is not enough: the walls of a house, both
-    faces of each, often hold more area than its floor and ceiling.)
+    along any axis). A house of several storeys spans none: up is then the axis whose flat
+    surfaces divide its extent into storeys (:func:`storeys_along`), the least extent where
+    several do. Where no axis qualifies (an odd scan), up is the axis along which the most flat
+    area faces. (Flat area alone is not enough: the walls of a house, both faces of each, often
+    hold more area than its floor and ceiling; and so a house stacked on another was once read
+    on its side.)
     """
     edges = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     double_area = np.linalg.norm(edges, axis=1)
@@ -162,10 +166,10 @@ def choose_up_axis(triangles: np.ndarray) -> tuple[str, str]:
     flat = np.array([double_area[normals[:, a] > _FLAT].sum() / 2 for a in range(3)])
     share = 100 * flat / max(flat.sum(), 1e-12)
     corners = triangles.reshape(-1, 3)
-    extent = corners.max(axis=0) - corners.min(axis=0)
-    storey = [
-        a for a in range(3) if STOREY[0] <= extent[a] <= STOREY[1] and flat[a] >= flat.max() / 3
-    ]
+    low, high = corners.min(axis=0), corners.max(axis=0)
+    extent = high - low
+    fair = [a for a in range(3) if flat[a] >= flat.max() / 3]
+    storey = [a for a in fair if STOREY[0] <= extent[a] <= STOREY[1]]
     if storey:
         a = min(storey, key=lambda k: extent[k])
         which = "the only extent" if len(storey) == 1 else "the least extent"
@@ -173,10 +177,53 @@ def choose_up_axis(triangles: np.ndarray) -> tuple[str, str]:
             f"auto: {which} a storey high ({extent[a]:.2f} m), {share[a]:.0f}% of the flat "
             "triangle area facing along it"
         )
+    storeys = {}
+    for a in fair:
+        facing = normals[:, a] > _FLAT
+        coordinate = triangles[facing][:, :, a].mean(axis=1)
+        storeys[a] = storeys_along(coordinate, double_area[facing] / 2, low[a], high[a])
+    stacked = [a for a in fair if storeys[a] >= 2]
+    if stacked:
+        a = min(stacked, key=lambda k: extent[k])
+        which = "the only extent" if len(stacked) == 1 else "the least extent"
+        return "xyz"[a], (
+            f"auto: {which} that is a stack of storeys ({storeys[a]} in {extent[a]:.2f} m), "
+            f"{share[a]:.0f}% of the flat triangle area facing along it"
+        )
     a = int(np.argmax(flat))
     return "xyz"[a], (
         f"auto: no extent a storey high; {share[a]:.0f}% of the flat triangle area faces along it"
     )
+
+
+def storeys_along(
+    coordinate: np.ndarray, area: np.ndarray, low: float, high: float, bin_size: float = 0.05
+) -> int:
+    """How many storeys the flat surfaces facing along an axis divide its extent [``low``,
+    ``high``] into, 0 where they divide it into no storeys.
+
+    Floors and ceilings lie at levels: the heights (``coordinate``, the surfaces' own, with
+    their ``area``) that hold at least a third of the area of the fullest. From one end, a
+    storey ends at the nearest level a storey (:data:`STOREY`) from where the last one ended,
+    ceiling to ceiling or floor to floor; what is left at the other end is a last storey, or a
+    roof or slab where less than a storey high. A stack reads the same from both ends (the
+    rooms along a horizontal axis seldom do), and so the count is the lesser of the two.
+    """
+    bins, inverse = np.unique(np.floor(coordinate / bin_size).astype(np.int64), return_inverse=True)
+    area_per_bin = np.bincount(inverse, weights=area)
+    levels = (bins[area_per_bin >= area_per_bin.max() / 3.0] + 0.5) * bin_size
+    return min(_storeys_from(levels, low, high), _storeys_from(-levels[::-1], -high, -low))
+
+
+def _storeys_from(levels: np.ndarray, low: float, high: float) -> int:
+    """:func:`storeys_along` from ``low`` up, over ``levels`` in increasing order."""
+    count, start = 0, low
+    while high - start > STOREY[1]:
+        ends = levels[(levels >= start + STOREY[0]) & (levels <= start + STOREY[1])]
+        if len(ends) == 0:
+            return 0
+        count, start = count + 1, float(ends[0])
+    return count + int(high - start >= STOREY[0])
 
 
 def _check_size(xyz: np.ndarray, name: str, units: str) -> None:

@@ -9,12 +9,14 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
-from cmn_taichi.config import NavigableConfig
+from cmn_taichi.config import MAX_GRID_CELLS, NavigableConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
+from cmn_taichi.scene.loading import STOREY
 from cmn_taichi.scene.mesh import TriangleMesh
 
 _SUBPIXEL_BITS = 4  # cv2 fixed-point precision for polygon corners
+UPWARD = 0.7  # a face whose normal's z is above this faces up (floor, table top)
 
 
 @dataclass
@@ -72,19 +74,21 @@ class NavigableSpace:
 def compute_navigable_space(
     mesh: TriangleMesh, config: NavigableConfig = NavigableConfig()
 ) -> NavigableSpace:
-    """Cut the navigable space out of a z-up mesh.
+    """Cut the navigable space out of a z-up mesh, on the floor of ``config.floor_height``, or
+    without one on the house's one floor (:func:`estimate_floor_height`).
 
     Raises:
-        CmnError: the mesh has no floor or no free space at robot height.
+        CmnError: the mesh has no floor, several storeys and no floor height to choose one, a
+            fine grid of more than :data:`~cmn_taichi.config.MAX_GRID_CELLS` cells, or no free
+            space at robot height.
     """
     triangles = mesh.triangles().astype(np.float64)
-    upward = mesh.face_normals()[:, 2] > 0.7
+    normal_z = mesh.face_normals()[:, 2]
+    upward = normal_z > UPWARD
     floor_height = config.floor_height
     if floor_height is None:
         try:
-            floor_height = estimate_floor_height(
-                triangles[upward], float(triangles[:, :, 2].max()), config.robot.height
-            )
+            floor_height = estimate_floor_height(triangles, normal_z, config.robot.height)
         except CmnError as exc:
             raise CmnError(f"mesh {mesh.source or '<mesh>'}: {exc}") from None
     margin = 2 * config.cell_size
@@ -92,6 +96,12 @@ def compute_navigable_space(
     spec = GridSpec.covering(
         x_min - margin, x_max + margin, y_min - margin, y_max + margin, config.cell_size
     )
+    if spec.rows * spec.cols > MAX_GRID_CELLS:
+        raise CmnError(
+            f"mesh {mesh.source or '<mesh>'}: its {x_max - x_min:.1f} x {y_max - y_min:.1f} m at "
+            f"{config.cell_size:g} m cells make {spec.rows:,} x {spec.cols:,} cells, more than "
+            f"the {MAX_GRID_CELLS:,} a grid may hold; use larger cells"
+        )
     tol = config.floor_tolerance
     floor = rasterize_slab(triangles[upward], floor_height - tol, floor_height + tol, spec)
     obstacles = rasterize_slab(
@@ -138,42 +148,114 @@ def largest_part(free: np.ndarray) -> np.ndarray:
 
 def floor_height_of(mesh: TriangleMesh) -> float:
     """The floor's height [m] of a z-up house mesh (see :func:`estimate_floor_height`)."""
-    triangles = mesh.triangles().astype(np.float64)
     return estimate_floor_height(
-        triangles[mesh.face_normals()[:, 2] > 0.7],
-        float(triangles[:, :, 2].max()),
+        mesh.triangles().astype(np.float64),
+        mesh.face_normals()[:, 2],
         NavigableConfig().robot.height,
     )
 
 
-def estimate_floor_height(
-    upward_triangles: np.ndarray, top: float, headroom: float, bin_size: float = 0.02
-) -> float:
-    """The floor's height [m]: of the heights with at least ``headroom`` of the house (whose
-    highest point is ``top``) above them, the lowest that holds at least a third of the
-    upward-facing area of the fullest one (tables, beds and wall tops lie above the floor; a
-    roof seen from outside, or the tops of walls without a floor, have nothing above them).
+def estimate_floor_height(triangles: np.ndarray, normal_z: np.ndarray, headroom: float) -> float:
+    """The floor's height [m] of a one-storey house of (F, 3, 3) triangles with normals whose
+    z is ``normal_z``: the one of :func:`storey_floors`.
 
     Raises:
-        CmnError: no upward-facing surface has that headroom.
+        CmnError: no floor, or several storeys (their floors' heights listed): which one is
+            the robot's is for the user to say (``--floor-height``).
     """
-    if len(upward_triangles):
-        edge1 = upward_triangles[:, 1] - upward_triangles[:, 0]
-        edge2 = upward_triangles[:, 2] - upward_triangles[:, 0]
-        area = 0.5 * np.linalg.norm(np.cross(edge1, edge2), axis=1)
-        z = upward_triangles[:, :, 2].mean(axis=1)
-        keep = (z <= top - headroom) & (area > 0)
-        area, z = area[keep], z[keep]
-    if len(upward_triangles) == 0 or len(z) == 0:
+    floors = storey_floors(triangles, normal_z, headroom)
+    if len(floors) > 1:
+        heights = ", ".join(f"{h:.2f}" for h in floors[:-1]) + f" and {floors[-1]:.2f}"
+        raise CmnError(
+            f"{len(floors)} storeys, their floors at {heights} m; choose one with --floor-height"
+        )
+    return floors[0]
+
+
+def storey_floors(
+    triangles: np.ndarray, normal_z: np.ndarray, headroom: float, bin_size: float = 0.02
+) -> list[float]:
+    """The floors' heights [m] of a z-up house, one per storey, lowest first.
+
+    Candidates are the heights with at least ``headroom`` of the house above them that hold at
+    least a third of the upward-facing area of the fullest one (tables, beds and wall tops hold
+    less than the floor; a roof seen from outside, or the tops of walls without a floor, have
+    nothing above them). The ground floor is the lowest candidate that the walls stand on:
+    where they go on below it (:func:`walls_go_on_below`), it is a table or a bed in a room
+    without a floor. Each storey above has its floor at the lowest candidate a storey
+    (:data:`~cmn_taichi.scene.loading.STOREY`) or more above the floor below it, whatever
+    walls run through it.
+
+    Raises:
+        CmnError: no candidate, or none that the walls stand on.
+    """
+    upward = triangles[normal_z > UPWARD]
+    top = float(triangles[:, :, 2].max())
+    area = _areas(upward)
+    z = upward[:, :, 2].mean(axis=1)
+    keep = (z <= top - headroom) & (area > 0)
+    area, z = area[keep], z[keep]
+    if len(z) == 0:
         raise CmnError(
             f"no floor: no upward-facing surface has {headroom:g} m of the house above it (a "
             "box seen from outside, walls without a floor, or the wrong --up?)"
         )
-    _, inverse = np.unique(np.floor(z / bin_size).astype(np.int64), return_inverse=True)
+    bins, inverse = np.unique(np.floor(z / bin_size).astype(np.int64), return_inverse=True)
     area_per_bin = np.bincount(inverse, weights=area)
-    lowest = int(np.flatnonzero(area_per_bin >= area_per_bin.max() / 3.0)[0])
-    in_bin = inverse == lowest
-    return float(np.average(z[in_bin], weights=area[in_bin] + 1e-12))
+    candidates = [
+        float(np.average(z[inverse == b], weights=area[inverse == b] + 1e-12))
+        for b in np.flatnonzero(area_per_bin >= area_per_bin.max() / 3.0)
+    ]
+    sides = triangles[np.abs(normal_z) <= UPWARD]
+    ground = next((h for h in candidates if not walls_go_on_below(sides, h)), None)
+    if ground is None:
+        raise CmnError(
+            f"no floor: the walls go on below every large upward-facing surface (the lowest at "
+            f"z = {candidates[0]:.2f} m: a table or a bed?), so none is the floor they stand on"
+        )
+    floors = [ground]
+    for height in candidates:
+        if height >= floors[-1] + STOREY[0]:
+            floors.append(height)
+    return floors
+
+
+def walls_go_on_below(
+    sides: np.ndarray,
+    height: float,
+    step: float = NavigableConfig.obstacle_min_height,
+    band: float = 0.4,
+) -> bool:
+    """Whether the walls go on below ``height``: whether more of ``sides`` (the triangles facing
+    neither up nor down) lies in the ``band`` [m] from ``step`` [m] below it than half of what
+    lies in the band from ``step`` above it. Nothing lies below a floor but its own edge (less
+    than ``step`` deep); below a table top in a room lie the same walls as above it."""
+    above = _area_between(sides, height + step, height + step + band)
+    below = _area_between(sides, height - step - band, height - step)
+    return below > 0.5 * above and below > 0
+
+
+def _areas(triangles: np.ndarray) -> np.ndarray:
+    edge1 = triangles[:, 1] - triangles[:, 0]
+    edge2 = triangles[:, 2] - triangles[:, 0]
+    return 0.5 * np.linalg.norm(np.cross(edge1, edge2), axis=1)
+
+
+def _area_between(triangles: np.ndarray, z_low: float, z_high: float) -> float:
+    """The area of (F, 3, 3) ``triangles`` between heights ``z_low`` and ``z_high``, exactly:
+    the share of a triangle below a height is quadratic in it from its lowest corner to its
+    middle one, and from there to its highest (where it is whole)."""
+    z0, z1, z2 = np.sort(triangles[:, :, 2], axis=1).T
+    area = _areas(triangles)
+
+    def below(h: float) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rising = (h - z0) ** 2 / ((z1 - z0) * (z2 - z0))
+            falling = 1.0 - (z2 - h) ** 2 / ((z2 - z1) * (z2 - z0))
+        share = np.where(h <= z1, rising, falling)
+        return np.where(h <= z0, 0.0, np.where(h >= z2, 1.0, share))
+
+    return float(np.sum(area * (below(z_high) - below(z_low))))
 
 
 def rasterize_slab(

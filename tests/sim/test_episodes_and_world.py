@@ -70,12 +70,11 @@ def test_no_episode_across_a_wall_the_coarse_map_closes():
     assert 0 < sum(west) < len(west)  # both rooms get episodes ...
     assert all((e.goal[0] < 3.0) == w for e, w in zip(episodes, west, strict=True))  # ... apart
     one_room = np.zeros_like(navigable)
-    one_room[2:5, 2:5] = True  # smaller than a coarse cell
+    one_room[2:20, 2:20] = True  # 0.9 m across: every pair within a goal radius of 1.5 m
     tiny = grid_world(one_room)
+    rules = EnvConfig(max_sampling_tries=50, goal_radius=1.5)
     with pytest.raises(CmnError, match="no start/goal pair"):
-        EpisodeSampler(tiny, coarse(tiny), EnvConfig(max_sampling_tries=50)).sample(
-            np.random.default_rng(0)
-        )
+        EpisodeSampler(tiny, coarse(tiny), rules).sample(np.random.default_rng(0))
 
 
 def test_load_world_finds_bundled_generated_and_user_houses(tmp_path):

@@ -1,24 +1,30 @@
 """Output files that appear whole or not at all: each is written to a temporary name in its own
-folder and renamed when complete, so an interrupted or failed write (a full disk, a quota)
-never leaves a truncated file where a finished one is expected; and the optional JSON records
-(sidecars, manifests) and the images users give (photos, panoramas) read back in one way."""
+folder (made where missing) and renamed when complete, so an interrupted or failed write (a full
+disk, a quota) never leaves a truncated file where a finished one is expected; and the JSON
+records (sidecars, manifests, run settings) and the images users give (photos, panoramas) read
+back in one way, each checked for its shape before it is used."""
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
+
+NAME_MAX = 255  # bytes in one file name (Linux, macOS)
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` to write to; renamed to ``path`` when the block ends
-    without an error, removed otherwise. The temporary name keeps ``path``'s suffix, so that
-    writers that choose their format by it (PIL, OpenCV, matplotlib) still do."""
+    """A temporary path beside ``path`` to write to (:func:`partial_path`); renamed to ``path``
+    when the block ends without an error, removed otherwise. The folder is made where
+    missing."""
     path = Path(path)
-    partial = path.with_name(f".{path.stem}.partial{path.suffix}")
+    partial = partial_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     try:
         yield partial
         os.replace(partial, path)
@@ -26,11 +32,28 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         partial.unlink(missing_ok=True)
 
 
-def read_json(path: str | Path, what: str) -> dict | None:
+def partial_path(path: Path) -> Path:
+    """The temporary name beside ``path`` that :func:`atomic_path` writes to: hidden, keeping
+    ``path``'s suffix in lower case, so that writers that choose their format by it (PIL,
+    OpenCV, matplotlib, NumPy, which adds ``.npy`` to any other name) still do, and a short hash
+    of the name where the name itself is near the file system's limit."""
+    suffix = path.suffix.lower()
+    name = f".{path.stem}.partial{suffix}"
+    if len(name.encode()) > NAME_MAX:
+        name = f".{hashlib.sha256(path.name.encode()).hexdigest()[:16]}.partial{suffix}"
+    return path.with_name(name)
+
+
+def read_json(path: str | Path, what: str, shape: dict[str, type | tuple] | None = None):
     """The JSON object in ``path``, or None where there is no such file.
 
+    Args:
+        shape: keys the object must hold, each with the type(s) of its value (``float`` takes
+            whole numbers too); the object must be a JSON object even without it.
+
     Raises:
-        CmnError: the file is there but cannot be read as JSON (``what`` names it).
+        CmnError: the file is there but is not JSON, not an object, or not of ``shape``
+            (``what`` names it).
     """
     from cmn_taichi.errors import CmnError
 
@@ -38,23 +61,60 @@ def read_json(path: str | Path, what: str) -> dict | None:
     if not path.is_file():
         return None
     try:
-        return json.loads(path.read_text())
+        value = json.loads(path.read_bytes())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CmnError(f"cannot read {what} {path}: {exc}") from None
+    wrong = shape_error(value, shape or {})
+    if wrong:
+        raise CmnError(f"{what} {path} is damaged: {wrong}")
+    return value
+
+
+def shape_error(value: Any, shape: dict[str, type | tuple]) -> str | None:
+    """What keeps ``value`` from being a JSON object with ``shape``'s keys and value types, or
+    None where nothing does (a bool is not taken for a number, nor a number for a bool)."""
+    if not isinstance(value, dict):
+        return f"a JSON object was expected, not {type(value).__name__}"
+    for key, kinds in shape.items():
+        kinds = kinds if isinstance(kinds, tuple) else (kinds,)
+        if float in kinds:
+            kinds = (*kinds, int)
+        if key not in value:
+            return f"it has no {key!r}"
+        item = value[key]
+        if not isinstance(item, kinds) or (isinstance(item, bool) and bool not in kinds):
+            names = " or ".join(k.__name__ for k in kinds if k is not int or float not in kinds)
+            return f"its {key!r} is {type(item).__name__}, not {names}"
+    return None
+
+
+def canonical(value: Any) -> Any:
+    """``value`` as it reads back from JSON (tuples as lists, keys as strings), the one form in
+    which what a run was is compared with what a file says it was."""
+    return json.loads(json.dumps(value))
 
 
 def write_atomically(path: str | Path, data: bytes | str) -> None:
-    """Write ``data`` (text as UTF-8) to ``path`` whole or not at all."""
+    """Write ``data`` (text as UTF-8) to ``path`` whole or not at all; a symbolic link at
+    ``path`` is replaced, never written through."""
     with atomic_path(path) as partial:
         partial.write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+MAX_IMAGE_PIXELS = 64_000_000
+"""Most pixels of an image read (a 64-megapixel photo, 192 MB as RGB): a larger one is refused
+from its header, before it is decoded."""
 
 
 def read_rgb(path: str | Path):
     """The image file ``path`` as (H, W, 3) uint8 RGB.
 
     Raises:
-        CmnError: no such file, or not an image Pillow can decode.
+        CmnError: no such file, not an image Pillow can decode, or one of more than
+            :data:`MAX_IMAGE_PIXELS`.
     """
+    import warnings
+
     import numpy as np
     from PIL import Image, UnidentifiedImageError
 
@@ -64,7 +124,31 @@ def read_rgb(path: str | Path):
     if not path.is_file():
         raise CmnError(f"image not found: {path}")
     try:  # Pillow, not OpenCV: its decoders report a broken file by raising, not on stderr
-        with Image.open(path) as image:
-            return np.asarray(image.convert("RGB"))
+        with warnings.catch_warnings():  # our own bound below, not Pillow's bomb warning
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as image:
+                check_image_size(image.size, path)
+                return np.asarray(image.convert("RGB"))
+    except Image.DecompressionBombError:  # Pillow's own bound, above ours
+        raise CmnError(
+            f"image {path} has more than the {MAX_IMAGE_PIXELS:,} pixels this reads; scale it "
+            "down first"
+        ) from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise CmnError(f"cannot read image {path}: {exc}") from None
+
+
+def check_image_size(size: tuple[int, int], path: Path) -> None:
+    """Refuse an image of ``size`` (width, height, from its header) over MAX_IMAGE_PIXELS.
+
+    Raises:
+        CmnError: it is larger.
+    """
+    from cmn_taichi.errors import CmnError
+
+    width, height = size
+    if width * height > MAX_IMAGE_PIXELS:
+        raise CmnError(
+            f"image {path} is {width} x {height} pixels, more than the {MAX_IMAGE_PIXELS:,} "
+            "this reads; scale it down first"
+        )

@@ -18,6 +18,7 @@ BASE = {
     "config",
     "errors",
     "files",
+    "folders",
     "grid",
     "runtime",
     "open3d_loader",

@@ -70,6 +70,19 @@ def integer(low: int | None = None, high: int | None = None, why: str = ""):
 length = number(0.0, low_open=True)
 """A positive finite length [m]."""
 
+# Counts bounded where they are parsed, so that a mistyped one fails at once, with its limit,
+# rather than after an allocation that cannot be made.
+MAX_SEED = 2**32 - 1
+seed_number = integer(0, MAX_SEED, "seeds are 32-bit, as NumPy's and torch's own")
+MAX_SAMPLES = 1_000_000
+sample_count = integer(1, MAX_SAMPLES, "a million panoramas take 77 GB to train on")
+MAX_THREADS = 1024
+thread_count = integer(1, MAX_THREADS, "CPU threads")
+MAX_WORKERS = 256
+worker_count = integer(1, MAX_WORKERS, "processes on one machine; beyond it, use --ray")
+MAX_EPISODES = 100_000
+episode_count = integer(1, MAX_EPISODES, "per house and MPP")
+
 
 class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one ``error:`` line (and exit status 2); its
@@ -451,17 +464,25 @@ def add_navigable_options(parser: argparse.ArgumentParser) -> None:
         default=NavigableConfig.cell_size,
         help="metric-map cell size [m] (default %(default)s)",
     )
+    add_floor_height_option(parser)
+
+
+def add_floor_height_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--floor-height",
         type=number(),
         default=None,
-        help="floor height [m] (default: the height with the most upward-facing area)",
+        help="height [m] of the floor of the storey to read, in the mesh's frame (default: the "
+        "lowest floor the walls stand on; a house of several storeys is refused without it, "
+        "its storeys' floors listed)",
     )
 
 
 def navigable_config(args: argparse.Namespace):
-    """The NavigableConfig of ``add_navigable_options`` (whose types checked the values)."""
-    return NavigableConfig(cell_size=args.cell_size, floor_height=args.floor_height)
+    """The NavigableConfig of ``add_navigable_options`` (whose types checked the values), or
+    of ``add_floor_height_option`` alone (the default cell size)."""
+    cell_size = getattr(args, "cell_size", NavigableConfig.cell_size)
+    return NavigableConfig(cell_size=cell_size, floor_height=args.floor_height)
 
 
 def add_executor_options(parser: argparse.ArgumentParser, jobs: str) -> None:
@@ -470,7 +491,7 @@ def add_executor_options(parser: argparse.ArgumentParser, jobs: str) -> None:
 
     parser.add_argument(
         "--workers",
-        type=integer(1),
+        type=worker_count,
         default=1,
         help=f"run {jobs} in this many processes on this machine, the cores shared among them "
         "(default %(default)s: in this process); the results are the same either way",

@@ -15,6 +15,8 @@ from cmn_taichi.cli.common import (
     emit,
     integer,
     length,
+    sample_count,
+    seed_number,
 )
 from cmn_taichi.config import CROP_AT
 
@@ -37,9 +39,9 @@ def register(subparsers) -> None:
         "--mpp", type=length, default=0.3, help="the coarse maps' MPP (default %(default)s)"
     )
     parser.add_argument(
-        "--samples", type=integer(1), default=1024, help="samples in all (default %(default)s)"
+        "--samples", type=sample_count, default=1024, help="samples in all (default %(default)s)"
     )
-    parser.add_argument("--seed", type=integer(0), default=0, help="(default %(default)s)")
+    parser.add_argument("--seed", type=seed_number, default=0, help="(default %(default)s)")
     parser.add_argument(
         "--shard-size",
         type=integer(1),
@@ -64,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from cmn_taichi.evaluation.executors import run_jobs
+    from cmn_taichi.folders import hold
     from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
 
     manifest = plan(
@@ -71,20 +74,21 @@ def run(args: argparse.Namespace) -> int:
     )
     check_executor_options(args)
     check_output_folder(args.out)
-    check_folder(args.out, manifest, args.force)  # before the progress bar starts
 
     def run_shards(function, jobs):  # here, in --workers processes or on Ray
         return run_jobs(function, jobs, args.workers, args.ray)
 
     start = time.perf_counter()
-    with tqdm(total=args.samples, desc="dataset", unit="sample", disable=args.json) as bar:
-        written = write_dataset(
-            args.out,
-            manifest,
-            force=args.force,
-            progress=bar.update,
-            run=run_shards,
-        )
+    with hold(args.out):  # for the run's life: a second run into the folder is refused
+        check_folder(args.out, manifest, args.force)  # before the progress bar starts
+        with tqdm(total=args.samples, desc="dataset", unit="sample", disable=args.json) as bar:
+            written = write_dataset(
+                args.out,
+                manifest,
+                force=args.force,
+                progress=bar.update,
+                run=run_shards,
+            )
     seconds = time.perf_counter() - start
     houses = sorted({s["house"] for s in written["shards"]})
     report = {

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextvars
+import functools
 import json
+import math
 import shutil
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,6 +16,7 @@ from pathlib import Path
 from cmn_taichi.cli.common import (
     add_coarse_options,
     add_executor_options,
+    add_floor_height_option,
     add_force_flag,
     add_json_flag,
     add_metric_map_options,
@@ -23,14 +28,17 @@ from cmn_taichi.cli.common import (
     check_writable,
     coarse_config,
     emit,
+    episode_count,
     integer,
     mesh_frame,
     metric_world,
     mpp_list,
+    navigable_config,
     navmesh_args,
     note_navmesh,
     parse_xy,
     protocol_configs,
+    seed_number,
     use_own_coarse_map,
 )
 from cmn_taichi.config import (
@@ -48,13 +56,43 @@ from cmn_taichi.config import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS, METHODS_VERSION
-from cmn_taichi.files import write_atomically
+from cmn_taichi.files import canonical, read_json, shape_error, write_atomically
+from cmn_taichi.folders import append_text, hold, holds_files, refuse_links
 from cmn_taichi.runtime import ARCHS
 
 VARIANT_FIELDS = ("crop_at", "cell_offset", "path_connectivity", "lagged_update", "transition_p")
 """Options that vary the method (the authors' code's choices, eq. 1's p), kept in run.json where
 a run takes them (and out of the code's digest, whose defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
+LOCKSTEP = 256
+"""Most episodes of a job stepped at once (a slot takes the next episode as one ends, which
+changes no episode): a job of many episodes holds this many beliefs, not one per episode."""
+
+
+class _BarProgress:
+    """What the jobs run in the process that shows the progress bar tell it as they go: the
+    episodes drawn so far (in the bar's text, at most twice a second) and each episode's end
+    (on the bar). Jobs in other processes or on Ray move the bar as each finishes."""
+
+    def __init__(self, bar):
+        self.bar, self.counted, self.shown = bar, 0, 0.0
+
+    def drawn(self, what: str, total: int, done: int) -> None:
+        now = time.monotonic()
+        if done == total:
+            self.bar.set_postfix_str(f"{what}: {total} episodes drawn, running them")
+        elif now - self.shown >= 0.5:
+            self.bar.set_postfix_str(f"{what}: drawing episodes, {done} of {total}")
+            self.shown = now
+
+    def ended(self, count: int) -> None:
+        self.counted += count
+        self.bar.update(count)
+
+
+BAR_PROGRESS: contextvars.ContextVar[_BarProgress | None] = contextvars.ContextVar(
+    "bar_progress", default=None
+)
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
     "episodes.jsonl",
@@ -126,6 +164,7 @@ def register(subparsers) -> None:
         help="only the split's first N houses (default: all of them)",
     )
     add_up_flag(parser)
+    add_floor_height_option(parser)
     add_navmesh_options(parser)
     parser.add_argument(
         "--metric-map",
@@ -155,7 +194,7 @@ def register(subparsers) -> None:
     add_coarse_options(parser)
     parser.add_argument(
         "--episodes",
-        type=integer(1),
+        type=episode_count,
         default=None,
         help=f"episodes per house and MPP (default {EvaluationConfig.episodes}; with "
         "--episodes-file, every episode of each scene, or the first N)",
@@ -186,7 +225,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--seed",
-        type=integer(0),
+        type=seed_number,
         default=EvaluationConfig.seed,
         help="seed of the episodes and of every method's draws (default %(default)s)",
     )
@@ -234,14 +273,16 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from cmn_taichi.runtime import init_taichi
 
-    evaluation = prepare(args)
-    if evaluation.jobs:
-        init_taichi(args.arch)  # warns where it falls back to the CPU
-    with progress_bar(evaluation.total, evaluation.done, "evaluate", args.json) as bar:
-        execute([evaluation], bar, args)
-    summary, table = evaluation.finish()
-    if args.export_episodes is not None:
-        summary["exported"] = export_episodes(evaluation)
+    check_output_folder(args.out)
+    with hold(args.out):  # for the run's life: a second run into the folder is refused
+        evaluation = prepare(args)
+        if evaluation.jobs:
+            init_taichi(args.arch)  # warns where it falls back to the CPU
+        with progress_bar(evaluation.total, evaluation.done, "evaluate", args.json) as bar:
+            execute([evaluation], bar, args)
+        summary, table = evaluation.finish()
+        if args.export_episodes is not None:
+            summary["exported"] = export_episodes(evaluation)
     emit(
         args,
         {**summary, "meshes": evaluation.frames, "out": str(args.out)},
@@ -355,21 +396,31 @@ def execute(evaluations: list[Evaluation], bar, options: argparse.Namespace) -> 
 
     calls = [(e, job) for e in evaluations for job in e.jobs]
     jobs = [(e.args, *job) for e, job in calls]
-    for index, job in run_jobs(evaluation_job, jobs, options.workers, options.ray):
-        evaluation = calls[index][0]
-        first = job.house not in evaluation.frames
-        evaluation.add(job)
-        if first and evaluation.args.mesh and job.frame is not None and not evaluation.args.json:
-            bar.write(f"{job.house}: {job.frame[1]}")
-        kept = [r for r in job.records if "dropped" not in r]
-        quiet = evaluation.args.json
-        if len(kept) < len(job.records) and job.method == evaluation.methods[0] and not quiet:
-            dropped, planned = len(job.records) - len(kept), len(job.records)
-            bar.write(f"{job.house} MPP {job.mpp}: {dropped} of {planned} episodes dropped")
-        rate = sum(r["success"] for r in kept) / max(len(kept), 1)
-        task = evaluation.args.task
-        bar.set_postfix_str(f"{task} {job.house} MPP {job.mpp} {job.method}: SR {100 * rate:.0f}%")
-        bar.update(len(job.records))
+    progress = _BarProgress(bar)
+    token = BAR_PROGRESS.set(progress)  # read by the jobs run in this process only
+    try:
+        for index, job in run_jobs(evaluation_job, jobs, options.workers, options.ray):
+            _finished(calls[index][0], job, bar, len(job.records) - progress.counted)
+            progress.counted = 0
+    finally:
+        BAR_PROGRESS.reset(token)
+
+
+def _finished(evaluation: Evaluation, job: JobResult, bar, uncounted: int) -> None:
+    """A job's records into its folder, and onto the bar (``uncounted`` of them not yet)."""
+    first = job.house not in evaluation.frames
+    evaluation.add(job)
+    if first and evaluation.args.mesh and job.frame is not None and not evaluation.args.json:
+        bar.write(f"{job.house}: {job.frame[1]}")
+    kept = [r for r in job.records if "dropped" not in r]
+    quiet = evaluation.args.json
+    if len(kept) < len(job.records) and job.method == evaluation.methods[0] and not quiet:
+        dropped, planned = len(job.records) - len(kept), len(job.records)
+        bar.write(f"{job.house} MPP {job.mpp}: {dropped} of {planned} episodes dropped")
+    rate = sum(r["success"] for r in kept) / max(len(kept), 1)
+    task = evaluation.args.task
+    bar.set_postfix_str(f"{task} {job.house} MPP {job.mpp} {job.method}: SR {100 * rate:.0f}%")
+    bar.update(uncounted)
 
 
 def _settings(args: argparse.Namespace) -> dict:
@@ -449,6 +500,7 @@ def _settings(args: argparse.Namespace) -> dict:
     # where given only, so that a run made before these options resumes as it was
     optional = {
         "episodes_file": args.episodes_file,
+        "floor_height": args.floor_height,
         "navmesh": args.navmesh,
         "no_navmesh": args.no_navmesh or None,
         **{
@@ -507,7 +559,7 @@ class HouseSource:
             return (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
 
         options = ("task", "seed", "up", "units", "coarse_map", "map_origin", "inflate", "mpp",
-                   "navmesh", "no_navmesh")  # fmt: skip
+                   "navmesh", "no_navmesh", "floor_height")  # fmt: skip
         values = tuple(str(getattr(args, name, None)) for name in options)
         beside = None if self.path is None else self.path.with_suffix(".navmesh")
         files = (self.path, args.coarse_map, getattr(args, "navmesh", None), beside)
@@ -526,7 +578,12 @@ class HouseSource:
             world = metric_world(self.path, args.inflate, coarse)
         else:
             world = load_world(
-                self.path, args.up, args.units, coarse_config=coarse, **navmesh_args(args)
+                self.path,
+                args.up,
+                args.units,
+                navigable_config=navigable_config(args),
+                coarse_config=coarse,
+                **navmesh_args(args),
             )
             note_navmesh(world)
         if args.coarse_map is not None:
@@ -663,7 +720,7 @@ def evaluation_job(
 ) -> JobResult:
     """One method on one house's episodes at one MPP, all in lockstep in one vector env, in
     whatever process runs it (``threads``: the CPU threads it may use, None for all)."""
-    from cmn_taichi.evaluation.recorders import BeliefRecorder, TrajectoryRecorder
+    from cmn_taichi.evaluation.recorders import BeliefRecorder, EndCounter, TrajectoryRecorder
     from cmn_taichi.evaluation.report import mpp_key
     from cmn_taichi.evaluation.runs import build_run, episode_set
     from cmn_taichi.runtime import use_threads
@@ -673,6 +730,7 @@ def evaluation_job(
     world = house.load(args)
     configs = _configs(args)
     common = {"task": args.task, "method": method, "mpp": mpp_key(mpp), "house": world.name}
+    progress = BAR_PROGRESS.get()  # set where this process shows the progress bar
     records: list[dict] = []  # a dropped episode of the episodes file's, then every one run
     ids: list[str] = []
     if house.pointnav:
@@ -689,16 +747,19 @@ def evaluation_job(
             if isinstance(why, str)
         ]
     else:
-        episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs)
+        drawn = None
+        if progress is not None:
+            drawn = functools.partial(progress.drawn, f"{world.name} MPP {mpp:g}", args.episodes)
+        episodes = episode_set(world, args.task, mpp, args.episodes, args.seed, configs, drawn)
         indices = list(range(len(episodes)))
     figures: dict[str, bytes] = {}
     if episodes:
         run = build_run(
             world, args.task, method, mpp, configs, episodes=episodes, seed=args.seed,
-            indices=indices, models=args.models,
+            indices=indices, models=args.models, batch=LOCKSTEP,
         )  # fmt: skip
         recorders = (TrajectoryRecorder(), BeliefRecorder()) if args.figures else ()
-        results = run.run(recorders)
+        results = run.run([*recorders, EndCounter(progress.ended)] if progress else recorders)
         for i, result in zip(indices, results, strict=True):
             named = {"episode_id": ids[i]} if ids else {}
             record = _in_file_frame(world, result.to_dict())
@@ -759,18 +820,23 @@ class _RunFolder:
     def __init__(
         self, out: Path, settings: dict, force: bool, methods: dict, counts: dict[str, int]
     ):
+        # in the form run.json gives back, so that a tuple compares equal to its list
+        settings, methods = canonical(settings), canonical(methods)
         self.out, self.settings, self.started = out, settings, False
         self.methods = methods
         self.replace = False
         self.records: list[dict] = []
         run_file = out / RUN
         check_output_folder(out)
+        refuse_links(out, (RECORDS, RUN, RESULTS, TABLE, TIMES, FIGURES))
         if run_file.is_file():
             try:
-                previous = json.loads(run_file.read_text())
-            except (OSError, json.JSONDecodeError):
-                previous = None
+                previous = read_json(run_file, "run settings")
+            except CmnError:
+                previous = None  # refused below as a run with other settings, or replaced
             earlier = previous.pop("methods", {}) if isinstance(previous, dict) else {}
+            if not isinstance(earlier, dict):
+                previous, earlier = None, {}
             changed = [m for m, p in methods.items() if earlier.get(m, p) != p]
             if changed and previous == settings and not force:
                 raise CmnError(
@@ -791,7 +857,7 @@ class _RunFolder:
                 self.methods = {**earlier, **methods}
                 if self.methods != earlier:  # a method joins the run
                     self._write_run()
-        elif out.exists() and any(out.iterdir()) and not force:
+        elif holds_files(out) and not force:
             raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
 
     def append(self, batch: list[dict], figures: dict[str, bytes], seconds: float) -> None:
@@ -811,10 +877,8 @@ class _RunFolder:
         times = read_times(self.out)
         times[f"{first['house']} {first['mpp']} {first['method']}"] = round(seconds, 3)
         write_atomically(self.out / TIMES, json.dumps(times, indent=2) + "\n")
-        if figures:
-            (self.out / FIGURES).mkdir(exist_ok=True)
-            for name, data in figures.items():
-                (self.out / FIGURES / name).write_bytes(data)
+        for name, data in figures.items():
+            write_atomically(self.out / FIGURES / name, data)
 
     def finish(self, houses: list[str]) -> list[dict]:
         """Every record of the run, rewritten in one order (house as ``houses`` lists them,
@@ -850,10 +914,10 @@ class _RunFolder:
 def read_times(out: Path) -> dict[str, float]:
     """Seconds each finished job of the run in ``out`` took ("house MPP method": seconds)."""
     try:
-        times = json.loads((out / TIMES).read_text())
-    except (OSError, json.JSONDecodeError):
-        return {}
-    return times if isinstance(times, dict) else {}
+        times = read_json(out / TIMES, "job times") or {}
+    except CmnError:
+        return {}  # a cache of the jobs' times: rebuilt as jobs finish
+    return {k: v for k, v in times.items() if isinstance(v, (int, float))}
 
 
 def _what_differs(previous: dict | None, settings: dict) -> str:
@@ -963,27 +1027,63 @@ def _companions(path: Path) -> list[Path]:
     return [map_sidecar(path), path.with_suffix(".navmesh")]
 
 
+RECORD_SHAPE: dict[str, type | tuple] = {"house": str, "mpp": str, "method": str, "episode": int}
+OUTCOME_SHAPE: dict[str, type | tuple] = {"success": bool, "spl": float}
+"""What every line of episodes.jsonl holds at least, with its type: the job and episode, and
+its outcome where it ran (a dropped episode says why instead)."""
+
+
+def _is_record(value) -> bool:
+    if shape_error(value, RECORD_SHAPE) is not None:
+        return False
+    try:
+        if not math.isfinite(float(value["mpp"])):
+            return False
+    except ValueError:
+        return False
+    outcome: dict[str, type | tuple] = {"dropped": str} if "dropped" in value else OUTCOME_SHAPE
+    return shape_error(value, outcome) is None
+
+
 def _read_records(path: Path, counts: dict[str, int]) -> list[dict]:
     """Records of whole batches only (``counts``: a batch's episodes, by house): a batch cut
-    short by an interruption is run again."""
+    short by an interruption, or one with a damaged line (not a record of
+    :func:`_is_record`, or one episode twice), is run again, and the file rewritten without
+    it; a warning counts the damaged lines."""
     if not path.is_file():
         return []
-    records = []
-    for line in path.read_text().splitlines():
+    records, damaged = [], 0
+    data = path.read_bytes()
+    lines = data.split(b"\n")
+    for line in lines:
         try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue  # a line cut short when the run was interrupted
+            record = json.loads(line)
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            record = None
+        if _is_record(record):
+            records.append(record)
+        elif line.strip():
+            damaged += 1
+    interrupted = bool(lines[-1].strip())  # a run cut short leaves its last line unended
+    if damaged > interrupted:
+        print(
+            f"warning: {path}: {damaged} damaged lines; their (house, MPP, method) jobs run again",
+            file=sys.stderr,
+        )
     groups: dict = {}
     for r in records:
         groups.setdefault((r["method"], r["mpp"], r["house"]), []).append(r)
-    whole = [r for key, g in groups.items() if len(g) == counts.get(key[2]) for r in g]
-    if len(whole) != len(records):
-        path.write_text("".join(json.dumps(r) + "\n" for r in whole))
+    whole = [
+        r
+        for key, g in groups.items()
+        if len(g) == counts.get(key[2]) and len({r["episode"] for r in g}) == len(g)
+        for r in g
+    ]
+    text = "".join(json.dumps(r) + "\n" for r in whole)
+    if text.encode() != data:
+        write_atomically(path, text)
     return whole
 
 
 def _append(path: Path, records: list[dict]) -> None:
-    with path.open("a") as handle:
-        handle.write("".join(json.dumps(r) + "\n" for r in records))
-        handle.flush()
+    append_text(path, "".join(json.dumps(r) + "\n" for r in records))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import json
+import hashlib
 import time
 from pathlib import Path
 
@@ -18,9 +18,12 @@ from cmn_taichi.cli.common import (
     integer,
     mesh_frame,
     navigable_config,
+    seed_number,
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import read_json
+from cmn_taichi.folders import hold
 
 SPLIT_CHOICES = ("train", "val", "test", "all")
 
@@ -93,7 +96,7 @@ def register(subparsers) -> None:
         help="a generated house's name (default %(default)s)",
     )
     sketch.add_argument(
-        "--seed", type=integer(0), default=0, help="seed of the drawing (default %(default)s)"
+        "--seed", type=seed_number, default=0, help="seed of the drawing (default %(default)s)"
     )
     sketch.add_argument(
         "--cells",
@@ -114,20 +117,21 @@ def run_generate(args: argparse.Namespace) -> int:
 
     names = house_names(args.split)
     check_output_folder(args.out)
-    todo = []
-    for name in names:
-        state = _written_state(args.out, name, house_seed(name))
-        if state == "foreign" and not args.force:
-            raise CmnError(
-                f"{args.out / name}.* exist but are not house {name} (seed {house_seed(name)}); "
-                "pass --force to overwrite them"
-            )
-        if state != "done" or args.force:
-            todo.append(name)
-    start = time.perf_counter()
-    for name in tqdm(todo, desc="houses", unit="house", disable=args.json):
-        write_house(generate_house(house_seed(name), name), args.out)
-    seconds = time.perf_counter() - start
+    with hold(args.out):  # for the run's life: a second run into the folder is refused
+        todo = []
+        for name in names:
+            state = _written_state(args.out, name, house_seed(name))
+            if state == "foreign" and not args.force:
+                raise CmnError(
+                    f"{args.out / name}.* exist but are not house {name} (seed "
+                    f"{house_seed(name)}); pass --force to overwrite them"
+                )
+            if state != "done" or args.force:
+                todo.append(name)
+        start = time.perf_counter()
+        for name in tqdm(todo, desc="houses", unit="house", disable=args.json):
+            write_house(generate_house(house_seed(name), name), args.out)
+        seconds = time.perf_counter() - start
     report = {
         "split": args.split,
         "out": str(args.out),
@@ -147,8 +151,9 @@ def run_generate(args: argparse.Namespace) -> int:
 
 
 def _written_state(folder: Path, name: str, seed: int) -> str:
-    """What ``folder`` holds of house ``name``: "absent"; "done" (both files, same seed);
-    "partial" (ours, from an interrupted run: redone); or "foreign" (not ours: kept).
+    """What ``folder`` holds of house ``name``: "absent"; "done" (both files, same seed, the
+    .glb the one its sidecar names by hash); "partial" (ours, from an interrupted run, or
+    damaged since: redone); or "foreign" (not ours: kept).
 
     The .glb is written before its sidecar, so a run interrupted between the two leaves a .glb
     alone: it is ours when its bytes are those the seed gives (generation is deterministic)."""
@@ -161,12 +166,13 @@ def _written_state(folder: Path, name: str, seed: int) -> str:
         ours = glb.read_bytes() == glb_bytes(generate_house(seed, name))
         return "partial" if ours else "foreign"
     try:
-        ours = json.loads(sidecar.read_text()).get("seed") == seed
-    except (OSError, json.JSONDecodeError, AttributeError):
-        ours = False
-    if not ours:
+        info = read_json(sidecar, "house sidecar")
+    except CmnError:
+        info = None
+    if not isinstance(info, dict) or info.get("seed") != seed:
         return "foreign"
-    return "done" if glb.is_file() else "partial"
+    whole = glb.is_file() and hashlib.sha256(glb.read_bytes()).hexdigest() == info.get("glb_sha256")
+    return "done" if whole else "partial"
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -239,7 +245,7 @@ def run_show(args: argparse.Namespace) -> int:
 
 def _cut_height(info: dict | None) -> float:
     """Height above the floor [m] at which the top-down view cuts the house: below the ceiling."""
-    if info and "wall_height" in info:
+    if info and isinstance(info.get("wall_height"), (int, float)):
         return 0.9 * float(info["wall_height"])
     return 2.0
 

@@ -15,6 +15,7 @@ import numpy as np
 from cmn_taichi.actions import ACTION_NAMES
 from cmn_taichi.cli.common import (
     add_coarse_options,
+    add_floor_height_option,
     add_json_flag,
     add_metric_map_options,
     add_navmesh_options,
@@ -27,12 +28,14 @@ from cmn_taichi.cli.common import (
     integer,
     mesh_frame,
     metric_world,
+    navigable_config,
     navmesh_args,
     note_navmesh,
     number,
     parse_pose,
     parse_xy,
     protocol_configs,
+    seed_number,
     use_own_coarse_map,
 )
 from cmn_taichi.config import (
@@ -80,6 +83,7 @@ def register(subparsers) -> None:
         help="a .glb/.gltf/.obj/.ply house, or a bundled house name (default test_00)",
     )
     add_up_flag(where)
+    add_floor_height_option(where)
     add_navmesh_options(where)
     where.add_argument(
         "--metric-map",
@@ -177,7 +181,7 @@ def register(subparsers) -> None:
     )
     what.add_argument(
         "--seed",
-        type=integer(0),
+        type=seed_number,
         default=0,
         help="seed of the episodes and of the method's draws; episode i is episode i of "
         "`evaluate` with this seed (default %(default)s)",
@@ -285,7 +289,12 @@ def _world(args: argparse.Namespace):
         world = metric_world(args.metric_map, args.inflate, coarse)
     else:
         world = load_world(
-            args.mesh, up=args.up, units=args.units, coarse_config=coarse, **navmesh_args(args)
+            args.mesh,
+            up=args.up,
+            units=args.units,
+            navigable_config=navigable_config(args),
+            coarse_config=coarse,
+            **navmesh_args(args),
         )
         note_navmesh(world)
     if args.task == "HD":

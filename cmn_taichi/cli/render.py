@@ -19,6 +19,7 @@ from cmn_taichi.cli.common import (
     mesh_frame,
     number,
     parse_pose,
+    thread_count,
 )
 from cmn_taichi.config import PanoramaCamera
 from cmn_taichi.files import atomic_path
@@ -62,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
     parser.add_argument(
-        "--threads", type=integer(1, 1024), default=None, help="CPU threads (default all)"
+        "--threads", type=thread_count, default=None, help="CPU threads (default all)"
     )
     add_json_flag(parser)
     add_force_flag(parser)

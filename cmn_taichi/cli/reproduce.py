@@ -4,6 +4,7 @@ runs them, each beside the paper's numbers, in ``tables.md``."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -14,12 +15,13 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     check_output_folder,
     emit,
-    integer,
+    seed_number,
 )
 from cmn_taichi.config import EvaluationConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
-from cmn_taichi.files import write_atomically
+from cmn_taichi.files import read_json, write_atomically
+from cmn_taichi.folders import hold, holds_files
 from cmn_taichi.runtime import ARCHS
 
 QUICK_HOUSES, QUICK_EPISODES = 3, 5  # --quick: a first look, in minutes
@@ -52,7 +54,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--seed",
-        type=integer(0),
+        type=seed_number,
         default=EvaluationConfig.seed,
         help="seed of the episodes and of every method's draws (default %(default)s)",
     )
@@ -74,12 +76,22 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    tables = _tables(args.tables)
+    _check_folder(args.out, args.force)
+    with contextlib.ExitStack() as folders:  # each held for the run's life
+        folders.enter_context(hold(args.out))
+        return _reproduce(args, tables, folders)
+
+
+def _reproduce(args: argparse.Namespace, tables: list[PaperTable], folders) -> int:
     from cmn_taichi.cli.evaluate import execute, prepare, progress_bar
     from cmn_taichi.runtime import init_taichi
 
-    tables = _tables(args.tables)
-    _check_folder(args.out, args.force)
-    evaluations = [prepare(_evaluate_args(args, table)) for table in tables]
+    evaluations = []
+    for table in tables:
+        options = _evaluate_args(args, table)
+        folders.enter_context(hold(options.out))
+        evaluations.append(prepare(options))
     if any(e.jobs for e in evaluations):
         init_taichi(args.arch)  # warns where it falls back to the CPU
     total = sum(e.total for e in evaluations)
@@ -116,7 +128,7 @@ def _check_folder(out: Path, force: bool) -> None:
     """A reproduction's folder: new, empty, or one that holds a reproduction (which resumes;
     each table's evaluate folder checks its own settings)."""
     check_output_folder(out)
-    if out.is_dir() and any(out.iterdir()) and not (out / RUN).is_file() and not force:
+    if holds_files(out) and not (out / RUN).is_file() and not force:
         raise CmnError(f"{out} is not empty and holds no reproduction; choose another --out")
 
 
@@ -150,11 +162,11 @@ def _add_time(out: Path, seconds: float, args: argparse.Namespace, tables) -> fl
     earlier runs of the same reproduction (kept in reproduction.json)."""
     settings = {"quick": args.quick, "seed": args.seed, "tables": [t.name for t in tables]}
     try:
-        previous = json.loads((out / RUN).read_text())
-    except (OSError, json.JSONDecodeError):
-        previous = {}
-    same = isinstance(previous, dict) and previous.get("settings") == settings
-    total = round(float(previous.get("seconds", 0.0)) + seconds if same else seconds, 1)
+        previous = read_json(out / RUN, "reproduction record", {"seconds": float}) or {}
+    except CmnError:
+        previous = {}  # its time so far is lost; the tables themselves are in their folders
+    same = previous.get("settings") == settings
+    total = round(float(previous["seconds"]) + seconds if same else seconds, 1)
     write_atomically(out / RUN, json.dumps({"settings": settings, "seconds": total}) + "\n")
     return total
 

@@ -15,6 +15,9 @@ from cmn_taichi.cli.common import (
     emit,
     integer,
     length,
+    sample_count,
+    seed_number,
+    thread_count,
 )
 from cmn_taichi.config import CROP_AT, TrainConfig
 from cmn_taichi.errors import CmnError
@@ -37,7 +40,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--mpp", type=length, default=0.3, help="the coarse maps' MPP (default %(default)s)"
     )
-    parser.add_argument("--seed", type=integer(0), default=0, help="(default %(default)s)")
+    parser.add_argument("--seed", type=seed_number, default=0, help="(default %(default)s)")
     parser.add_argument(
         "--seeds",
         type=_seeds,
@@ -54,15 +57,15 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--samples",
-        type=integer(1),
+        type=sample_count,
         default=16896,
         help="training samples (default %(default)s: 512 per train house)",
     )
     parser.add_argument(
-        "--val-samples", type=integer(1), default=1536, help="(default %(default)s)"
+        "--val-samples", type=sample_count, default=1536, help="(default %(default)s)"
     )
     parser.add_argument(
-        "--test-samples", type=integer(1), default=2304, help="(default %(default)s)"
+        "--test-samples", type=sample_count, default=2304, help="(default %(default)s)"
     )
     parser.add_argument(
         "--label-at",
@@ -93,7 +96,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--threads",
-        type=integer(1),
+        type=thread_count,
         default=None,
         help="torch threads (default: torch's own choice)",
     )
@@ -113,7 +116,7 @@ def register(subparsers) -> None:
 
 
 def _seeds(text: str) -> tuple[int, ...]:
-    parse = integer(0)
+    parse = seed_number
     seeds = tuple(dict.fromkeys(parse(part) for part in text.split(",") if part.strip()))
     if not seeds:
         raise argparse.ArgumentTypeError(f"no seeds in {text!r}")
@@ -167,7 +170,8 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
     missing or unfinished."""
     from tqdm import tqdm
 
-    from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
+    from cmn_taichi.folders import hold
+    from cmn_taichi.perception.dataset import check_folder, intact_shards, plan, write_dataset
     from cmn_taichi.runtime import init_taichi
 
     sizes = {"train": args.samples, "val": args.val_samples, "test": args.test_samples}
@@ -181,19 +185,24 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
             f"the {args.label_at} cell: choose another --data, or remove that folder"
         )  # never replaced from here: it may be someone's long render
         previous = check_folder(folder, manifest, force=False, remedy=remedy)
-        finished = previous is not None and all(s.get("sha256") for s in previous["shards"])
-        if not finished:
+        whole = previous is not None and len(intact_shards(folder, previous)) == len(
+            previous["shards"]
+        )
+        if not whole:  # unfinished, or a shard damaged since: rendered where it lacks
             todo.append((folder, manifest))
         folders[split] = folder
     if todo:
         init_taichi("cpu")
         for folder, manifest in todo:
-            with tqdm(
-                total=manifest["samples"],
-                desc=f"{manifest['split']} data",
-                unit="sample",
-                disable=args.json,
-            ) as bar:
+            with (
+                hold(folder, "dataset folder"),
+                tqdm(
+                    total=manifest["samples"],
+                    desc=f"{manifest['split']} data",
+                    unit="sample",
+                    disable=args.json,
+                ) as bar,
+            ):
                 write_dataset(folder, manifest, progress=bar.update)
     return folders
 
@@ -224,7 +233,6 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
     from tqdm import tqdm
 
     from cmn_taichi.perception import training
-    from cmn_taichi.perception.checkpoint import load, save
     from cmn_taichi.perception.dataset import label_placement
     from cmn_taichi.perception.labels import accuracy, occupied_iou, trivial_predictors
     from cmn_taichi.perception.model import build
@@ -255,6 +263,16 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
         def on_epoch(entry: dict) -> None:
             bar.set_postfix(epoch=entry["epoch"], val_acc=f"{entry['val_accuracy']:.3f}")
 
+        def test_scores(trained) -> dict:  # the stored weights' on the test houses
+            trivial = {
+                name: {
+                    "accuracy": float(accuracy(prediction, splits["test"].targets).mean()),
+                    "iou": occupied_iou(prediction, splits["test"].targets),
+                }
+                for name, prediction in trivial_predictors(splits["train"].labels).items()
+            }
+            return {"test": {**training.evaluate(trained, splits["test"]), "trivial": trivial}}
+
         result = training.train(
             model,
             splits["train"],
@@ -264,18 +282,8 @@ def _train_one(args, config, splits: dict, out: Path) -> dict:
             record,
             progress=bar.update,
             on_epoch=on_epoch,
+            more_scores=test_scores,
         )
-    stored = load(out)
-    test = training.evaluate(stored.model, splits["test"])
-    trivial = {
-        name: {
-            "accuracy": float(accuracy(prediction, splits["test"].targets).mean()),
-            "iou": occupied_iou(prediction, splits["test"].targets),
-        }
-        for name, prediction in trivial_predictors(splits["train"].labels).items()
-    }
-    result["test"] = {**test, "trivial": trivial}
-    save(out, stored.model, result)
     return {**result, "out": str(out), "wall_seconds": time.perf_counter() - start}
 
 

@@ -160,18 +160,27 @@ def write_animation(
     frames: Iterator[np.ndarray], gif: Path, mp4: Path | None, fps: int = FPS
 ) -> list[Path]:
     """Write ``frames`` as the GIF ``gif`` and, where OpenCV can encode MP4 (``mp4v``), as the
-    MP4 ``mp4``; the files written, each whole or not at all."""
+    MP4 ``mp4``; the files written, each whole or not at all.
+
+    OpenCV's writer reports no failed write (a full disk), so the MP4 is read back and renamed
+    to ``mp4`` only when it holds every frame.
+
+    Raises:
+        OSError: the MP4 could not be written whole.
+    """
+    import errno
     import os
 
     import cv2
     from PIL import Image
 
-    from cmn_taichi.files import atomic_path
+    from cmn_taichi.files import atomic_path, partial_path
 
     images: list[Image.Image] = []
     written: list[Path] = []
-    partial_mp4 = None if mp4 is None else mp4.with_name(f".{mp4.stem}.partial.mp4")
+    partial_mp4 = None if mp4 is None else partial_path(mp4)
     writer: cv2.VideoWriter | Literal[False] | None = None
+    count = 0
     try:
         for array in frames:
             images.append(Image.fromarray(array).quantize(128, method=Image.Quantize.FASTOCTREE))
@@ -183,9 +192,12 @@ def write_animation(
                     writer = False  # no encoder here: the GIF alone
             if writer:
                 writer.write(cv2.cvtColor(array, cv2.COLOR_RGB2BGR))
+                count += 1
         if writer:
             assert partial_mp4 is not None and mp4 is not None  # a writer is made for an MP4
             writer.release()
+            if _frame_count(partial_mp4) != count:
+                raise OSError(errno.EIO, "the MP4 came out short (is the disk full?)", str(mp4))
             os.replace(partial_mp4, mp4)
             written.append(mp4)
         elif mp4 is not None:
@@ -198,3 +210,17 @@ def write_animation(
             partial, save_all=True, append_images=images[1:], duration=1000 // fps, loop=0
         )
     return [gif, *written]
+
+
+def _frame_count(path: Path) -> int:
+    """The frames that OpenCV decodes from the video ``path`` (0 for no readable video)."""
+    import cv2
+
+    capture = cv2.VideoCapture(str(path))
+    try:
+        count = 0
+        while capture.isOpened() and capture.grab():
+            count += 1
+        return count
+    finally:
+        capture.release()

@@ -12,6 +12,7 @@ step (stacked over slots).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -42,6 +43,25 @@ class Recorder(Protocol):
     ) -> None:
         """Episodes ``episodes[k]`` in ``slots[k]`` took ``actions[slots[k]]``; ``ended[k]``
         says whether that ended them."""
+
+
+class EndCounter:
+    """Calls ``on_end(n)`` with the ``n`` episodes that ended at a step, where any did (for a
+    progress bar that moves as episodes end, not only as whole runs do)."""
+
+    def __init__(self, on_end: Callable[[int], None]):
+        self.on_end = on_end
+
+    def reset(self, count: int) -> None:
+        pass
+
+    def begin(self, episodes, slots, observations, info, agent) -> None:
+        pass
+
+    def record(self, episodes, slots, observations, info, agent, actions, ended) -> None:
+        count = int(np.count_nonzero(ended))
+        if count:
+            self.on_end(count)
 
 
 class TrajectoryRecorder:

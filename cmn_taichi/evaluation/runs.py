@@ -4,7 +4,7 @@ house, and :func:`build_run`, which joins them to the method's env, agent and ra
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -52,16 +52,22 @@ def handed_map(
 
 
 def episode_set(
-    world: World, task: str, mpp: float, count: int, seed: int, configs: RunConfig = RunConfig()
+    world: World,
+    task: str,
+    mpp: float,
+    count: int,
+    seed: int,
+    configs: RunConfig = RunConfig(),
+    progress: Callable[[int], None] | None = None,
 ) -> list[Episode]:
     """The ``count`` episodes of one (house, task map) drawn from their own seed: the same for
-    every method, so that all methods face the same episodes."""
+    every method, so that all methods face the same episodes (``progress(k)``: k drawn)."""
     from cmn_taichi.evaluation.seeds import episode_seed
     from cmn_taichi.sim.episodes import EpisodeSampler
 
     rng = np.random.default_rng(episode_seed(seed, world.name, mpp))
     sampler = EpisodeSampler(world, task_map(world, task, mpp), configs.env)
-    return sampler.sample_many(count, rng)
+    return sampler.sample_many(count, rng, progress)
 
 
 @dataclass

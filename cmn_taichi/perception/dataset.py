@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import zipfile
 import zlib
 from collections.abc import Callable
 from dataclasses import asdict
@@ -24,6 +25,7 @@ import numpy as np
 
 from cmn_taichi.config import CROP_AT, CoarseMapConfig, PanoramaCamera
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import holds_files
 
 MANIFEST = "manifest.json"
 SHARD_SIZE = 256
@@ -189,19 +191,20 @@ def write_dataset(
     )
     out.mkdir(parents=True, exist_ok=True)
     shards = [dict(shard) for shard in manifest["shards"]]
+    intact = intact_shards(out, previous) if same and previous is not None else set()
     missing = []
     for index, shard in enumerate(shards):
-        digest = hashes.get(shard["file"]) if (out / shard["file"]).is_file() else None
-        if digest is None:
-            missing.append(index)
-        else:
-            shard["sha256"] = digest
+        if shard["file"] in intact:
+            shard["sha256"] = hashes[shard["file"]]
             if progress is not None:
                 progress(shard["count"])
+        else:
+            missing.append(index)  # not rendered yet, or damaged since: rendered again
     if run is None:
         results = ((i, _render(manifest, i, load_world)) for i in missing)
-    else:
-        results = run(render_shard, [(manifest, i) for i in missing])
+    else:  # ``run`` numbers its jobs; job k renders shard missing[k]
+        jobs = run(render_shard, [(manifest, i) for i in missing])
+        results = ((missing[k], result) for k, result in jobs)
 
     def write_manifest() -> None:
         write_atomically(
@@ -212,7 +215,7 @@ def write_dataset(
         write_atomically(out / shards[index]["file"], data)
         shards[index]["sha256"] = digest
         for name in stale:  # the replaced dataset's other shards go once the new one begins
-            (out / name).unlink(missing_ok=True)
+            (out / name).unlink(missing_ok=True)  # names inside ``out`` (_read_manifest)
         stale = []
         write_manifest()  # after every shard: a resumed run trusts exactly the shards it names
         if progress is not None:
@@ -280,7 +283,7 @@ def check_folder(
             f"{previous.get('samples')} samples, seed {previous.get('seed')}, labels at the "
             f"{label_placement(previous)} cell); {remedy}"
         )
-    if previous is None and out.exists() and any(out.iterdir()) and not force:
+    if previous is None and holds_files(out) and not force:
         raise CmnError(f"{out} is not empty and holds no dataset; choose another folder")
     return previous
 
@@ -305,7 +308,7 @@ def read_dataset(folder: Path, verify: bool = True) -> tuple[dict, Callable[[int
         try:
             with np.load(folder / shard["file"]) as data:
                 arrays = {name: data[name] for name in data.files}
-        except (OSError, ValueError, EOFError) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise CmnError(f"cannot read {folder / shard['file']}: {exc}") from None
         if verify and content_hash(arrays) != shard["sha256"]:
             raise CmnError(f"{folder / shard['file']} is not the shard its manifest names")
@@ -314,13 +317,61 @@ def read_dataset(folder: Path, verify: bool = True) -> tuple[dict, Callable[[int
     return manifest, load
 
 
+def intact_shards(folder: Path, manifest: dict) -> set[str]:
+    """The shard files of ``manifest`` that ``folder`` holds whole: each read back and its
+    arrays' hash found equal to the manifest's (a file cut short or changed is not)."""
+    intact = set()
+    for shard in manifest["shards"]:
+        path = Path(folder) / shard["file"]
+        if not shard.get("sha256") or not path.is_file() or path.is_symlink():
+            continue
+        try:
+            with np.load(path) as data:
+                arrays = {name: data[name] for name in data.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error):
+            continue
+        if content_hash(arrays) == shard["sha256"]:
+            intact.add(shard["file"])
+    return intact
+
+
 def _settings(manifest: dict) -> dict:
-    return {k: v for k, v in manifest.items() if k != "shards"} | {
-        "plan": [(s["file"], s["house"], s["count"]) for s in manifest["shards"]]
-    }
+    from cmn_taichi.files import canonical
+
+    return canonical(
+        {k: v for k, v in manifest.items() if k != "shards"}
+        | {"plan": [(s["file"], s["house"], s["count"]) for s in manifest["shards"]]}
+    )
+
+
+MANIFEST_SHAPE: dict[str, type | tuple] = {
+    "split": str,
+    "mpp": float,
+    "samples": int,
+    "seed": int,
+    "shards": list,
+}
+SHARD_SHAPE: dict[str, type | tuple] = {"file": str, "house": str, "count": int}
 
 
 def _read_manifest(folder: Path) -> dict | None:
-    from cmn_taichi.files import read_json
+    """The manifest in ``folder`` (None where there is none), checked for its shape and for
+    shard files that lie in the folder itself.
 
-    return read_json(Path(folder) / MANIFEST, "dataset manifest")
+    Raises:
+        CmnError: a manifest that is not JSON, not of that shape, or names a file elsewhere.
+    """
+    from cmn_taichi.files import read_json, shape_error
+    from cmn_taichi.folders import inside
+
+    path = Path(folder) / MANIFEST
+    manifest = read_json(path, "dataset manifest", MANIFEST_SHAPE)
+    if manifest is None:
+        return None
+    for shard in manifest["shards"]:
+        finished = isinstance(shard, dict) and "sha256" in shard
+        wrong = shape_error(shard, SHARD_SHAPE | ({"sha256": str} if finished else {}))
+        if wrong:
+            raise CmnError(f"dataset manifest {path} is damaged: a shard entry: {wrong}")
+        inside(Path(folder), shard["file"], f"dataset manifest {path}")
+    return manifest

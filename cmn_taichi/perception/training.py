@@ -15,6 +15,7 @@ and the egocentric label flips left to right.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -26,7 +27,7 @@ import torch
 
 from cmn_taichi.config import TrainConfig
 from cmn_taichi.errors import CmnError
-from cmn_taichi.files import atomic_path
+from cmn_taichi.files import atomic_path, canonical
 from cmn_taichi.filter.upsampling import upsample_labels
 from cmn_taichi.perception import checkpoint
 from cmn_taichi.perception.labels import accuracy, occupied_iou
@@ -134,10 +135,16 @@ def train(
     record: dict,
     progress: Callable[[int], None] | None = None,
     on_epoch: Callable[[dict], None] | None = None,
+    more_scores: Callable[[torch.nn.Module], dict] | None = None,
 ) -> dict:
     """Train ``model`` and write the best validation epoch's checkpoint to ``out`` with
-    ``record`` (what it is for: MPP, data) and the training history; resumes from
+    ``record`` (what it is for: MPP, data), the training history, its validation scores and
+    ``more_scores(model)`` of the weights as stored (e.g. on the test houses); resumes from
     :func:`resume_path` where a run with the same settings left one. Returns the record.
+
+    The checkpoint is written once, whole, when everything in it is known, and the resume file
+    goes only after it: a run killed at any point leaves either no checkpoint (and resumes) or
+    the finished one. A resume file that cannot be read is a lost cache: the run starts over.
 
     Raises:
         CmnError: a resume file of a run with other settings.
@@ -150,9 +157,9 @@ def train(
     state: dict[str, Any] = {"epoch": 0, "history": [], "best": None, "seconds": 0.0}
     best_state: dict[str, torch.Tensor] | None = None
     resume = resume_path(out)
-    if resume.is_file():
-        saved = torch.load(resume, map_location="cpu", weights_only=True)
-        if _without_epochs(saved.get("settings")) != _without_epochs(settings):
+    saved = _read_resume(resume)
+    if saved is not None:
+        if canonical(_without_epochs(saved["settings"])) != canonical(_without_epochs(settings)):
             raise CmnError(
                 f"{resume} is left by a run with other settings; remove it or choose another out"
             )
@@ -189,7 +196,10 @@ def train(
         if on_epoch is not None:
             on_epoch(entry)
     assert best_state is not None  # epochs >= 1: one ran here or in the run resumed
-    model.load_state_dict(best_state)
+    # the weights as the checkpoint stores them (float16), so that its scores are theirs
+    model.load_state_dict(
+        {k: v.half().float() if v.is_floating_point() else v for k, v in best_state.items()}
+    )
     final = {
         **record,
         "train_config": {**asdict(config), "epochs": state["epoch"]},
@@ -199,13 +209,33 @@ def train(
         "train_seconds": state["seconds"],
         "threads": torch.get_num_threads(),
     }
+    final["validation"] = evaluate(model, val_split)
+    if more_scores is not None:
+        final.update(more_scores(model))
     checkpoint.save(out, model, final)
-    # scores of the weights as stored (float16)
-    stored = checkpoint.load(out)
-    final["validation"] = evaluate(stored.model, val_split)
-    checkpoint.save(out, stored.model, final)
     resume.unlink()
     return final
+
+
+RESUME_KEYS = ("settings", "model", "optimizer", "state", "best_model")
+
+
+def _read_resume(path: Path) -> dict | None:
+    """The resume file at ``path``, or None where there is none or it cannot be read (said on
+    stderr: its epochs are trained again)."""
+    if not path.is_file():
+        return None
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+        if not isinstance(saved, dict) or any(k not in saved for k in RESUME_KEYS):
+            raise ValueError("not a resume file of this version")
+        if not isinstance(saved["state"], dict) or not isinstance(saved["state"].get("epoch"), int):
+            raise ValueError("no epoch count")
+    except Exception as exc:  # torch raises many kinds for a file that is no resume file
+        first = (str(exc).splitlines() or [type(exc).__name__])[0]
+        print(f"warning: {path} cannot be read ({first}); training from the start", file=sys.stderr)
+        return None
+    return saved
 
 
 def _settings(record: dict, config: TrainConfig, model) -> dict:
@@ -215,9 +245,9 @@ def _settings(record: dict, config: TrainConfig, model) -> dict:
 def _without_epochs(settings: dict | None) -> dict | None:
     """Settings a resumed run must share: all but the epoch count, which may grow (or shrink
     to the epochs done) since each epoch depends on the seed and its index alone."""
-    if not isinstance(settings, dict):
+    if not isinstance(settings, dict) or not isinstance(settings.get("train_config"), dict):
         return None
-    config = {k: v for k, v in settings.get("train_config", {}).items() if k != "epochs"}
+    config = {k: v for k, v in settings["train_config"].items() if k != "epochs"}
     return {**settings, "train_config": config}
 
 

@@ -22,6 +22,7 @@ house, and the same ``.glb`` and ``.json`` bytes, in every process.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Callable, Iterable
@@ -870,7 +871,8 @@ def glb_bytes(house: House) -> bytes:
 
 
 def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
-    """Write ``<name>.glb`` (y up, textures embedded) and ``<name>.json`` (the info, z up).
+    """Write ``<name>.glb`` (y up, textures embedded) and ``<name>.json`` (the info, z up, with
+    the .glb's SHA-256 as ``glb_sha256``, so that a damaged .glb is known for one).
 
     Returns:
         The paths of the .glb and .json files.
@@ -880,6 +882,8 @@ def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
     glb_path, json_path = out_dir / f"{house.name}.glb", out_dir / f"{house.name}.json"
     # Each file appears whole or not at all, the sidecar last, so that an interrupted run
     # leaves nothing that looks finished (``houses generate`` resumes from what is there).
-    write_atomically(glb_path, glb_bytes(house))
-    write_atomically(json_path, json.dumps(house.info, indent=2, sort_keys=True) + "\n")
+    data = glb_bytes(house)
+    write_atomically(glb_path, data)
+    sidecar = {**house.info, "glb_sha256": hashlib.sha256(data).hexdigest()}
+    write_atomically(json_path, json.dumps(sidecar, indent=2, sort_keys=True) + "\n")
     return glb_path, json_path

@@ -3,6 +3,7 @@ them (paper V-B), with the l of SPL."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,8 +151,17 @@ class EpisodeSampler:
             heading = int(rng.integers(4))
         return Episode(Pose(*start, heading), goal, length, geodesic)
 
-    def sample_many(self, count: int, rng: np.random.Generator) -> list[Episode]:
-        return [self.sample(rng) for _ in range(count)]
+    def sample_many(
+        self, count: int, rng: np.random.Generator, progress: Callable[[int], None] | None = None
+    ) -> list[Episode]:
+        """``count`` episodes drawn one after another from ``rng``; ``progress(k)`` is told of
+        each k-th drawn."""
+        episodes = []
+        for k in range(count):
+            episodes.append(self.sample(rng))
+            if progress is not None:
+                progress(k + 1)
+        return episodes
 
     def _navigable_point(self, rng: np.random.Generator) -> tuple[float, float]:
         cells = self.world.navigable_cells

@@ -26,6 +26,7 @@ import numpy as np
 
 from cmn_taichi.config import EnvConfig
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import write_atomically
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.scene.habitat_frame import (
     from_habitat,
@@ -176,8 +177,8 @@ def write_episodes(path: str | Path, episodes: Sequence[dict]) -> None:
     JSON for ``.gz``, plain JSON otherwise."""
     path = Path(path)
     text = json.dumps({"episodes": list(episodes)}).encode()
-    data = gzip.compress(text, mtime=0) if path.suffix == ".gz" else text
-    path.write_bytes(data)
+    data = gzip.compress(text, mtime=0) if path.suffix.lower() == ".gz" else text
+    write_atomically(path, data)
 
 
 def habitat_heights(world: World, points) -> list[float]:

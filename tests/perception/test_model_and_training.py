@@ -199,3 +199,49 @@ def test_the_pretrained_contender_gives_imagenet_features_per_view():
     again = PretrainedFeatures()(to_input(panoramas[:1]))
     torch.testing.assert_close(again[0], features[0], atol=1e-4, rtol=1e-4)  # the weights load
     assert PretrainedFeatureHead().eval()(features).shape == (2, 32, 32)
+
+
+def test_a_training_run_writes_its_checkpoint_once_when_everything_is_known(tmp_path, tiny_split):
+    """Killed after its last epoch, while it scores the weights, a run leaves no checkpoint
+    (so ``models`` cannot report a half-made one) and resumes to the uninterrupted run's; its
+    folder is made where missing."""
+    config = TrainConfig(epochs=2, seed=4)
+    straight = tmp_path / "a.pt"
+    training.train(_small(), tiny_split, tiny_split, config, straight, {"mpp": 0.5})
+    out = tmp_path / "new" / "b.pt"
+
+    def killed(model) -> dict:
+        assert not out.exists()  # every score is known before the checkpoint appears
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        training.train(
+            _small(), tiny_split, tiny_split, config, out, {"mpp": 0.5}, more_scores=killed
+        )
+    assert not out.exists() and training.resume_path(out).is_file()
+    record = training.train(
+        _small(),
+        tiny_split,
+        tiny_split,
+        config,
+        out,
+        {"mpp": 0.5},
+        more_scores=lambda m: {"test": 1},
+    )
+    assert record["test"] == 1 and not training.resume_path(out).exists()
+    assert checkpoint.load(out).record["test"] == 1
+    a, b = (checkpoint.load(p).model.state_dict() for p in (straight, out))
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("garbage", [b"\x00" * 10, b"PK\x03\x04 not a zip", None])
+def test_a_garbage_resume_file_is_a_lost_cache(tmp_path, tiny_split, capsys, garbage):
+    out = tmp_path / "m.pt"
+    if garbage is None:  # a torch file, but not a resume file
+        torch.save({"settings": {}}, training.resume_path(out))
+    else:
+        training.resume_path(out).write_bytes(garbage)
+    config = TrainConfig(epochs=1, seed=1)
+    record = training.train(_small(), tiny_split, tiny_split, config, out, {"mpp": 0.5})
+    assert record["epochs"] == 1 and out.is_file()
+    assert "training from the start" in capsys.readouterr().err

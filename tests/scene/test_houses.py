@@ -6,6 +6,7 @@ Geometric claims are checked on the scene's triangles with small oracles written
 vertical-ray winding count, an obstacle raster), not with the generator's own bookkeeping.
 """
 
+import hashlib
 import itertools
 import json
 import os
@@ -367,7 +368,9 @@ def test_written_glb_is_y_up_and_keeps_its_textures(houses, tmp_path):
     glb, sidecar = write_house(house, tmp_path)
     assert (glb.name, sidecar.name) == ("val_00.glb", "val_00.json")
     assert glb.stat().st_size < 1_000_000
-    assert json.loads(sidecar.read_text()) == house.info
+    written = json.loads(sidecar.read_text())
+    assert written.pop("glb_sha256") == hashlib.sha256(glb.read_bytes()).hexdigest()
+    assert written == house.info
     loaded = trimesh.load(glb, force="scene")
     assert set(loaded.geometry) == set(house.scene.geometry)
     for name, geometry in loaded.geometry.items():

@@ -28,19 +28,23 @@ LOCK = ".cmn_taichi.lock"
 
 
 @contextlib.contextmanager
-def hold(folder: str | Path, what: str = "--out") -> Iterator[Path]:
+def hold(folder: str | Path, what: str | None = None, name: str = LOCK) -> Iterator[Path]:
     """Hold ``folder`` (made where missing) for the block: no other process holds it until
     the block ends. A folder this call made and the block left empty is removed again, so that
     a run refused at its start leaves nothing behind.
 
+    Args:
+        what: what a refusal names (default ``--out FOLDER``).
+        name: the lock file's name: one file of the folder is held with a name of its own.
+
     Raises:
-        CmnError: another process holds the folder (its PID is named).
+        CmnError: another process holds it (its PID is named).
     """
     folder = Path(folder)
     made = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / LOCK
-    handle = _acquire(path, what)
+    path = folder / name
+    handle = _acquire(path, what or f"--out {folder}")
     try:
         yield folder
     finally:
@@ -63,8 +67,8 @@ def _acquire(path: Path, what: str) -> int:
                 raise
             holder = _holder(path)
             raise CmnError(
-                f"{what} {path.parent} is in use by {holder}; wait for it to end, or choose "
-                f"another {what}"
+                f"{what} is in use by {holder} (another run writing there); wait for it to end, "
+                "or choose another"
             ) from None
         # the holder before us may have removed the file between our open and our lock: then
         # the lock is on a file no one else sees, and we take the one at the path again
@@ -140,3 +144,8 @@ def append_text(path: Path, text: str) -> None:
 def holds_files(folder: Path) -> bool:
     """Whether ``folder`` holds anything besides a run's lock."""
     return folder.is_dir() and any(p.name != LOCK for p in folder.iterdir())
+
+
+def checkpoint_lock(path: Path) -> str:
+    """The name of the lock file that holds the single output file ``path`` in its folder."""
+    return f".{path.name}.lock"

@@ -21,7 +21,7 @@ from cmn_taichi.config import EvaluationConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
 from cmn_taichi.files import read_json, write_atomically
-from cmn_taichi.folders import hold, holds_files
+from cmn_taichi.folders import hold, holds_files, refuse_links
 from cmn_taichi.runtime import ARCHS
 
 QUICK_HOUSES, QUICK_EPISODES = 3, 5  # --quick: a first look, in minutes
@@ -77,6 +77,8 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     tables = _tables(args.tables)
+    # a table's folder linked elsewhere would take its records out of the reproduction's
+    refuse_links(args.out, [TABLES, RUN, *(_table_folder(t) for t in PAPER_TABLES.values())])
     _check_folder(args.out, args.force)
     with contextlib.ExitStack() as folders:  # each held for the run's life
         folders.enter_context(hold(args.out))
@@ -132,6 +134,10 @@ def _check_folder(out: Path, force: bool) -> None:
         raise CmnError(f"{out} is not empty and holds no reproduction; choose another --out")
 
 
+def _table_folder(table: PaperTable) -> str:
+    return f"table_{table.name}"
+
+
 def _evaluate_args(args: argparse.Namespace, table: PaperTable) -> argparse.Namespace:
     """The options of ``evaluate`` that run ``table``, parsed by evaluate's own parser, so that
     every default is the one a separate ``evaluate`` run takes."""
@@ -139,7 +145,7 @@ def _evaluate_args(args: argparse.Namespace, table: PaperTable) -> argparse.Name
 
     argv = ["evaluate", "--task", table.task, "--methods", ",".join(table.methods)]
     argv += ["--split", PAPER_SPLIT, "--seed", str(args.seed), "--arch", args.arch]
-    argv += ["--out", str(args.out / f"table_{table.name}")]
+    argv += ["--out", str(args.out / _table_folder(table))]
     if table.task != "HD":
         argv += ["--mpp", ",".join(f"{m:g}" for m in table.mpps)]
     if args.quick:

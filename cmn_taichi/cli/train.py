@@ -4,6 +4,7 @@ the bundled checkpoints (or given ones) with their scores."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import time
 from pathlib import Path
@@ -21,6 +22,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import CROP_AT, TrainConfig
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import checkpoint_lock, hold
 from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
 
 DATA_SEEDS = {"train": 0, "val": 1, "test": 2}
@@ -138,11 +140,14 @@ def run(args: argparse.Namespace) -> int:
         check_writable(out, args.force, (".pt",))
     if args.threads is not None:
         torch.set_num_threads(args.threads)
-    splits = _load_splits(args, _datasets(args))  # once for every seed
-    records = []
-    for seed, out in zip(seeds, outs, strict=True):
-        config = TrainConfig(epochs=args.epochs, lr=args.lr, flip=not args.no_flip, seed=seed)
-        records.append(_train_one(args, config, splits, out))
+    with contextlib.ExitStack() as held:  # each checkpoint and its resume file: this run's
+        for out in outs:
+            held.enter_context(hold(out.parent, f"--out {out}", checkpoint_lock(out)))
+        splits = _load_splits(args, _datasets(args))  # once for every seed
+        records = []
+        for seed, out in zip(seeds, outs, strict=True):
+            config = TrainConfig(epochs=args.epochs, lr=args.lr, flip=not args.no_flip, seed=seed)
+            records.append(_train_one(args, config, splits, out))
     report = {"mpp": args.mpp, "architecture": args.architecture, "models": records}
     lines = [
         f"{r['out']}: seed {r['seed']}, best epoch {r['best_epoch']}/{r['epochs']}, "
@@ -170,7 +175,6 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
     missing or unfinished."""
     from tqdm import tqdm
 
-    from cmn_taichi.folders import hold
     from cmn_taichi.perception.dataset import check_folder, intact_shards, plan, write_dataset
     from cmn_taichi.runtime import init_taichi
 
@@ -195,7 +199,7 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
         init_taichi("cpu")
         for folder, manifest in todo:
             with (
-                hold(folder, "dataset folder"),
+                hold(folder, f"dataset folder {folder}"),
                 tqdm(
                     total=manifest["samples"],
                     desc=f"{manifest['split']} data",

@@ -140,6 +140,31 @@ def test_a_held_folder_is_refused_to_a_second_run_with_its_holder_named(tmp_path
     assert sorted(p.name for p in out.iterdir()) == ["kept.txt"]
 
 
+def test_a_checkpoint_being_trained_is_held_by_name(tmp_path, capsys):
+    """Two trainings into one checkpoint would share its resume file: the second is refused
+    before any work; one into another file of the same folder is not."""
+    from cmn_taichi.folders import checkpoint_lock
+
+    out = tmp_path / "m.pt"
+    with hold(tmp_path, name=checkpoint_lock(out)):
+        assert main(["train", "--data", str(tmp_path / "none"), "--out", str(out)]) == 2
+        _one_error_line(capsys, f"--out {out} is in use by process {os.getpid()}")
+        with hold(tmp_path, name=checkpoint_lock(tmp_path / "other.pt")):
+            pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_reproduction_whose_table_folder_is_a_link_is_refused(tmp_path, capsys):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = tmp_path / "paper"
+    out.mkdir()
+    (out / "table_III").symlink_to(elsewhere)
+    assert main(["reproduce", "--quick", "--tables", "III", "--out", str(out)]) == 2
+    _one_error_line(capsys, "symbolic link")
+    assert list(elsewhere.iterdir()) == []
+
+
 def test_a_killed_holder_leaves_the_folder_free(tmp_path):
     out = tmp_path / "run"
     script = textwrap.dedent(

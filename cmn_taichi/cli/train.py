@@ -136,18 +136,34 @@ def run(args: argparse.Namespace) -> int:
         if args.seeds is None
         else [args.out.with_name(f"{args.out.stem}_seed{s}.pt") for s in seeds]
     )
-    for out in outs:
-        check_writable(out, args.force, (".pt",))
+    configs = [
+        TrainConfig(epochs=args.epochs, lr=args.lr, flip=not args.no_flip, seed=seed)
+        for seed in seeds
+    ]
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     with contextlib.ExitStack() as held:  # each checkpoint and its resume file: this run's
         for out in outs:
             held.enter_context(hold(out.parent, f"--out {out}", checkpoint_lock(out)))
-        splits = _load_splits(args, _datasets(args))  # once for every seed
+        # a checkpoint this very run finished before it was stopped is kept, as evaluate keeps
+        # its finished jobs: a run over several seeds resumes at the first unfinished one
+        finished = (
+            {}
+            if args.force
+            else {out: _finished(out, args, c) for out, c in zip(outs, configs, strict=True)}
+        )
+        for out in outs:
+            if finished.get(out) is None:
+                check_writable(out, args.force, (".pt",))
+        todo = [(c, out) for c, out in zip(configs, outs, strict=True) if finished.get(out) is None]
+        splits = _load_splits(args, _datasets(args)) if todo else {}  # once for every seed
         records = []
-        for seed, out in zip(seeds, outs, strict=True):
-            config = TrainConfig(epochs=args.epochs, lr=args.lr, flip=not args.no_flip, seed=seed)
-            records.append(_train_one(args, config, splits, out))
+        for config, out in zip(configs, outs, strict=True):
+            kept = finished.get(out)
+            if kept is not None:
+                records.append({**kept, "out": str(out), "wall_seconds": 0.0})
+            else:
+                records.append(_train_one(args, config, splits, out))
     report = {"mpp": args.mpp, "architecture": args.architecture, "models": records}
     lines = [
         f"{r['out']}: seed {r['seed']}, best epoch {r['best_epoch']}/{r['epochs']}, "
@@ -170,6 +186,54 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _finished(out: Path, args: argparse.Namespace, config: TrainConfig) -> dict | None:
+    """The record of the checkpoint at ``out`` where it is this run's, finished: the same
+    network, MPP, training settings and seed, trained and scored on the datasets that ``--data``
+    now holds for this run (their shards' hashes); None otherwise (none there, or another)."""
+    from dataclasses import asdict
+
+    from cmn_taichi.files import canonical
+    from cmn_taichi.perception.checkpoint import load
+    from cmn_taichi.perception.dataset import read_dataset
+
+    if not out.is_file():
+        return None
+    try:
+        record = load(out).record
+        shards = {
+            split: [
+                s["sha256"] for s in read_dataset(_data_folder(args, split), False)[0]["shards"]
+            ]
+            for split in DATA_SEEDS
+        }
+    except CmnError:
+        return None
+    ran = {
+        "architecture": record.get("architecture"),
+        "mpp": record.get("mpp"),
+        "train_config": record.get("train_config"),
+        "data": {
+            split: [
+                record.get("data", {}).get(split, {}).get(k) for k in ("label_at", "shards_sha256")
+            ]
+            for split in DATA_SEEDS
+        },
+        "scored": "test" in record,
+    }
+    asked = {
+        "architecture": args.architecture,
+        "mpp": args.mpp,
+        "train_config": asdict(config),
+        "data": {split: [args.label_at, shards[split]] for split in DATA_SEEDS},
+        "scored": True,
+    }
+    return record if canonical(ran) == canonical(asked) else None
+
+
+def _data_folder(args: argparse.Namespace, split: str) -> Path:
+    return args.data / f"{split}_{args.mpp:g}"
+
+
 def _datasets(args: argparse.Namespace) -> dict[str, Path]:
     """The train, val and test datasets of ``args.mpp`` under ``--data``, rendered where
     missing or unfinished."""
@@ -182,7 +246,7 @@ def _datasets(args: argparse.Namespace) -> dict[str, Path]:
     folders = {}
     todo = []
     for split, samples in sizes.items():
-        folder = args.data / f"{split}_{args.mpp:g}"
+        folder = _data_folder(args, split)
         manifest = plan(split, args.mpp, samples, DATA_SEEDS[split], label_at=args.label_at)
         remedy = (
             f"this run needs {samples} {split} samples with seed {DATA_SEEDS[split]}, labels at "

@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 from helpers import room_scene
 
 from cmn_taichi.cli import main
@@ -50,7 +51,12 @@ def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, caps
     assert listed["mpp"] == 0.5 and listed["test_accuracy"] == model["test"]["accuracy"]
     assert listed["test_iou"] == model["test"]["iou"] and listed["bundled"] is False
 
-    assert main(args) == 2  # the checkpoint is there: not overwritten without --force
+    trained = out.read_bytes()
+    assert main(args) == 0  # this run, finished: kept as it is, and reported again
+    assert json.loads(capsys.readouterr().out)["models"][0]["test"] == model["test"]
+    assert out.read_bytes() == trained
+    other = ["train", *TINY, "--data", str(data), "--epochs", "3", "--out", str(out)]
+    assert main(other) == 2  # another run's checkpoint: not overwritten without --force
     assert "--force" in capsys.readouterr().err
 
     seeds = ["train", *TINY, "--data", str(data), "--epochs", "1", "--seeds", "0,1"]
@@ -59,6 +65,23 @@ def test_train_writes_a_scored_checkpoint_that_models_lists(tmp_path, data, caps
     assert [m["seed"] for m in report["models"]] == [0, 1]
     assert (tmp_path / "s_seed0.pt").is_file() and (tmp_path / "s_seed1.pt").is_file()
     assert "test_accuracy_stdev" in report
+    # stopped while it trained seed 1: the rerun keeps seed 0's and trains seed 1 alike
+    first, second = ((tmp_path / f"s_seed{k}.pt").read_bytes() for k in (0, 1))
+    (tmp_path / "s_seed1.pt").unlink()
+    assert main([*seeds, "--out", str(tmp_path / "s.pt"), "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert [m["wall_seconds"] == 0.0 for m in again["models"]] == [True, False]
+    assert (tmp_path / "s_seed0.pt").read_bytes() == first
+    retrained, stored = checkpoint.load(tmp_path / "s_seed1.pt"), load_bytes(second)
+    assert all(torch.equal(retrained.model.state_dict()[k], v) for k, v in stored.items())
+
+
+def load_bytes(data: bytes) -> dict:
+    """The weights of a checkpoint's bytes, as float32 (as checkpoint.load gives them)."""
+    import io
+
+    payload = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    return {k: v.float() for k, v in payload["state_dict"].items()}
 
 
 def test_train_on_other_labels_refuses_the_datasets_there(tmp_path, data, capsys):

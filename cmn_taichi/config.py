@@ -236,13 +236,38 @@ class MCSEConfig:
 
 
 @dataclass(frozen=True)
+class BumpConfig:
+    """``cmn-bump``: CMN told by its bump sensor when a forward step was blocked (ours, beyond
+    the paper). A blocked step moves no belief, and weighs it by how likely the bump is from
+    each cell: a step from a cell whose next cell along the heading is free is rarely blocked.
+
+    Attributes:
+        free_ahead: P(blocked | next cell free) / P(blocked | next cell occupied) at the coarse
+            maps' MPP [m], as (MPP, ratio) pairs, linearly interpolated between them and held
+            beyond. Measured by ``scripts/bump_statistics.py`` on the 33 training houses
+            (20,000 uniformly drawn poses per house and MPP, one forward step each with the
+            simulator's sliding motion): blocked 0.13 %, 0.48 %, 0.75 % of steps with the
+            next cell free against 22.0 %, 16.1 %, 13.2 % with it occupied, at MPP 0.3, 0.4,
+            0.5.
+    """
+
+    free_ahead: tuple[tuple[float, float], ...] = ((0.3, 0.0060), (0.4, 0.0296), (0.5, 0.0567))
+
+    def free_ahead_at(self, mpp: float) -> float:
+        """The ratio at a map of ``mpp`` [m per cell]."""
+        mpps, ratios = zip(*sorted(self.free_ahead), strict=True)
+        return float(np.interp(mpp, mpps, ratios))
+
+
+@dataclass(frozen=True)
 class RunConfig:
     """Everything a run of a method is configured by besides its house, task and map: the
-    episode rules, the navigators' parameters and each method's own (MCSE's)."""
+    episode rules, the navigators' parameters and each method's own (MCSE's, cmn-bump's)."""
 
     env: EnvConfig = EnvConfig()
     agent: AgentConfig = AgentConfig()
     mcse: MCSEConfig = MCSEConfig()
+    bump: BumpConfig = BumpConfig()
 
 
 @dataclass(frozen=True)

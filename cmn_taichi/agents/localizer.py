@@ -159,6 +159,12 @@ class GridLocalizer(_BatchFilterLocalizer):
         self.filter.predict(headings, p)
         self._belief = None
 
+    def bump(self, headings: np.ndarray, bumped: np.ndarray, free_ahead: float) -> None:
+        """The episodes ``bumped`` (B,) took a move_forward along ``headings`` (B,) that was
+        blocked: their beliefs weighed by the bump (:meth:`BatchBayesFilter.bump`)."""
+        self.filter.bump(headings, bumped, free_ahead)
+        self._belief = None
+
     def correct(self, local_occupancy: np.ndarray, chosen: np.ndarray | None = None) -> None:
         if self.map is not self.coarse_map:
             local_occupancy = self._upsampled(np.asarray(local_occupancy))

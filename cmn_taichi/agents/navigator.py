@@ -5,13 +5,15 @@ CMN, RMN and MCSE are configurations of it (:mod:`cmn_taichi.evaluation.methods`
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 
 from cmn_taichi.actions import ACTIONS, MOVE_FORWARD
 from cmn_taichi.agents.base import AgentState
-from cmn_taichi.agents.localizer import Localizer
+from cmn_taichi.agents.localizer import GridLocalizer, Localizer
 from cmn_taichi.agents.occupancy import OccupancySource
+from cmn_taichi.config import BumpConfig
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.planning.planner import GoalPlanner
 
@@ -26,16 +28,23 @@ class Navigator:
         tree_depth: int = 2,
         connectivity: int = 8,
         lagged: bool = False,
+        bump: BumpConfig | None = None,
     ):
         """``connectivity``: the heuristic path's moves (4 or 8); ``lagged``: weigh the belief,
         moved by the last action, by the observation from before it, as the authors' code
-        does (the first action then comes from the uniform belief)."""
+        does (the first action then comes from the uniform belief); ``bump``: read the bump
+        sensor (``cmn-bump``): a blocked step moves no belief and weighs it by the bump (a
+        :class:`~cmn_taichi.agents.localizer.GridLocalizer`'s), where None ignores it."""
         self.occupancy, self.localizer, self.tree_depth = occupancy, localizer, tree_depth
-        self.connectivity, self.lagged = connectivity, lagged
+        self.connectivity, self.lagged, self.bump = connectivity, lagged, bump
+        if bump is not None and not isinstance(localizer, GridLocalizer):
+            raise ValueError("the bump's evidence weighs a grid belief: give a GridLocalizer")
 
     def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
         self.batch = batch
         self.localizer.reset(coarse_map, batch)
+        if self.bump is not None:
+            self.free_ahead = self.bump.free_ahead_at(coarse_map.spec.cell_size)
         self.planner = GoalPlanner(
             self.localizer.map.grid, batch, self.tree_depth, self.connectivity
         )
@@ -59,6 +68,11 @@ class Navigator:
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
         headings = np.asarray(observations["heading"])
         moved = (self.last_actions == MOVE_FORWARD) & active
+        if self.bump is not None:
+            bumped = moved & (np.asarray(observations["bump"]) != 0)
+            moved &= ~bumped
+            if np.any(bumped):
+                cast(GridLocalizer, self.localizer).bump(headings, bumped, self.free_ahead)
         if np.any(moved):
             self.localizer.predict(headings, moved)
         self.local_occupancy = self.occupancy(observations, active)

@@ -65,13 +65,19 @@ class MethodSpec:
         return json.loads(json.dumps(dataclasses.asdict(getattr(configs, self.parameters))))
 
 
-def _navigator(configs: RunConfig, occupancy, localizer):
-    """The navigator of ``localizer`` with the run's planner and update order."""
+def _navigator(configs: RunConfig, occupancy, localizer, bump: bool = False):
+    """The navigator of ``localizer`` with the run's planner and update order (reading the
+    bump sensor with ``bump``)."""
     from cmn_taichi.agents.navigator import Navigator
 
     agent = configs.agent
     return Navigator(
-        occupancy, localizer, agent.tree_depth, agent.path_connectivity, agent.lagged_update
+        occupancy,
+        localizer,
+        agent.tree_depth,
+        agent.path_connectivity,
+        agent.lagged_update,
+        configs.bump if bump else None,
     )
 
 
@@ -80,6 +86,13 @@ def _cmn(configs: RunConfig, occupancy):
 
     localizer = GridLocalizer(configs.agent, forward_step=configs.env.forward_step)
     return _navigator(configs, occupancy, localizer)
+
+
+def _cmn_bump(configs: RunConfig, occupancy):
+    from cmn_taichi.agents.localizer import GridLocalizer
+
+    localizer = GridLocalizer(configs.agent, forward_step=configs.env.forward_step)
+    return _navigator(configs, occupancy, localizer, bump=True)
 
 
 def _rmn(configs: RunConfig, occupancy):
@@ -128,6 +141,14 @@ METHODS: dict[str, MethodSpec] = {
             "CMN",
             "the Coarse Map Navigator: a belief on the coarse map, noisy transition (eq. 1)",
             _cmn,
+        ),
+        MethodSpec(
+            "cmn-bump",
+            "CMN + bump",
+            "CMN reading its bump sensor (ours): a blocked forward step moves no belief and "
+            "weighs it towards cells whose next cell ahead is occupied",
+            _cmn_bump,
+            parameters="bump",
         ),
         MethodSpec(
             "rmn",

@@ -264,6 +264,42 @@ def _normalise(
 
 
 @ti.kernel
+def _weigh_bump(
+    belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    out: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
+    d_row: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    d_col: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    bumped: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    free_ahead: ti.f32,
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
+):
+    """A bump's evidence: the bumped episodes' beliefs times ``free_ahead`` on every cell whose
+    next cell along the heading is free (a step from it is rarely blocked), normalised; the
+    others' copied as they are."""
+    cols = belief.shape[2]
+    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+        total = 0.0
+        for c in range(cols):
+            weight = belief[b, r, c]
+            if bumped[b] != 0 and _is_free(coarse_map, r + d_row[b], c + d_col[b]):
+                weight *= free_ahead
+            out[b, r, c] = weight
+            total += weight
+        row_sums[b, r] = total
+    for b in range(belief.shape[0]):
+        total = 0.0
+        for r in range(belief.shape[1]):
+            total += row_sums[b, r]
+        totals[b] = total
+    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+        if bumped[b] != 0 and totals[b] > 0.0:
+            for c in range(cols):
+                out[b, r, c] = out[b, r, c] / totals[b]
+
+
+@ti.kernel
 def _reset_uniform(
     belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
     coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
@@ -402,6 +438,24 @@ class BatchBayesFilter:
             _STEP_ROW[headings],
             _STEP_COL[headings],
             _as_f32(p),
+        )
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def bump(self, headings, bumped: np.ndarray, free_ahead: float) -> None:
+        """The evidence of a blocked forward step for the ``bumped`` (B,) episodes facing
+        ``headings`` (B,): their belief of each cell whose next cell ahead is free times
+        ``free_ahead`` (P(blocked | free ahead) / P(blocked | occupied ahead)), normalised."""
+        headings = np.asarray(headings, dtype=np.int64)
+        _weigh_bump(
+            self._belief,
+            self._scratch,
+            self._map,
+            _STEP_ROW[headings],
+            _STEP_COL[headings],
+            mask(self.batch, np.asarray(bumped, dtype=bool)),
+            float(free_ahead),
+            self._row_sums,
+            self._totals,
         )
         self._belief, self._scratch = self._scratch, self._belief
 

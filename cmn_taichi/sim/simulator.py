@@ -3,7 +3,10 @@
 It holds each episode's state (pose, goal, steps, forward actions, outcome), applies the motion
 model and the episode rules (paper V-A: success within the goal radius after a step, cut off at
 the horizon) to any subset of the episodes at once, and asks its sensors for stacked
-observations. The Gymnasium environments (:mod:`.vector_env`, :mod:`.env`) are thin layers on it.
+observations. Its own sensor is the bump sensor: whether the last action was a forward step
+that was blocked (the robot moved less than half of it, as Habitat's collision measure counts a
+collision), observed as ``bump``. The Gymnasium environments (:mod:`.vector_env`, :mod:`.env`)
+are thin layers on it.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ class Simulator:
         xy: positions [m]; headings: 0 east, 1 north, 2 west, 3 south.
         goals: goal positions [m]; shortest_path_lengths: l of SPL [m].
         steps: actions taken; forward_actions: move_forward actions issued.
+        bumped: the last action was a move_forward that moved the robot less than half a step.
         success: reached the goal; done: the episode is over (success or horizon), or the slot
             has run none yet.
     """
@@ -82,6 +86,7 @@ class Simulator:
         self.shortest_path_lengths = np.zeros(b)
         self.steps = np.zeros(b, np.int64)
         self.forward_actions = np.zeros(b, np.int64)
+        self.bumped = np.zeros(b, bool)
         self.success = np.zeros(b, bool)
         self.done = np.ones(b, bool)
 
@@ -90,7 +95,7 @@ class Simulator:
         merged: dict[str, spaces.Space] = {}
         for sensor in self.sensors:
             merged.update(sensor.spaces())
-        return spaces.Dict(merged)
+        return spaces.Dict({**merged, "bump": spaces.Discrete(2)})
 
     def start(self, indices: np.ndarray, episodes: Sequence[Episode]) -> None:
         """Begin ``episodes[k]`` in slot ``indices[k]``.
@@ -109,7 +114,7 @@ class Simulator:
             self.goals[b] = episode.goal
             self.shortest_path_lengths[b] = episode.shortest_path_length
         self.steps[indices] = self.forward_actions[indices] = 0
-        self.success[indices] = self.done[indices] = False
+        self.success[indices] = self.done[indices] = self.bumped[indices] = False
 
     def step(self, indices: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply ``actions[k]`` to episode ``indices[k]``.
@@ -118,9 +123,12 @@ class Simulator:
             (terminated, truncated) of those episodes: success, and the horizon reached
             without it.
         """
+        before = self.xy[indices]
         self.xy[indices], self.headings[indices] = self.motion.apply(
-            self.xy[indices], self.headings[indices], actions
+            before, self.headings[indices], actions
         )
+        moved = np.hypot(*(self.xy[indices] - before).T)
+        self.bumped[indices] = (actions == MOVE_FORWARD) & (moved < 0.5 * self.config.forward_step)
         self.steps[indices] += 1
         self.forward_actions[indices] += actions == MOVE_FORWARD
         success = self.distance_to_goal()[indices] <= self.config.goal_radius
@@ -135,6 +143,7 @@ class Simulator:
         out: dict[str, np.ndarray] = {}
         for sensor in self.sensors:
             out.update(sensor.observe(xy, headings))
+        out["bump"] = self.bumped[indices].astype(np.int64)
         return out
 
     def distance_to_goal(self) -> np.ndarray:

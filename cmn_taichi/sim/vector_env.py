@@ -17,9 +17,10 @@ heading, not where it is. Each of the B slots runs one episode at a time.
 ## Observation Space
 
 A ``Dict`` batched over slots: ``heading`` (``Discrete(4)``: 0 east, 1 north, 2 west, 3 south),
-and as configured ``grid`` (the Task CG crop of the coarse map around the robot's true cell,
-egocentric, ``Box(0, 1, (n, n), uint8)``) and / or ``panorama`` (front, left, back, right views,
-``Box(0, 255, (4, H, W, 3), uint8)``, with ``depth`` on request).
+``bump`` (``Discrete(2)``: 1 where the last action was a forward step that moved the robot less
+than half of it), and as configured ``grid`` (the Task CG crop of the coarse map around the
+robot's true cell, egocentric, ``Box(0, 1, (n, n), uint8)``) and / or ``panorama`` (front,
+left, back, right views, ``Box(0, 255, (4, H, W, 3), uint8)``, with ``depth`` on request).
 
 ``info`` holds the goal as marked on the robot's map (``goal_cell``, row and column of the map),
 ``episode_started`` (which slots began an episode in this call: all slots reset, and under

@@ -30,7 +30,7 @@ def test_gymnasium_checker_passes_on_grid_and_panorama(world, taichi_cpu):
 def test_made_by_name_through_the_registry(taichi_cpu):
     env = gym.make(cmn_taichi.ENV_ID, house="test_01", mpp=0.4, observation="grid")
     observation, info = env.reset(seed=3)
-    assert set(observation) == {"heading", "grid"} and observation["grid"].shape == (3, 3)
+    assert set(observation) == {"heading", "bump", "grid"} and observation["grid"].shape == (3, 3)
     assert env.observation_space.contains(observation)
     envs = gym.make_vec(
         cmn_taichi.ENV_ID,

@@ -101,7 +101,7 @@ def test_a_pickled_panorama_env_sees_what_the_original_sees(world, taichi_cpu, m
     for each in (env, unpickled):
         runs.append([each.reset(seed=7)[0]] + [each.step(action)[0] for action in actions])
     for original, copy in zip(*runs, strict=True):
-        assert set(copy) == {"heading", "grid", "panorama", "depth"}
+        assert set(copy) == {"heading", "bump", "grid", "panorama", "depth"}
         for key, value in original.items():
             np.testing.assert_array_equal(copy[key], value, key)
 

@@ -105,3 +105,22 @@ def test_segment_checks_agree_with_sampling_every_segment():
     brute = sim.world.space.is_navigable(points[..., 0], points[..., 1]).all(axis=1)
     np.testing.assert_array_equal(sim.motion.segment_free(starts, ends), brute)
     assert 0 < brute.sum() < len(brute)
+
+
+def test_the_bump_sensor_reports_a_blocked_forward_step_only():
+    """Facing the east edge of navigable space 0.05 m from it, a forward step moves at most
+    0.05 m (sliding finds no way along a wall met head on): blocked, under half of 0.15 m. A
+    turn is no bump, nor a step along the room; a new episode starts without one."""
+    sim = simulator(room())
+    sim.start(ONE, [episode(3.85, 1.5, EAST)])
+    assert sim.observe(ONE)["bump"].tolist() == [0]
+    _step(sim, MOVE_FORWARD)
+    assert sim.observe(ONE)["bump"].tolist() == [1]
+    _step(sim, TURN_LEFT)
+    assert sim.observe(ONE)["bump"].tolist() == [0]
+    _step(sim, MOVE_FORWARD)  # north, along the wall: a whole step
+    assert sim.observe(ONE)["bump"].tolist() == [0] and sim.xy[0, 1] == pytest.approx(1.65)
+    sim.start(ONE, [episode(3.85, 1.5, EAST)])
+    _step(sim, MOVE_FORWARD)
+    sim.start(ONE, [episode(1.0, 1.0, EAST)])
+    assert sim.observe(ONE)["bump"].tolist() == [0]

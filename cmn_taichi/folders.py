@@ -5,7 +5,8 @@ its output folder under an OS file lock for its whole life (:func:`hold`), so th
 into the same folder stops at once and says which process holds it, instead of mixing its
 records with the first's. The lock is ``flock`` on a hidden file in the folder, released by the
 kernel when the process ends, however it ends, so a crash leaves no stale lock; the file is
-removed on a normal exit.
+removed on a normal exit. (POSIX systems: Linux and macOS. Where ``fcntl`` is missing, as on
+Windows, the folder is not locked.)
 
 Names read back from a folder's own records (a manifest's shard files) are resolved inside the
 folder or refused (:func:`inside`), and a run's records are never written through a symbolic
@@ -17,14 +18,19 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
 import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from cmn_taichi.errors import CmnError
 
+try:
+    import fcntl
+except ImportError:  # Windows
+    fcntl = None  # type: ignore[assignment]
+
 LOCK = ".cmn_taichi.lock"
+NO_FOLLOW = getattr(os, "O_NOFOLLOW", 0)  # opening a symbolic link fails (POSIX)
 
 
 @contextlib.contextmanager
@@ -48,7 +54,9 @@ def hold(folder: str | Path, what: str | None = None, name: str = LOCK) -> Itera
     try:
         yield folder
     finally:
-        path.unlink(missing_ok=True)
+        # removed while still held: closed first, another run could lock it and lose it
+        with contextlib.suppress(OSError):  # Windows removes no open file: it stays, unlocked
+            path.unlink(missing_ok=True)
         os.close(handle)
         if made:
             with contextlib.suppress(OSError):  # kept where the run wrote into it
@@ -58,9 +66,10 @@ def hold(folder: str | Path, what: str | None = None, name: str = LOCK) -> Itera
 def _acquire(path: Path, what: str) -> int:
     """A descriptor of ``path`` under this process's exclusive lock, with our PID in it."""
     while True:
-        handle = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        handle = os.open(path, os.O_RDWR | os.O_CREAT | NO_FOLLOW, 0o644)
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if fcntl is not None:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
             os.close(handle)
             if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
@@ -129,7 +138,7 @@ def refuse_links(folder: Path, names: Iterable[str]) -> None:
 def append_text(path: Path, text: str) -> None:
     """Append ``text`` to ``path`` (made where missing), never through a symbolic link, and
     flush it to the file before returning."""
-    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW
+    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | NO_FOLLOW
     try:
         handle = os.open(path, flags, 0o644)
     except OSError as exc:

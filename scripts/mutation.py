@@ -153,8 +153,8 @@ MUTANTS = (
     Mutant(
         "point sampling at the cell's corner, not its centre",
         "cmn_taichi/maps/coarse.py",
-        "origin_x=float(ax - (b + 0.5) * meters_per_cell),",
-        "origin_x=float(ax - b * meters_per_cell),",
+        "origin_x=float(ax - (border + 0.5) * meters_per_cell),",
+        "origin_x=float(ax - border * meters_per_cell),",
         MAPS,
     ),
     Mutant(
@@ -227,7 +227,11 @@ MUTANTS = (
         "cmn_taichi/scene/navigable.py",
         "keep = (z <= top - headroom) & (area > 0)",
         "keep = area > 0",
-        ("tests/scene/test_loading.py", "tests/scene/test_navigable.py"),
+        (
+            "tests/scene/test_loading.py",
+            "tests/scene/test_navigable.py",
+            "tests/scene/test_storeys_and_floors.py",
+        ),
     ),
     Mutant(
         "far-off houses not recentred",
@@ -246,7 +250,7 @@ MUTANTS = (
     Mutant(
         "run records without the inputs' hashes",
         "cmn_taichi/cli/evaluate.py",
-        'settings["inputs"] = _input_digests(args, [name for name, _ in houses])',
+        'settings["inputs"] = _input_digests(args, [house.name for house in houses])',
         'settings["inputs"] = {}',
         ("tests/cli/test_evaluate_cli.py",),
     ),
@@ -267,8 +271,8 @@ MUTANTS = (
     Mutant(
         "ROS maps: negate ignored",
         "cmn_taichi/maps/ros.py",
-        "occupancy = pixels / 255.0 if negate else (255.0 - pixels) / 255.0",
-        "occupancy = (255.0 - pixels) / 255.0",
+        "    if negate:\n        value = 255.0 - value",
+        "    if False:\n        value = 255.0 - value",
         ("tests/maps",),
     ),
     # --- the local-occupancy predictor and Task CI
@@ -282,7 +286,7 @@ MUTANTS = (
     Mutant(
         "the prediction left in the robot's frame",
         "cmn_taichi/agents/occupancy.py",
-        "self.last[chosen] = egocentric_to_map(predicted, headings)",
+        "self.last[chosen] = egocentric_to_map(predicted, headings[chosen])",
         "self.last[chosen] = predicted",
         ("tests/perception", "tests/evaluation"),
     ),
@@ -315,10 +319,10 @@ MUTANTS = (
         FILTER,
     ),
     Mutant(
-        "predicted maps scored unrounded",
+        "predicted maps thresholded at 0.4, not rounded",
         "cmn_taichi/filter/kernels.py",
-        "rounded = np.round(np.asarray(prediction, dtype=np.float32))",
-        "rounded = np.asarray(prediction, dtype=np.float32)",
+        "rounded = pack_pixels(np.round(np.asarray(prediction, dtype=np.float32)) > 0.5)",
+        "rounded = pack_pixels(np.asarray(prediction, dtype=np.float32) > 0.4)",
         FILTER,
     ),
     Mutant(

@@ -148,6 +148,9 @@ def test_a_map_with_no_free_cell_or_finer_than_its_metric_map_is_refused(method)
     assert coarse_grid_map(metric, 0.5, bounds, config).grid.min() == 0
     with pytest.raises(CmnError, match="no free cell"):  # one cell, inside its border
         coarse_grid_map(metric, 100.0, bounds, config)
+    walled_in = OccupancyMap(np.ones_like(fine), metric.spec)  # 6 x 6 cells, none of them free
+    with pytest.raises(CmnError, match="has no free cell"):
+        coarse_grid_map(walled_in, 0.5, bounds, config)
     with pytest.raises(CmnError, match="finer than its metric map"):
         coarse_grid_map(metric, 0.02, bounds, config)
     for bad in (0.0, -0.3, float("nan"), float("inf")):

@@ -156,3 +156,15 @@ def test_a_fine_grid_of_more_cells_than_a_grid_may_hold_is_refused_before_it_is_
     mesh = mesh_from_scene(room_scene(4.0, 3.0), up="z")
     with pytest.raises(CmnError, match="more than the 100,000,000 a grid may hold"):
         compute_navigable_space(mesh, NavigableConfig(cell_size=1e-4))
+
+
+def test_a_roof_wider_than_the_house_is_not_its_floor():
+    """A flat roof slab overhanging the room three times over (its top 3 x the floor's area, at
+    2.6 m): the fullest upward height, but with no house above it, so the floor stays the
+    floor; without the headroom rule the roof would be the fullest candidate and the floor,
+    under a third of it, none."""
+    scene = room_scene(4.0, 3.0, table=False)
+    scene.add_geometry(box([12.0, 9.0, 0.1], [2.0, 1.5, 2.55]), geom_name="roof")
+    space = compute_navigable_space(mesh_from_scene(scene, up="z"))
+    assert abs(space.floor_height) < 0.05
+    assert space.navigable.mean() > 0.05  # the room's floor, not the roof's top

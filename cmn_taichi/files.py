@@ -113,42 +113,52 @@ def read_rgb(path: str | Path):
         CmnError: no such file, not an image Pillow can decode, or one of more than
             :data:`MAX_IMAGE_PIXELS`.
     """
-    import warnings
-
     import numpy as np
-    from PIL import Image, UnidentifiedImageError
 
     from cmn_taichi.errors import CmnError
 
     path = Path(path)
     if not path.is_file():
         raise CmnError(f"image not found: {path}")
-    try:  # Pillow, not OpenCV: its decoders report a broken file by raising, not on stderr
-        with warnings.catch_warnings():  # our own bound below, not Pillow's bomb warning
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(path) as image:
-                check_image_size(image.size, path)
-                return np.asarray(image.convert("RGB"))
-    except Image.DecompressionBombError:  # Pillow's own bound, above ours
-        raise CmnError(
-            f"image {path} has more than the {MAX_IMAGE_PIXELS:,} pixels this reads; scale it "
-            "down first"
-        ) from None
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise CmnError(f"cannot read image {path}: {exc}") from None
+    # Pillow, not OpenCV: its decoders report a broken file by raising, not on stderr
+    with open_image(path, "image", MAX_IMAGE_PIXELS, "pixels this reads") as image:
+        try:
+            return np.asarray(image.convert("RGB"))
+        except (OSError, ValueError) as exc:  # a file cut short is found as it is decoded
+            raise CmnError(f"cannot read image {path}: {exc}") from None
 
 
-def check_image_size(size: tuple[int, int], path: Path) -> None:
-    """Refuse an image of ``size`` (width, height, from its header) over MAX_IMAGE_PIXELS.
+def open_image(path: Path, what: str, max_pixels: int, unit: str):
+    """``path`` opened with Pillow, its header read and its pixels not yet decoded, so that an
+    image too large to hold is refused before it is: ours the bound, not Pillow's bomb warning.
+
+    Args:
+        what: what the messages call it; ``unit``: what ``max_pixels`` counts, as they say it
+            ("more than the 64,000,000 pixels this reads").
 
     Raises:
-        CmnError: it is larger.
+        CmnError: not an image Pillow reads, or one of more than ``max_pixels`` pixels.
     """
+    import re
+    import warnings
+
+    from PIL import Image, UnidentifiedImageError
+
     from cmn_taichi.errors import CmnError
 
-    width, height = size
-    if width * height > MAX_IMAGE_PIXELS:
-        raise CmnError(
-            f"image {path} is {width} x {height} pixels, more than the {MAX_IMAGE_PIXELS:,} "
-            "this reads; scale it down first"
-        )
+    too_large = f"more than the {max_pixels:,} {unit}"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # bounded below
+            image = Image.open(path)
+    except Image.DecompressionBombError as exc:  # twice Pillow's own bound, and above ours
+        pixels = re.search(r"\((\d+) pixels\)", str(exc))
+        size = f" ({int(pixels[1]):,} pixels)" if pixels else ""
+        raise CmnError(f"{what} {path} has {too_large}{size}") from None
+    except (OSError, UnidentifiedImageError, ValueError) as exc:
+        raise CmnError(f"cannot read {what} {path}: {exc}") from None
+    width, height = image.size
+    if width * height > max_pixels:
+        image.close()
+        raise CmnError(f"{what} {path} is {width:,} x {height:,} pixels, {too_large}")
+    return image

@@ -5,12 +5,12 @@ the ROS ``map_server`` format (.yaml and .pgm, :mod:`cmn_taichi.maps.ros`)."""
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from cmn_taichi import files
 from cmn_taichi.config import MAX_GRID_CELLS, MIN_CELL_SIZE
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
@@ -206,29 +206,11 @@ def _grid_from_image(path: Path) -> np.ndarray:
 
 
 def open_image(path: Path, what: str = "map image"):
-    """``path`` opened with Pillow, its header read and its pixels not yet decoded.
+    """``path`` opened with Pillow, its header read and its pixels not yet decoded
+    (:func:`cmn_taichi.files.open_image`).
 
     Raises:
         CmnError: not an image Pillow reads, or one of more than :data:`MAX_GRID_CELLS` pixels
             (``what`` names it).
     """
-    import re
-
-    from PIL import Image, UnidentifiedImageError
-
-    too_large = f"more than the {MAX_GRID_CELLS:,} cells a map may hold"
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # bounded below
-            image = Image.open(path)
-    except Image.DecompressionBombError as exc:  # twice Pillow's own bound, and above ours
-        pixels = re.search(r"\((\d+) pixels\)", str(exc))
-        size = f" ({int(pixels[1]):,} pixels)" if pixels else ""
-        raise CmnError(f"{what} {path} has {too_large}{size}") from None
-    except (OSError, UnidentifiedImageError, ValueError) as exc:
-        raise CmnError(f"cannot read {what} {path}: {exc}") from None
-    width, height = image.size
-    if width * height > MAX_GRID_CELLS:
-        image.close()
-        raise CmnError(f"{what} {path} is {width:,} x {height:,} pixels, {too_large}")
-    return image
+    return files.open_image(path, what, MAX_GRID_CELLS, "cells a map may hold")

@@ -243,6 +243,17 @@ def _weigh(
         row_sums[b, r] = total
 
 
+@ti.func
+def _episode_totals(row_sums: ti.template(), totals: ti.template()):
+    """Each episode's total, its row sums added in order (a parallel loop over episodes where
+    it stands at a kernel's top level)."""
+    for b in range(row_sums.shape[0]):
+        total = 0.0
+        for r in range(row_sums.shape[1]):
+            total += row_sums[b, r]
+        totals[b] = total
+
+
 @ti.kernel
 def _normalise(
     weights: ti.types.ndarray(dtype=ti.f32, ndim=3),
@@ -250,11 +261,7 @@ def _normalise(
     fallback: ti.types.ndarray(dtype=ti.f32, ndim=3),
     totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
 ):
-    for b in range(weights.shape[0]):
-        total = 0.0
-        for r in range(weights.shape[1]):
-            total += row_sums[b, r]
-        totals[b] = total
+    _episode_totals(row_sums, totals)
     for b, r in ti.ndrange(weights.shape[0], weights.shape[1]):
         for c in range(weights.shape[2]):
             if totals[b] > 0.0:
@@ -288,11 +295,7 @@ def _weigh_bump(
             out[b, r, c] = weight
             total += weight
         row_sums[b, r] = total
-    for b in range(belief.shape[0]):
-        total = 0.0
-        for r in range(belief.shape[1]):
-            total += row_sums[b, r]
-        totals[b] = total
+    _episode_totals(row_sums, totals)
     for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
         if bumped[b] != 0 and totals[b] > 0.0:
             for c in range(cols):

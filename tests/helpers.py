@@ -5,6 +5,32 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from cmn_taichi.actions import map_to_egocentric
+from cmn_taichi.grid import GridSpec
+from cmn_taichi.maps.coarse import OccupancyMap
+
+# A coarse map of five free cells worked by hand: a corridor of four running east, and one cell
+# south of its west end (0.3 m cells).
+CORRIDOR = np.array(
+    [
+        [1, 1, 1, 1, 1, 1],
+        [1, 0, 0, 0, 0, 1],
+        [1, 0, 1, 1, 1, 1],
+        [1, 1, 1, 1, 1, 1],
+    ],
+    dtype=np.uint8,
+)
+CORRIDOR_MAP = OccupancyMap(CORRIDOR, GridSpec(0.0, 1.2, 0.3, *CORRIDOR.shape))
+
+
+def corridor_observations(cells, headings) -> tuple[dict, list[np.ndarray]]:
+    """Task CG observations of robots at ``cells`` of CORRIDOR facing ``headings``: each
+    robot's egocentric crop, cut out by hand, and the crops in the map frame."""
+    padded = np.pad(CORRIDOR, 1, constant_values=1)
+    crops = [padded[r : r + 3, c : c + 3] for r, c in cells]
+    grids = np.stack([map_to_egocentric(crop, h) for crop, h in zip(crops, headings, strict=True)])
+    return {"heading": np.array(headings), "grid": grids}, crops
+
 
 def box(extents, center) -> trimesh.Trimesh:
     return trimesh.creation.box(extents, trimesh.transformations.translation_matrix(center))

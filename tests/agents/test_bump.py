@@ -4,32 +4,17 @@ CMN itself ignores the sensor. Checked on a five-cell map worked by hand."""
 
 import numpy as np
 import pytest
+from helpers import CORRIDOR, CORRIDOR_MAP, corridor_observations
 
-from cmn_taichi.actions import EAST, MOVE_FORWARD, map_to_egocentric
+from cmn_taichi.actions import EAST, MOVE_FORWARD
 from cmn_taichi.config import BumpConfig
 from cmn_taichi.evaluation.methods import make_agent
 from cmn_taichi.filter.bayes import corrected_belief, measurement_likelihood
-from cmn_taichi.grid import GridSpec
-from cmn_taichi.maps.coarse import OccupancyMap
-
-# five free cells: a corridor of four running east, and one cell south of its west end
-MAP = np.array(
-    [
-        [1, 1, 1, 1, 1, 1],
-        [1, 0, 0, 0, 0, 1],
-        [1, 0, 1, 1, 1, 1],
-        [1, 1, 1, 1, 1, 1],
-    ],
-    dtype=np.uint8,
-)
-OCCUPANCY = OccupancyMap(MAP, GridSpec(0.0, 1.2, 0.3, *MAP.shape))
 
 
 def _observations(cells, headings, bumps):
-    padded = np.pad(MAP, 1, constant_values=1)
-    crops = [padded[r : r + 3, c : c + 3] for r, c in cells]
-    grids = np.stack([map_to_egocentric(crop, h) for crop, h in zip(crops, headings, strict=True)])
-    return {"heading": np.array(headings), "grid": grids, "bump": np.array(bumps)}, crops
+    observations, crops = corridor_observations(cells, headings)
+    return {**observations, "bump": np.array(bumps)}, crops
 
 
 def test_a_blocked_step_moves_no_belief_and_weighs_it_by_the_bump(taichi_cpu):
@@ -39,7 +24,7 @@ def test_a_blocked_step_moves_no_belief_and_weighs_it_by_the_bump(taichi_cpu):
     the ratio at MPP 0.3, the east end and the south cell (occupied east of them) by 1, then
     the new crop as eq. 3 weighs it. Episode 1 moved through eq. 1 instead."""
     agent = make_agent("cmn-bump")
-    agent.reset(OCCUPANCY, 2)
+    agent.reset(CORRIDOR_MAP, 2)
     goals = np.array([(1, 3), (1, 3)])  # not where the estimate goes: no restart
     agent.start(np.arange(2), goals, [np.random.default_rng(b) for b in (0, 1)])
     active = np.array([True, True])
@@ -51,12 +36,12 @@ def test_a_blocked_step_moves_no_belief_and_weighs_it_by_the_bump(taichi_cpu):
     agent.act(second, active)
     after = agent.state().belief
     ratio = BumpConfig().free_ahead_at(0.3)
-    weights = np.ones(MAP.shape)
+    weights = np.ones(CORRIDOR.shape)
     weights[1, 1:4] = ratio  # east of them is free
     bumped = before[0] * weights / (before[0] * weights).sum()
-    expected = corrected_belief(bumped, measurement_likelihood(crops[0], MAP), 2.0, 1.0)
+    expected = corrected_belief(bumped, measurement_likelihood(crops[0], CORRIDOR), 2.0, 1.0)
     np.testing.assert_allclose(after[0], expected, atol=1e-6)
-    unmoved = corrected_belief(before[1], measurement_likelihood(crops[1], MAP), 2.0, 1.0)
+    unmoved = corrected_belief(before[1], measurement_likelihood(crops[1], CORRIDOR), 2.0, 1.0)
     assert np.abs(after[1] - unmoved).max() > 1e-3  # it went through eq. 1
 
 
@@ -65,7 +50,7 @@ def test_cmn_ignores_the_bump_sensor(taichi_cpu):
     beliefs = []
     for bump in (0, 1):
         agent = make_agent("cmn")
-        agent.reset(OCCUPANCY, 1)
+        agent.reset(CORRIDOR_MAP, 1)
         agent.start(np.arange(1), np.array([(1, 4)]), [np.random.default_rng(3)])
         agent.act(_observations([(1, 1)], [EAST], [0])[0], np.array([True]))
         agent.last_actions[:] = MOVE_FORWARD

@@ -6,30 +6,17 @@ navigator), each with episodes that turned beside one that moved."""
 
 import numpy as np
 import pytest
+from helpers import CORRIDOR, CORRIDOR_MAP, corridor_observations
 
-from cmn_taichi.actions import EAST, MOVE_FORWARD, NORTH, TURN_LEFT, map_to_egocentric
+from cmn_taichi.actions import EAST, MOVE_FORWARD, NORTH, TURN_LEFT
 from cmn_taichi.agents.localizer import GridLocalizer
 from cmn_taichi.evaluation.methods import make_agent
 from cmn_taichi.filter.bayes import corrected_belief, measurement_likelihood
-from cmn_taichi.grid import GridSpec
-from cmn_taichi.maps.coarse import OccupancyMap
-
-# five free cells: a corridor of four running east, and one cell south of its west end
-MAP = np.array(
-    [
-        [1, 1, 1, 1, 1, 1],
-        [1, 0, 0, 0, 0, 1],
-        [1, 0, 1, 1, 1, 1],
-        [1, 1, 1, 1, 1, 1],
-    ],
-    dtype=np.uint8,
-)
-OCCUPANCY = OccupancyMap(MAP, GridSpec(0.0, 1.2, 0.3, *MAP.shape))
 
 
 def _by_hand(corridor, south):
-    """A belief over MAP from its corridor's four values (west to east) and the south cell's."""
-    belief = np.zeros(MAP.shape)
+    """A belief over CORRIDOR from its four corridor values (west to east) and the south cell's."""
+    belief = np.zeros(CORRIDOR.shape)
     belief[1, 1:5], belief[2, 1] = corridor, south
     return belief
 
@@ -43,7 +30,7 @@ def test_a_turn_leaves_the_belief_where_a_move_beside_it_shifts_it(taichi_cpu, n
     occupied), with CMN's p the first U[0, 1] draw of episode 0's generator and RMN's p = 1.
     The turned episodes keep 1/5 everywhere."""
     localizer = GridLocalizer(noisy=noisy)
-    localizer.reset(OCCUPANCY, 3)
+    localizer.reset(CORRIDOR_MAP, 3)
     localizer.start(np.arange(3), [np.random.default_rng(seed) for seed in range(3)])
     localizer.predict(np.array([EAST, NORTH, EAST]), np.array([True, False, False]))
     p = np.random.default_rng(0).uniform(0.0, 1.0) if noisy else 1.0
@@ -55,15 +42,6 @@ def test_a_turn_leaves_the_belief_where_a_move_beside_it_shifts_it(taichi_cpu, n
         np.testing.assert_allclose(belief[turned], _by_hand([fifth] * 4, fifth), atol=1e-7)
 
 
-def _observations(cells, headings):
-    """Task CG observations of robots at ``cells`` facing ``headings``: each robot's egocentric
-    crop of MAP, cut out by hand."""
-    padded = np.pad(MAP, 1, constant_values=1)
-    crops = [padded[r : r + 3, c : c + 3] for r, c in cells]
-    grids = np.stack([map_to_egocentric(crop, h) for crop, h in zip(crops, headings, strict=True)])
-    return {"heading": np.array(headings), "grid": grids}, crops
-
-
 def test_the_navigator_moves_a_belief_after_a_forward_step_only(taichi_cpu):
     """CMN in Task CG, two episodes: both observe the corridor's west end facing east, then
     episode 0 moves one cell east and episode 1 turns left, and both observe again. The turned
@@ -71,19 +49,19 @@ def test_the_navigator_moves_a_belief_after_a_forward_step_only(taichi_cpu):
     reference, w_obs = 2, w_trans = 1, with no eq. 1 between); the moved episode's is not (it
     went through eq. 1, whose p comes from its generator)."""
     agent = make_agent("cmn")
-    agent.reset(OCCUPANCY, 2)
+    agent.reset(CORRIDOR_MAP, 2)
     goals = np.array([(1, 4), (1, 4)])  # the corridor's east end
     agent.start(np.arange(2), goals, [np.random.default_rng(b) for b in (0, 1)])
     active = np.array([True, True])
-    first, _ = _observations([(1, 1), (1, 1)], [EAST, EAST])
+    first, _ = corridor_observations([(1, 1), (1, 1)], [EAST, EAST])
     agent.act(first, active)
     before = agent.state().belief.astype(np.float64)
     agent.last_actions[:] = (MOVE_FORWARD, TURN_LEFT)  # what the robots did, as in the env
-    second, crops = _observations([(1, 2), (1, 1)], [EAST, NORTH])
+    second, crops = corridor_observations([(1, 2), (1, 1)], [EAST, NORTH])
     agent.act(second, active)
     after = agent.state().belief
     weighed_alone = [
-        corrected_belief(before[b], measurement_likelihood(crops[b], MAP), 2.0, 1.0)
+        corrected_belief(before[b], measurement_likelihood(crops[b], CORRIDOR), 2.0, 1.0)
         for b in range(2)
     ]
     np.testing.assert_allclose(after[1], weighed_alone[1], atol=1e-6)

@@ -121,7 +121,7 @@ def load(path: str | Path) -> Checkpoint:
     return Checkpoint(model.eval(), record, path)
 
 
-ENTRIES: dict[str, tuple[type, ...]] = {
+ENTRIES: dict[str, type | tuple] = {
     "architecture": (str,),
     "config": (dict,),
     "input_size": (int,),
@@ -135,15 +135,11 @@ some uses read, is checked where it is read: :attr:`Checkpoint.mpp`)."""
 def _check_entries(payload: dict, path: Path) -> None:
     """Refuse a checkpoint missing an entry of :data:`ENTRIES`, or with one of another type, or
     with weights that are not tensors."""
-    for key, kinds in ENTRIES.items():
-        if key not in payload:
-            raise CmnError(f"checkpoint {path} is damaged: it has no {key!r}")
-        value = payload[key]
-        if not isinstance(value, kinds) or isinstance(value, bool):
-            names = " or ".join(kind.__name__ for kind in kinds)
-            raise CmnError(
-                f"checkpoint {path} is damaged: its {key!r} is {type(value).__name__}, not {names}"
-            )
+    from cmn_taichi.files import shape_error
+
+    wrong = shape_error(payload, ENTRIES)
+    if wrong:
+        raise CmnError(f"checkpoint {path} is damaged: {wrong}")
     strays = [str(k) for k, v in payload["state_dict"].items() if not isinstance(v, torch.Tensor)]
     if strays:
         raise CmnError(f"checkpoint {path} is damaged: not a tensor: {', '.join(strays[:3])}")

@@ -200,7 +200,7 @@ def storey_floors(
             f"no floor: no upward-facing surface has {headroom:g} m of the house above it (a "
             "box seen from outside, walls without a floor, or the wrong --up?)"
         )
-    bins, inverse = np.unique(np.floor(z / bin_size).astype(np.int64), return_inverse=True)
+    _, inverse = np.unique(np.floor(z / bin_size).astype(np.int64), return_inverse=True)
     area_per_bin = np.bincount(inverse, weights=area)
     candidates = [
         float(np.average(z[inverse == b], weights=area[inverse == b] + 1e-12))

@@ -82,6 +82,8 @@ class CoarseMapConfig:
 
 
 SPL_REFERENCES = ("actions", "geodesic")
+ACTUATION_NOISES = ("none", "locobot", "locobot-lite")  # the models of cmn_taichi.sim.actuation
+HEADINGS = ("known", "unknown")
 CROP_AT = ("sample", "nearest-free")
 CELL_OFFSETS = ("sample", "authors")
 
@@ -103,8 +105,31 @@ class EnvConfig:
     # the robot's cell: the one of the nearest sample point ("sample"), or the authors' code's
     # floor((x - min) / MPP) + 2 with its border, half a cell south-east of it ("authors")
     cell_offset: str = "sample"
+    # Beyond the paper, a real robot's terms (off by default: the paper's protocol):
+    # each action's true motion drawn from a LoCoBot noise model (cmn_taichi.sim.actuation),
+    # its noise multiplied by actuation_noise_scale; the robot observes the heading it intended
+    # (its turns counted) unless it has a compass, which gives the true one's nearest quarter
+    actuation_noise: str = "none"
+    actuation_noise_scale: float = 1.0
+    compass: bool = False
+    # "unknown": the robot is not told its heading at all (no heading observation)
+    heading: str = "known"
 
     def __post_init__(self) -> None:
+        if self.actuation_noise not in ACTUATION_NOISES:
+            raise CmnError(
+                f"unknown actuation noise {self.actuation_noise!r}; use "
+                f"{', '.join(ACTUATION_NOISES)}"
+            )
+        if not (np.isfinite(self.actuation_noise_scale) and self.actuation_noise_scale >= 0):
+            raise CmnError(
+                f"the actuation noise scale must be finite and >= 0, got "
+                f"{self.actuation_noise_scale}"
+            )
+        if self.heading not in HEADINGS:
+            raise CmnError(f"unknown heading {self.heading!r}; use known or unknown")
+        if self.compass and self.heading == "unknown":
+            raise CmnError("a compass tells the heading; it cannot be unknown as well")
         if self.spl_reference not in SPL_REFERENCES:
             raise CmnError(f"unknown SPL reference {self.spl_reference!r}; use actions or geodesic")
         if self.crop_at not in CROP_AT:

@@ -5,7 +5,8 @@ episode begins in the slot (``start``), moves it with the robots' actions (``pre
 it with local occupancy (``correct``) and gives the location estimate, the belief's most probable
 cell (ties broken at random, paper IV-D). Each episode's random draws come from its own
 generator, handed over at ``start``.
-:class:`GridLocalizer` is the modified discrete Bayes filter, :class:`ParticleLocalizer` MCSE's
+:class:`GridLocalizer` is the modified discrete Bayes filter, :class:`HeadingLocalizer` the same
+over (cell, heading) for a robot not told its heading, :class:`ParticleLocalizer` MCSE's
 particle filter.
 """
 
@@ -21,6 +22,7 @@ from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
 from cmn_taichi.maps.rescale import rescale_nearest
 
 if TYPE_CHECKING:  # imported where used: they need Taichi initialized
+    from cmn_taichi.filter.heading_kernels import HeadingBayesFilter
     from cmn_taichi.filter.kernels import BatchBayesFilter
     from cmn_taichi.filter.particle_kernels import BatchParticleFilter
 
@@ -150,14 +152,18 @@ class GridLocalizer(_BatchFilterLocalizer):
         return NearestFreeCell(self.map)(np.column_stack([x, y]))
 
     def predict(self, headings: np.ndarray, moved: np.ndarray) -> None:
+        self.filter.predict(headings, self._transition_p(moved))
+        self._belief = None
+
+    def _transition_p(self, moved: np.ndarray) -> np.ndarray:
+        """(B,) eq. 1's p of each episode, 0 where it did not move."""
         p = np.zeros(self.batch)
         if self.noisy and self.config.transition_p == "step":
             p[moved] = min(1.0, self.forward_step / self.map.spec.cell_size)
         else:
             for b in np.flatnonzero(moved):  # eq. 1's p, drawn anew at every step of each episode
                 p[b] = self._rng(b).uniform(0.0, 1.0) if self.noisy else 1.0
-        self.filter.predict(headings, p)
-        self._belief = None
+        return p
 
     def bump(self, headings: np.ndarray, bumped: np.ndarray, free_ahead: float) -> None:
         """The episodes ``bumped`` (B,) took a move_forward along ``headings`` (B,) that was
@@ -183,6 +189,90 @@ class GridLocalizer(_BatchFilterLocalizer):
         """n coarse cells span n * MPP metres: that many rescaled cells, made odd."""
         factor = self.coarse_map.spec.cell_size / self.map.spec.cell_size
         return 2 * int(round(n * factor / 2)) + 1
+
+
+class HeadingLocalizer(GridLocalizer):
+    """CMN for a robot that is not told its heading (``--heading unknown``; ours, beyond the
+    paper): the modified discrete Bayes filter over (cell, heading), four times the states, on
+    the coarse map (:class:`~cmn_taichi.filter.heading_kernels.HeadingBayesFilter`).
+
+    A move_forward moves layer k along heading k by eq. 1 (one p for all four layers), a turn
+    passes layer k's mass to layer k + 1 (left) or k - 1 (right), and the egocentric local
+    occupancy is turned into the map frame by each layer's heading before eq. 2 weighs it. The
+    estimate is the most probable (cell, heading); :meth:`belief` is the belief over cells
+    alone (the layers added), as recorders and figures show it.
+    """
+
+    filter: HeadingBayesFilter  # type: ignore[assignment]
+
+    def __init__(self, config: AgentConfig = AgentConfig(), forward_step=EnvConfig.forward_step):
+        super().__init__(config, forward_step=forward_step)
+
+    def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
+        from cmn_taichi.runtime import ensure_taichi
+
+        ensure_taichi()
+        from cmn_taichi.filter.heading_kernels import HeadingBayesFilter
+
+        self.coarse_map = self.map = coarse_map
+        self.batch = batch
+        self.rngs = [None] * batch
+        self.filter = HeadingBayesFilter(
+            coarse_map.grid,
+            batch,
+            w_obs=self.config.w_obs,
+            w_trans=self.config.w_trans,
+            exact=self.config.likelihood == "exact",
+        )
+        self.headings = np.zeros(batch, dtype=np.int64)  # the last estimates' headings
+        self._belief: np.ndarray | None = None
+        self._heading_belief: np.ndarray | None = None
+
+    def predict(self, headings: np.ndarray | None, moved: np.ndarray) -> None:
+        """The episodes ``moved`` took a move_forward (``headings`` are unknown: ignored)."""
+        self.filter.predict(self._transition_p(moved))
+        self._belief = self._heading_belief = None
+
+    def turn(self, turns: np.ndarray) -> None:
+        """(B,) the episodes' last turns: +1 turn_left, -1 turn_right, 0 none."""
+        self.filter.turn(turns)
+        self._belief = self._heading_belief = None
+
+    def bump(self, headings: np.ndarray | None, bumped: np.ndarray, free_ahead: float) -> None:
+        self.filter.bump(bumped, free_ahead)
+        self._belief = self._heading_belief = None
+
+    def correct(self, local_occupancy: np.ndarray, chosen: np.ndarray | None = None) -> None:
+        """(B, n, n) local occupancy, *egocentric* (forward at the top): the robot cannot turn
+        it into the map frame itself."""
+        self.filter.correct(local_occupancy, chosen)
+        self._belief = self._heading_belief = None
+
+    def restart(self, episodes: np.ndarray) -> None:
+        super().restart(episodes)
+        self._heading_belief = None
+
+    def estimate(self, episode: int) -> tuple[int, int]:
+        """The most probable (cell, heading)'s cell, ties broken at random; its heading is
+        kept in :attr:`headings`."""
+        beliefs = self.heading_belief()[episode]
+        flat = beliefs.ravel()
+        best = np.flatnonzero(flat == flat.max())
+        index = best[0] if best.size == 1 else self._rng(episode).choice(best)
+        heading, row, col = np.unravel_index(index, beliefs.shape)
+        self.headings[episode] = heading
+        return int(row), int(col)
+
+    def heading_belief(self) -> np.ndarray:
+        """(B, 4, H, W): layer k the belief that the robot faces heading k."""
+        if self._heading_belief is None:
+            self._heading_belief = self.filter.belief()
+        return self._heading_belief
+
+    def belief(self) -> np.ndarray:
+        if self._belief is None:
+            self._belief = self.heading_belief().sum(axis=1)
+        return self._belief
 
 
 class ParticleLocalizer(_BatchFilterLocalizer):

@@ -9,9 +9,17 @@ from typing import cast
 
 import numpy as np
 
-from cmn_taichi.actions import ACTIONS, MOVE_FORWARD
+from cmn_taichi.actions import (
+    ACTIONS,
+    MOVE_FORWARD,
+    NORTH,
+    TURN_LEFT,
+    TURN_RIGHT,
+    egocentric_to_map,
+    map_to_egocentric,
+)
 from cmn_taichi.agents.base import AgentState
-from cmn_taichi.agents.localizer import GridLocalizer, Localizer
+from cmn_taichi.agents.localizer import GridLocalizer, HeadingLocalizer, Localizer
 from cmn_taichi.agents.occupancy import OccupancySource
 from cmn_taichi.config import BumpConfig
 from cmn_taichi.maps.coarse import OccupancyMap
@@ -34,7 +42,11 @@ class Navigator:
         moved by the last action, by the observation from before it, as the authors' code
         does (the first action then comes from the uniform belief); ``bump``: read the bump
         sensor (``cmn-bump``): a blocked step moves no belief and weighs it by the bump (a
-        :class:`~cmn_taichi.agents.localizer.GridLocalizer`'s), where None ignores it."""
+        :class:`~cmn_taichi.agents.localizer.GridLocalizer`'s), where None ignores it.
+
+        With a :class:`~cmn_taichi.agents.localizer.HeadingLocalizer` the robot is not told
+        its heading: it counts its own turns, hands the localizer its observations egocentric
+        and the turns it took, and plans from the most probable (cell, heading)."""
         self.occupancy, self.localizer, self.tree_depth = occupancy, localizer, tree_depth
         self.connectivity, self.lagged, self.bump = connectivity, lagged, bump
         if bump is not None and not isinstance(localizer, GridLocalizer):
@@ -53,6 +65,7 @@ class Navigator:
         self.last_actions = np.full(batch, -1)
         self.estimates = np.full((batch, 2), -1, dtype=np.int64)
         self.local_occupancy: np.ndarray | None = None
+        self.turns = np.zeros(batch, dtype=np.int64)  # quarter turns since the episode began
 
     def start(
         self, slots: np.ndarray, goal_cells: np.ndarray, rngs: Sequence[np.random.Generator]
@@ -64,8 +77,21 @@ class Navigator:
         self.planner.set_goals(slots, self.localizer.cells(goal_cells))
         self.last_actions[slots] = -1
         self.estimates[slots] = -1
+        self.turns[slots] = 0
 
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
+        blind = isinstance(self.localizer, HeadingLocalizer)
+        if blind:
+            turned = active * (
+                (self.last_actions == TURN_LEFT).astype(np.int64)
+                - (self.last_actions == TURN_RIGHT)
+            )
+            if np.any(turned):
+                cast(HeadingLocalizer, self.localizer).turn(turned)
+            self.turns = (self.turns + turned) % 4
+            # the occupancy sources turn their egocentric grids by a heading: by the turns
+            # counted (north at the start), which the localizer's input undoes below
+            observations = {**observations, "heading": (self.turns + NORTH) % 4}
         headings = np.asarray(observations["heading"])
         moved = (self.last_actions == MOVE_FORWARD) & active
         if self.bump is not None:
@@ -76,14 +102,17 @@ class Navigator:
         if np.any(moved):
             self.localizer.predict(headings, moved)
         self.local_occupancy = self.occupancy(observations, active)
+        observed = self.local_occupancy
+        if blind:
+            observed = map_to_egocentric(self.local_occupancy, headings)
         if not self.lagged:
-            self.localizer.correct(self.local_occupancy)
+            self.localizer.correct(observed)
         else:
             acted = active & (self.last_actions >= 0)  # a slot's first step has no earlier one
             if acted.any():
                 assert self.previous is not None  # set at every slot's earlier step
                 self.localizer.correct(self.previous, acted)
-            self.previous = np.array(self.local_occupancy, copy=True)
+            self.previous = np.array(observed, copy=True)
 
         actions = np.full(self.batch, MOVE_FORWARD)
         lost, planned, next_cells = [], [], []
@@ -102,10 +131,15 @@ class Navigator:
                 planned.append(b)
                 next_cells.append(next_cell)
         if planned:
+            if blind:  # from the heading of the most probable (cell, heading)
+                headings = cast(HeadingLocalizer, self.localizer).headings
             actions[planned] = self.planner.actions(
                 self.estimates[planned], np.array(next_cells), headings[planned]
             )
         self.localizer.restart(np.array(lost, dtype=np.int64))
+        if blind:  # shown in the map frame of the estimated headings
+            estimated = cast(HeadingLocalizer, self.localizer).headings
+            self.local_occupancy = egocentric_to_map(observed, estimated)
         self.last_actions = np.where(active, actions, -1)
         return actions
 

@@ -11,9 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from cmn_taichi.config import (
+    ACTUATION_NOISES,
     CELL_OFFSETS,
     COARSE_METHODS,
     CROP_AT,
+    HEADINGS,
     AgentConfig,
     CoarseMapConfig,
     EnvConfig,
@@ -242,6 +244,64 @@ def protocol_configs(args: argparse.Namespace, env: EnvConfig, agent: AgentConfi
         lagged_update=args.lagged_update or authors or agent.lagged_update,
     )
     return env, agent
+
+
+def add_robot_options(parser) -> None:
+    """A real robot's terms, beyond the paper (off by default): noisy actuation, a compass, an
+    unknown heading."""
+    parser.add_argument(
+        "--actuation-noise",
+        choices=ACTUATION_NOISES,
+        default=EnvConfig.actuation_noise,
+        help="each action's true motion drawn from habitat-sim's PyRobot noise model of the "
+        "LoCoBot or LoCoBot-Lite (ILQR controller), or none, the paper's exact 0.15 m and 90 "
+        "degrees (default %(default)s)",
+    )
+    parser.add_argument(
+        "--actuation-noise-scale",
+        type=number(0.0, 100.0),
+        default=None,
+        help="multiplier of the actuation noise, habitat-sim's noise_multiplier (default 1)",
+    )
+    parser.add_argument(
+        "--compass",
+        action="store_true",
+        help="with actuation noise: the robot observes its true heading's nearest quarter "
+        "(default: the heading it intended, its turns counted)",
+    )
+    parser.add_argument(
+        "--heading",
+        choices=HEADINGS,
+        default=EnvConfig.heading,
+        help="unknown: the robot is not told its heading; CMN's belief is then over cell and "
+        "heading (default %(default)s)",
+    )
+
+
+def robot_config(args: argparse.Namespace, env: EnvConfig) -> EnvConfig:
+    """``env`` with the ``add_robot_options`` choices.
+
+    Raises:
+        CmnError: a noise scale or compass without actuation noise, or a compass with an
+            unknown heading.
+    """
+    noisy = args.actuation_noise != "none"
+    if args.actuation_noise_scale is not None and not noisy:
+        raise CmnError("--actuation-noise-scale scales a noise model; give --actuation-noise")
+    if args.compass and not noisy:
+        raise CmnError(
+            "--compass corrects a heading that actuation noise turned; give --actuation-noise"
+        )
+    scale = EnvConfig.actuation_noise_scale
+    return replace(
+        env,
+        actuation_noise=args.actuation_noise,
+        actuation_noise_scale=scale
+        if args.actuation_noise_scale is None
+        else args.actuation_noise_scale,
+        compass=args.compass,
+        heading=args.heading,
+    )
 
 
 def add_coarse_options(parser: argparse.ArgumentParser) -> None:

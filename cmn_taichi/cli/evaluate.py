@@ -22,6 +22,7 @@ from cmn_taichi.cli.common import (
     add_metric_map_options,
     add_navmesh_options,
     add_protocol_options,
+    add_robot_options,
     add_up_flag,
     check_executor_options,
     check_output_folder,
@@ -38,6 +39,7 @@ from cmn_taichi.cli.common import (
     note_navmesh,
     parse_xy,
     protocol_configs,
+    robot_config,
     seed_number,
     use_own_coarse_map,
 )
@@ -60,9 +62,20 @@ from cmn_taichi.files import canonical, read_json, shape_error, write_atomically
 from cmn_taichi.folders import append_text, hold, holds_files, refuse_links
 from cmn_taichi.runtime import ARCHS
 
-VARIANT_FIELDS = ("crop_at", "cell_offset", "path_connectivity", "lagged_update", "transition_p")
-"""Options that vary the method (the authors' code's choices, eq. 1's p), kept in run.json where
-a run takes them (and out of the code's digest, whose defaults they do not change)."""
+VARIANT_FIELDS = (
+    "crop_at",
+    "cell_offset",
+    "path_connectivity",
+    "lagged_update",
+    "transition_p",
+    "actuation_noise",
+    "actuation_noise_scale",
+    "compass",
+    "heading",
+)
+"""Options that vary the method or the robot (the authors' code's choices, eq. 1's p, a real
+robot's terms), kept in run.json where a run takes them (and out of the code's digest, whose
+defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 LOCKSTEP = 256
 """Most episodes of a job stepped at once (a slot takes the next episode as one ends, which
@@ -244,6 +257,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
     add_protocol_options(parser)
+    add_robot_options(parser)
     parser.add_argument(
         "--transition-p",
         choices=TRANSITION_PS,
@@ -495,6 +509,8 @@ def _settings(args: argparse.Namespace) -> dict:
         "inflate": args.inflate if args.metric_map else None,
     }
     configs = _configs(args)
+    for name in _methods(args.methods):
+        METHODS[name].check_heading(configs)
     if configs.agent.lagged_update and "mcse" in _methods(args.methods):
         raise CmnError("the lagged update is the authors' CMN code's; drop it or MCSE")
     # where given only, so that a run made before these options resumes as it was
@@ -510,7 +526,9 @@ def _settings(args: argparse.Namespace) -> dict:
             if hasattr(config, name) and getattr(config, name) != getattr(defaults, name)
         },
     }
-    settings.update({k: str(v) if isinstance(v, Path) else v for k, v in optional.items() if v})
+    settings.update(
+        {k: str(v) if isinstance(v, Path) else v for k, v in optional.items() if v is not None}
+    )
     return settings
 
 
@@ -690,7 +708,9 @@ def _configs(args: argparse.Namespace) -> RunConfig:
     """The episode rules and navigators' parameters of the options."""
     env, agent = protocol_configs(
         args,
-        EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference),
+        robot_config(
+            args, EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference)
+        ),
         AgentConfig(
             tree_depth=args.tree_depth,
             likelihood=args.likelihood,

@@ -20,6 +20,7 @@ from cmn_taichi.cli.common import (
     add_metric_map_options,
     add_navmesh_options,
     add_protocol_options,
+    add_robot_options,
     add_up_flag,
     check_output_folder,
     coarse_config,
@@ -35,6 +36,7 @@ from cmn_taichi.cli.common import (
     parse_pose,
     parse_xy,
     protocol_configs,
+    robot_config,
     seed_number,
     use_own_coarse_map,
 )
@@ -196,6 +198,7 @@ def register(subparsers) -> None:
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
     add_protocol_options(what)
+    add_robot_options(what)
 
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -441,7 +444,8 @@ def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     from cmn_taichi.evaluation.runs import build_run
 
     figures = not args.no_figures and world.mesh is not None
-    env, agent = protocol_configs(args, EnvConfig(), AgentConfig(tree_depth=args.tree_depth))
+    env = robot_config(args, EnvConfig())
+    env, agent = protocol_configs(args, env, AgentConfig(tree_depth=args.tree_depth))
     configs = RunConfig(env=env, agent=agent)
     run = build_run(
         world,

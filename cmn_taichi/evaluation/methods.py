@@ -41,6 +41,8 @@ class MethodSpec:
             rescaled map), or ``"step"``, those of one forward step.
         parameters: the field of :class:`~cmn_taichi.config.RunConfig` holding its own
             parameters, None where it has none.
+        blind: it has a form for a robot not told its heading (``EnvConfig.heading``
+            "unknown").
     """
 
     name: str
@@ -52,6 +54,17 @@ class MethodSpec:
     rescaled: bool = False
     model_cells: Literal["map", "step"] = "map"
     parameters: str | None = None
+    blind: bool = False
+
+    def check_heading(self, configs: RunConfig) -> None:
+        """Raises CmnError where the run's robot is not told its heading and this method
+        needs it."""
+        if configs.env.heading == "unknown" and not self.blind:
+            forms = ", ".join(spec.name for spec in METHODS.values() if spec.blind)
+            raise CmnError(
+                f"{self.name} needs the robot's heading: it has no --heading unknown form "
+                f"({forms} have)"
+            )
 
     def model_mpp(self, mpp: float, configs: RunConfig) -> float:
         """The MPP of the local-occupancy model it reads panoramas with, on maps of ``mpp``."""
@@ -81,18 +94,22 @@ def _navigator(configs: RunConfig, occupancy, localizer, bump: bool = False):
     )
 
 
-def _cmn(configs: RunConfig, occupancy):
-    from cmn_taichi.agents.localizer import GridLocalizer
+def _cmn_localizer(configs: RunConfig):
+    """CMN's belief: over the coarse map's cells, or over (cell, heading) for a robot not told
+    its heading."""
+    from cmn_taichi.agents.localizer import GridLocalizer, HeadingLocalizer
 
-    localizer = GridLocalizer(configs.agent, forward_step=configs.env.forward_step)
-    return _navigator(configs, occupancy, localizer)
+    blind = configs.env.heading == "unknown"
+    kind = HeadingLocalizer if blind else GridLocalizer
+    return kind(configs.agent, forward_step=configs.env.forward_step)
+
+
+def _cmn(configs: RunConfig, occupancy):
+    return _navigator(configs, occupancy, _cmn_localizer(configs))
 
 
 def _cmn_bump(configs: RunConfig, occupancy):
-    from cmn_taichi.agents.localizer import GridLocalizer
-
-    localizer = GridLocalizer(configs.agent, forward_step=configs.env.forward_step)
-    return _navigator(configs, occupancy, localizer, bump=True)
+    return _navigator(configs, occupancy, _cmn_localizer(configs), bump=True)
 
 
 def _rmn(configs: RunConfig, occupancy):
@@ -141,6 +158,7 @@ METHODS: dict[str, MethodSpec] = {
             "CMN",
             "the Coarse Map Navigator: a belief on the coarse map, noisy transition (eq. 1)",
             _cmn,
+            blind=True,
         ),
         MethodSpec(
             "cmn-bump",
@@ -149,6 +167,7 @@ METHODS: dict[str, MethodSpec] = {
             "weighs it towards cells whose next cell ahead is occupied",
             _cmn_bump,
             parameters="bump",
+            blind=True,
         ),
         MethodSpec(
             "rmn",
@@ -186,7 +205,7 @@ METHODS: dict[str, MethodSpec] = {
             _mcse,
             parameters="mcse",
         ),
-        MethodSpec("rnd", "RND", "uniformly random actions", _rnd, sees_images=False),
+        MethodSpec("rnd", "RND", "uniformly random actions", _rnd, sees_images=False, blind=True),
     )
 }
 
@@ -205,8 +224,10 @@ def method(name: str) -> MethodSpec:
 def make_agent(name: str, configs: RunConfig = RunConfig(), occupancy=None):
     """The agent of method ``name``, reading local occupancy from ``occupancy`` (default the
     true crop, Task CG)."""
+    spec = method(name)
+    spec.check_heading(configs)
     if occupancy is None:
         from cmn_taichi.agents.occupancy import TrueLocalOccupancy
 
         occupancy = TrueLocalOccupancy()
-    return method(name).agent(configs, occupancy)
+    return spec.agent(configs, occupancy)

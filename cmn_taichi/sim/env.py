@@ -135,8 +135,8 @@ class CoarseMapNavEnv(gym.Env[dict[str, np.ndarray | int], np.int64]):
         """(H, 4 W, 3) uint8: front, left, back and right views from the robot's pose."""
         if self.render_mode is None:
             return None
-        xy, heading = self.sim.xy[0], self.sim.headings[0]
-        pose = np.array([[xy[0], xy[1], heading * np.pi / 2]])
+        xy = self.sim.xy[0]
+        pose = np.array([[xy[0], xy[1], self.sim.yaws()[0]]])
         rgb = self.sim.world.renderer(self.camera).render(pose).rgb[0]
         return np.concatenate(list(rgb), axis=1)
 

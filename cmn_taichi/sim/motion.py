@@ -4,7 +4,9 @@ batch of robots at once.
 A forward step that would leave navigable space slides along the obstacle, as Habitat's agents
 do (the authors' set-up): the robot ends at the navigable point within one step's reach, joined
 to its start by a free straight segment, that lies nearest to where the step would have taken
-it. With sliding off, a blocked step leaves the robot where it was.
+it. With sliding off, a blocked step leaves the robot where it was. A noisy action's
+displacement (:mod:`cmn_taichi.sim.actuation`) is filtered the same way (:meth:`Motion.move`),
+within the longest displacement the noise can draw.
 """
 
 from __future__ import annotations
@@ -19,16 +21,22 @@ from cmn_taichi.scene.navigable import NavigableSpace
 class Motion:
     """The motion model on one house's navigable space."""
 
-    def __init__(self, space: NavigableSpace, config: EnvConfig = EnvConfig()):
+    def __init__(
+        self, space: NavigableSpace, config: EnvConfig = EnvConfig(), reach: float | None = None
+    ):
+        """``reach``: the longest displacement :meth:`move` is given [m] (default one forward
+        step)."""
         self.space, self.config = space, config
+        reach = config.forward_step if reach is None else reach
         cell = space.spec.cell_size
-        self._slide_offsets = _disk_offsets(config.forward_step, cell / 2)
+        self._slide_offsets = _disk_offsets(reach, cell / 2)
+        self._slide_lengths = np.linalg.norm(self._slide_offsets, axis=1)
         # segments are checked at points at most a quarter cell apart
-        self._samples = int(np.floor(config.forward_step / (cell / 4) + 1e-6)) + 2
+        self._samples = int(np.floor(reach / (cell / 4) + 1e-6)) + 2
         # A point whose cell lies more than this many cells (centre to centre) from every cell
-        # off navigable space has all of navigable space within one step around it: the
+        # off navigable space has all of navigable space within one reach around it: the
         # distance to the nearest such cell's edge is at least (d - 1/2 - sqrt(2)/2) cells.
-        self._clear_cells = config.forward_step / cell + 0.5 + np.sqrt(0.5) + 1e-6
+        self._clear_cells = reach / cell + 0.5 + np.sqrt(0.5) + 1e-6
 
     def apply(
         self, xy: np.ndarray, headings: np.ndarray, actions: np.ndarray
@@ -53,7 +61,11 @@ class Motion:
 
     def forward(self, xy: np.ndarray, headings: np.ndarray) -> np.ndarray:
         """(B, 2) positions after one move_forward from (B, 2) ``xy`` along ``headings``."""
-        target = xy + self.config.forward_step * UNIT_VECTOR[headings]
+        return self.move(xy, xy + self.config.forward_step * UNIT_VECTOR[headings])
+
+    def move(self, xy: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """(B, 2) positions after displacements from (B, 2) ``xy`` towards ``target``, no longer
+        than the reach: the target where the straight way there is free, else the slide."""
         free = self.segment_free(xy, target)
         out = np.where(free[:, None], target, xy)
         blocked = np.flatnonzero(~free)
@@ -64,6 +76,9 @@ class Motion:
         ok = self.segment_free(starts.reshape(-1, 2), candidates.reshape(-1, 2)).reshape(
             candidates.shape[:2]
         )
+        # a slide goes no farther than the displacement would have (all of a step's disk)
+        length = np.linalg.norm(target[blocked] - xy[blocked], axis=1)
+        ok &= self._slide_lengths[None, :] <= length[:, None] + 1e-9
         distance = np.linalg.norm(candidates - target[blocked, None, :], axis=2)
         best = np.argmin(np.where(ok, distance, np.inf), axis=1)  # the first of equals
         slides = ok.any(axis=1)
@@ -72,8 +87,8 @@ class Motion:
 
     def segment_free(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """(N,) whether each straight segment from (N, 2) ``starts`` to ``ends`` stays on
-        navigable cells (segments no longer than one forward step), checked at points a quarter
-        cell apart where the start is not clear of every obstacle by a step."""
+        navigable cells (segments no longer than the reach), checked at points a quarter
+        cell apart where the start is not clear of every obstacle by the reach."""
         clearance = self.space.spec.value_at(
             self.space.clearance, starts[:, 0], starts[:, 1], outside=0.0
         )

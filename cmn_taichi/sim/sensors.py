@@ -24,18 +24,11 @@ class Sensor(Protocol):
     def spaces(self) -> dict[str, spaces.Space]:
         """The space of one robot's observation, per key."""
 
-    def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
-        """Observations of B robots at (B, 2) ``xy`` [m] with (B,) ``headings``, per key."""
-
-
-class HeadingSensor:
-    """The robot's heading (0 east, 1 north, 2 west, 3 south): known to the robot."""
-
-    def spaces(self) -> dict[str, spaces.Space]:
-        return {"heading": spaces.Discrete(4)}
-
-    def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
-        return {"heading": np.array(headings, dtype=np.int64)}
+    def observe(
+        self, xy: np.ndarray, headings: np.ndarray, yaw_offsets: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        """Observations of B robots at (B, 2) ``xy`` [m] facing (B,) ``headings`` (0 east ..
+        3 south) turned by ``yaw_offsets`` [rad, counter-clockwise; None: 0], per key."""
 
 
 class GridSensor:
@@ -60,7 +53,11 @@ class GridSensor:
     def spaces(self) -> dict[str, spaces.Space]:
         return {"grid": spaces.Box(0, 1, (self.size, self.size), np.uint8)}
 
-    def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
+    def observe(
+        self, xy: np.ndarray, headings: np.ndarray, yaw_offsets: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
+        """A grid has no angles between its four: the crop faces the nearest heading, and
+        ``yaw_offsets`` changes nothing."""
         # the coarse map covers navigable space; the cells are clipped to guard its last half cell
         cells = robot_cells(self.coarse_map.spec, np.asarray(xy), self.cell_offset)
         if self._nearest_free is not None:
@@ -82,7 +79,9 @@ class PanoramaSensor:
     it only turned) is not rendered again: its views are those of the last call turned
     (:func:`~cmn_taichi.render.panorama.rotate_views`), which is what the renderer would draw,
     bit for bit, since a quarter turn's views have exact axes. In the paper's action set a
-    third to a half of all actions are turns."""
+    third to a half of all actions are turns. A robot turned off the four headings
+    (``yaw_offsets``, actuation noise) is rendered at its true heading; it is taken as turned
+    only where its offset is the last call's too."""
 
     def __init__(self, world: World, camera: PanoramaCamera = PanoramaCamera(), depth=False):
         self.world, self.camera, self.depth = world, camera, depth
@@ -97,19 +96,23 @@ class PanoramaSensor:
             out["depth"] = spaces.Box(0.0, np.inf, shape, np.float32)
         return out
 
-    def observe(self, xy: np.ndarray, headings: np.ndarray) -> dict[str, np.ndarray]:
+    def observe(
+        self, xy: np.ndarray, headings: np.ndarray, yaw_offsets: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
         from cmn_taichi.render.panorama import rotate_views
 
         xy = np.ascontiguousarray(xy, dtype=np.float64)
         headings = np.asarray(headings, dtype=np.int64)
-        keys = [position.tobytes() for position in xy]
+        offsets = np.zeros(len(xy)) if yaw_offsets is None else np.asarray(yaw_offsets, float)
+        keys = [p.tobytes() + o.tobytes() for p, o in zip(xy, offsets, strict=True)]
         seen = np.array([key in self._last for key in keys], dtype=bool)
         cam = self.camera
         rgb = np.empty((len(xy), 4, cam.height, cam.width, 3), np.uint8)
         depth = np.empty((len(xy), 4, cam.height, cam.width), np.float32)
         fresh = np.flatnonzero(~seen)
         if fresh.size:
-            poses = np.column_stack([xy[fresh], headings[fresh] * (np.pi / 2.0)])
+            yaws = headings[fresh] * (np.pi / 2.0) + offsets[fresh]  # exact where offsets are 0
+            poses = np.column_stack([xy[fresh], yaws])
             rendered = self.world.renderer(cam).render(poses)
             rgb[fresh], depth[fresh] = rendered.rgb, rendered.depth
             self.rendered += fresh.size

@@ -7,7 +7,7 @@ import pytest
 from cmn_taichi.actions import EAST, NORTH, SOUTH, WEST
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
-from cmn_taichi.sim.sensors import GridSensor, HeadingSensor
+from cmn_taichi.sim.sensors import GridSensor
 
 # Around the centre cell (2, 2) the map reads, north at the top:
 #   1 1 0
@@ -69,10 +69,6 @@ def test_observations_are_fresh_arrays():
     again = sensor.observe(np.array([CENTRE]), np.array([NORTH]))["grid"]
     np.testing.assert_array_equal(again[0], EXPECTED[NORTH])
     np.testing.assert_array_equal(occupancy.grid, MAP)
-    headings = np.array([EAST])
-    observed = HeadingSensor().observe(np.zeros((1, 2)), headings)["heading"]
-    observed[0] = SOUTH
-    assert headings[0] == EAST
 
 
 def test_even_sizes_are_refused():

@@ -1,0 +1,193 @@
+"""CMN on a real robot's terms: the paper's robot, CMN reading its bump sensor, a robot not told
+its heading, and LoCoBot actuation noise at scales 0, 0.5, 1 and 2 (with and without a
+compass), in Tasks CG and CI: SR and SPL with their sampling errors, and SR's paired
+difference from CMN on the same episodes.
+
+Each (task, variant) is one ``evaluate`` run folder under --out (``TASK/VARIANT``: resumable,
+and a finished one is read back, not run again), all run under one progress bar. Every run has
+the same seed and so the same episodes. Sampling errors are those of the mean over the
+episodes (standard deviation over sqrt(n)); a difference's is that of the mean of the paired
+differences. Noise at scale 0 must give CMN's episodes exactly: the script checks it, record
+by record, and says so.
+
+    python scripts/robustness.py --out runs/robustness [--tasks CG,CI] [--mpp 0.3,0.4,0.5]
+        [--episodes 50] [--houses 9] [--workers 2] [--seed 0] [--json]
+
+Writes ``robustness.md`` and ``robustness.json`` in --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+
+NOISE = ["--actuation-noise", "locobot"]
+VARIANTS: dict[str, tuple[str, list[str]]] = {
+    "CMN": ("cmn", []),
+    "CMN + bump": ("cmn-bump", []),
+    "heading unknown": ("cmn", ["--heading", "unknown"]),
+    "noise x0": ("cmn", [*NOISE, "--actuation-noise-scale", "0"]),
+    "noise x0.5": ("cmn", [*NOISE, "--actuation-noise-scale", "0.5"]),
+    "noise x1": ("cmn", NOISE),
+    "noise x2": ("cmn", [*NOISE, "--actuation-noise-scale", "2"]),
+    "noise x1, compass": ("cmn", [*NOISE, "--compass"]),
+    "noise x1, compass, bump": ("cmn-bump", [*NOISE, "--compass"]),
+}
+BASE, ZERO = "CMN", "noise x0"  # scale 0 must be CMN's episodes exactly
+OUTCOME = ("success", "spl", "steps", "path_length", "final_distance")
+
+
+def folder_of(out: Path, task: str, variant: str) -> Path:
+    slug = variant.replace(" + ", "_").replace(", ", "_").replace(" ", "_").replace(".", "")
+    return out / task / slug
+
+
+def evaluate_args(args: argparse.Namespace, task: str, variant: str) -> argparse.Namespace:
+    """The variant's ``evaluate`` options, parsed by evaluate's own parser."""
+    from cmn_taichi.cli import build_parser
+
+    method, flags = VARIANTS[variant]
+    argv = ["evaluate", "--task", task, "--methods", method, "--mpp", args.mpp]
+    argv += ["--episodes", str(args.episodes), "--split", "test", "--seed", str(args.seed)]
+    argv += ["--houses", str(args.houses), *flags, "--json"]
+    argv += ["--out", str(folder_of(args.out, task, variant))]
+    options = build_parser().parse_args(argv)
+    options.workers, options.ray = args.workers, None
+    return options
+
+
+def records(folder: Path) -> dict[tuple[str, str, int], dict]:
+    """The folder's kept episodes by (MPP, house, episode)."""
+    lines = (folder / "episodes.jsonl").read_text().splitlines()
+    out = {}
+    for record in map(json.loads, lines):
+        if "dropped" not in record:
+            out[(record["mpp"], record["house"], record["episode"])] = record
+    return out
+
+
+def mean_and_error(values: list[float]) -> tuple[float, float]:
+    n = len(values)
+    mean = sum(values) / n
+    var = sum((v - mean) ** 2 for v in values) / max(n - 1, 1)
+    return mean, math.sqrt(var / n)
+
+
+def summarise(base: dict, other: dict, mpp: str) -> dict:
+    """SR, SPL and SR's paired difference from ``base``, with sampling errors, at ``mpp``."""
+    keys = sorted(k for k in base if k[0] == mpp)
+    missing = [k for k in keys if k not in other]
+    if missing:
+        raise SystemExit(f"{len(missing)} of CMN's episodes are missing from a variant at {mpp}")
+    sr = mean_and_error([float(other[k]["success"]) for k in keys])
+    spl = mean_and_error([float(other[k]["spl"]) for k in keys])
+    diff = mean_and_error([float(other[k]["success"]) - float(base[k]["success"]) for k in keys])
+    return {"sr": sr, "spl": spl, "sr_difference": diff, "episodes": len(keys)}
+
+
+def identical(base: dict, other: dict) -> bool:
+    """Whether every episode of ``base`` has the same outcome in ``other``, field for field."""
+    return base.keys() == other.keys() and all(
+        all(base[k][f] == other[k][f] for f in OUTCOME) for k in base
+    )
+
+
+def markdown(report: dict, mpps: list[str]) -> str:
+    lines = [
+        "# CMN on a real robot's terms",
+        "",
+        f"{report['houses']} test houses, {report['episodes']} episodes each, seed "
+        f"{report['seed']}; SR and SPL in percent with their sampling errors; diff: SR minus "
+        "CMN's on the same episodes.",
+        "",
+    ]
+    for task, rows in report["tasks"].items():
+        lines += [f"## Task {task}", ""]
+        header = "| Variant | " + " | ".join(f"SR {m} | SPL {m} | diff {m}" for m in mpps) + " |"
+        lines += [header, "|---|" + "---:|---:|---:|" * len(mpps)]
+        for variant, row in rows.items():
+            cells = []
+            for mpp in mpps:
+                r = row[mpp]
+                (sr, sr_e), (spl, spl_e), (d, d_e) = r["sr"], r["spl"], r["sr_difference"]
+                cells += [
+                    f"{100 * sr:.1f} ± {100 * sr_e:.1f}",
+                    f"{100 * spl:.1f} ± {100 * spl_e:.1f}",
+                    "" if variant == BASE else f"{100 * d:+.1f} ± {100 * d_e:.1f}",
+                ]
+            lines.append(f"| {variant} | " + " | ".join(cells) + " |")
+        same = report["zero_is_noiseless"][task]
+        lines += [
+            "",
+            f"Noise at scale 0 gives CMN's episodes exactly: {'yes' if same else 'NO'}, "
+            "record for record.",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--tasks", default="CG,CI")
+    parser.add_argument("--mpp", default="0.3,0.4,0.5")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--houses", type=int, default=9)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    args = parser.parse_args()
+    args.ray = None  # executed here or in --workers processes
+
+    from cmn_taichi.cli.evaluate import execute, prepare, progress_bar
+    from cmn_taichi.errors import CmnError
+    from cmn_taichi.folders import hold
+    from cmn_taichi.runtime import init_taichi
+
+    tasks = [t.strip().upper() for t in args.tasks.split(",") if t.strip()]
+    mpps = [f"{float(m):g}" for m in args.mpp.split(",")]
+    try:
+        with contextlib.ExitStack() as folders:
+            evaluations = []
+            for task in tasks:
+                for variant in VARIANTS:
+                    options = evaluate_args(args, task, variant)
+                    options.out.mkdir(parents=True, exist_ok=True)
+                    folders.enter_context(hold(options.out))
+                    evaluations.append(prepare(options))
+            if any(e.jobs for e in evaluations):
+                init_taichi("cpu")
+            total, done = sum(e.total for e in evaluations), sum(e.done for e in evaluations)
+            with progress_bar(total, done, "robustness", False) as bar:
+                execute(evaluations, bar, args)
+            for evaluation in evaluations:
+                evaluation.finish()
+    except CmnError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+
+    report: dict = {"houses": args.houses, "episodes": args.episodes, "seed": args.seed}
+    report["tasks"], report["zero_is_noiseless"] = {}, {}
+    for task in tasks:
+        found = {v: records(folder_of(args.out, task, v)) for v in VARIANTS}
+        base = found[BASE]
+        report["tasks"][task] = {
+            v: {mpp: summarise(base, found[v], mpp) for mpp in mpps} for v in VARIANTS
+        }
+        report["zero_is_noiseless"][task] = identical(base, found[ZERO])
+    text = markdown(report, mpps)
+    (args.out / "robustness.md").write_text(text)
+    (args.out / "robustness.json").write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(report, indent=2) if args.json else text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -13,7 +13,9 @@ by record, and says so.
     python scripts/robustness.py --out runs/robustness [--tasks CG,CI] [--mpp 0.3,0.4,0.5]
         [--episodes 50] [--houses 9] [--workers 2] [--seed 0] [--json]
 
-Writes ``robustness.md`` and ``robustness.json`` in --out.
+Writes ``robustness.md``, ``robustness.json`` and ``robustness.png`` (SR against the noise
+scale, per task and MPP) in --out, over every MPP the folders hold: a rerun with other --mpp
+adds its MPPs' episodes and reports them all.
 """
 
 from __future__ import annotations
@@ -99,7 +101,7 @@ def identical(base: dict, other: dict) -> bool:
     )
 
 
-def markdown(report: dict, mpps: list[str]) -> str:
+def markdown(report: dict) -> str:
     lines = [
         "# CMN on a real robot's terms",
         "",
@@ -109,6 +111,7 @@ def markdown(report: dict, mpps: list[str]) -> str:
         "",
     ]
     for task, rows in report["tasks"].items():
+        mpps = list(next(iter(rows.values())))
         lines += [f"## Task {task}", ""]
         header = "| Variant | " + " | ".join(f"SR {m} | SPL {m} | diff {m}" for m in mpps) + " |"
         lines += [header, "|---|" + "---:|---:|---:|" * len(mpps)]
@@ -133,6 +136,50 @@ def markdown(report: dict, mpps: list[str]) -> str:
     return "\n".join(lines)
 
 
+SCALES = {"noise x0": 0.0, "noise x0.5": 0.5, "noise x1": 1.0, "noise x2": 2.0}
+
+
+def figure(report: dict, path: Path) -> None:
+    """SR against the actuation noise's scale, one panel per task and a line per MPP, with the
+    compass's SR at scale 1 beside it (hollow), error bars one sampling error."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = list(report["tasks"])
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 4), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        rows = report["tasks"][task]
+        for mpp in rows[BASE]:
+            sr = [100 * rows[v][mpp]["sr"][0] for v in SCALES]
+            error = [100 * rows[v][mpp]["sr"][1] for v in SCALES]
+            line = ax.errorbar(list(SCALES.values()), sr, error, marker="o", capsize=3)
+            compass = rows["noise x1, compass"][mpp]["sr"]
+            ax.errorbar(
+                [1.05],
+                [100 * compass[0]],
+                [100 * compass[1]],
+                marker="o",
+                mfc="none",
+                color=line[0].get_color(),
+                capsize=3,
+                label=None,
+            )
+            line.set_label(f"MPP {mpp}")
+        ax.set(
+            title=f"Task {task} (hollow: with a compass)",
+            xlabel="actuation noise scale (LoCoBot, habitat-sim's PyRobot model)",
+            ylabel="SR [%]",
+            ylim=(0, 102),
+        )
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True)
@@ -152,7 +199,6 @@ def main() -> int:
     from cmn_taichi.runtime import init_taichi
 
     tasks = [t.strip().upper() for t in args.tasks.split(",") if t.strip()]
-    mpps = [f"{float(m):g}" for m in args.mpp.split(",")]
     try:
         with contextlib.ExitStack() as folders:
             evaluations = []
@@ -178,13 +224,15 @@ def main() -> int:
     for task in tasks:
         found = {v: records(folder_of(args.out, task, v)) for v in VARIANTS}
         base = found[BASE]
+        mpps = sorted({mpp for mpp, _, _ in base}, key=float)  # all the folders hold
         report["tasks"][task] = {
             v: {mpp: summarise(base, found[v], mpp) for mpp in mpps} for v in VARIANTS
         }
         report["zero_is_noiseless"][task] = identical(base, found[ZERO])
-    text = markdown(report, mpps)
+    text = markdown(report)
     (args.out / "robustness.md").write_text(text)
     (args.out / "robustness.json").write_text(json.dumps(report, indent=2) + "\n")
+    figure(report, args.out / "robustness.png")
     print(json.dumps(report, indent=2) if args.json else text)
     return 0
 

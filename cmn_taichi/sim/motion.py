@@ -71,14 +71,18 @@ class Motion:
         blocked = np.flatnonzero(~free)
         if not self.config.sliding or blocked.size == 0:
             return out
-        candidates = xy[blocked, None, :] + self._slide_offsets[None]  # (b, K, 2)
+        # a slide goes no farther than the displacement would have (all of a step's disk)
+        length = np.linalg.norm(target[blocked] - xy[blocked], axis=1)
+        near = self._slide_lengths <= length.max() + 1e-9
+        if not near.any():  # displacements shorter than the lattice: nowhere to slide to
+            return out
+        offsets, lengths = self._slide_offsets[near], self._slide_lengths[near]
+        candidates = xy[blocked, None, :] + offsets[None]  # (b, K, 2)
         starts = np.broadcast_to(xy[blocked, None, :], candidates.shape)
         ok = self.segment_free(starts.reshape(-1, 2), candidates.reshape(-1, 2)).reshape(
             candidates.shape[:2]
         )
-        # a slide goes no farther than the displacement would have (all of a step's disk)
-        length = np.linalg.norm(target[blocked] - xy[blocked], axis=1)
-        ok &= self._slide_lengths[None, :] <= length[:, None] + 1e-9
+        ok &= lengths[None, :] <= length[:, None] + 1e-9
         distance = np.linalg.norm(candidates - target[blocked, None, :], axis=2)
         best = np.argmin(np.where(ok, distance, np.inf), axis=1)  # the first of equals
         slides = ok.any(axis=1)

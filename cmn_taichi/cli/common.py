@@ -16,6 +16,7 @@ from cmn_taichi.config import (
     COARSE_METHODS,
     CROP_AT,
     HEADINGS,
+    SKETCH_STYLES,
     AgentConfig,
     CoarseMapConfig,
     EnvConfig,
@@ -301,6 +302,18 @@ def robot_config(args: argparse.Namespace, env: EnvConfig) -> EnvConfig:
         else args.actuation_noise_scale,
         compass=args.compass,
         heading=args.heading,
+    )
+
+
+def add_sketch_style_option(parser) -> None:
+    """How Task HD's drawings of the generated houses are drawn."""
+    parser.add_argument(
+        "--sketch-style",
+        choices=SKETCH_STYLES,
+        default=SKETCH_STYLES[0],
+        help="Task HD's drawings: thin, pen outlines and furniture as boxes on plain paper; "
+        "filled, marker bands and hatched furniture on a notebook page, doorways in the outer "
+        "wall (default %(default)s)",
     )
 
 

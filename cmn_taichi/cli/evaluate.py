@@ -23,6 +23,7 @@ from cmn_taichi.cli.common import (
     add_navmesh_options,
     add_protocol_options,
     add_robot_options,
+    add_sketch_style_option,
     add_up_flag,
     check_executor_options,
     check_output_folder,
@@ -255,6 +256,7 @@ def register(subparsers) -> None:
         help="CMN's measurement model: soft, the paper's eq. 2 (default); exact, the authors' "
         "grid-observation score (1.01 for an exact match, 0.01 otherwise)",
     )
+    add_sketch_style_option(parser)
     parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
     add_protocol_options(parser)
     add_robot_options(parser)
@@ -470,6 +472,9 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.task == "HD":
         if args.metric_map or args.coarse_map is not None:
             raise CmnError("Task HD draws the generated houses' maps; give no map of your own")
+    elif args.sketch_style != "thin":
+        raise CmnError("--sketch-style is how Task HD's drawings are drawn; give --task HD")
+    if args.task == "HD":
         if coarse.method != "point" or coarse.anchor is not None:
             raise CmnError("the coarse-map options do not apply to Task HD's drawings")
     for name in _methods(args.methods):
@@ -519,6 +524,7 @@ def _settings(args: argparse.Namespace) -> dict:
         "floor_height": args.floor_height,
         "navmesh": args.navmesh,
         "no_navmesh": args.no_navmesh or None,
+        "sketch_style": None if args.sketch_style == "thin" else args.sketch_style,
         **{
             name: getattr(config, name)
             for config, defaults in ((configs.env, EnvConfig()), (configs.agent, AgentConfig()))
@@ -577,7 +583,7 @@ class HouseSource:
             return (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
 
         options = ("task", "seed", "up", "units", "coarse_map", "map_origin", "inflate", "mpp",
-                   "navmesh", "no_navmesh", "floor_height")  # fmt: skip
+                   "navmesh", "no_navmesh", "floor_height", "sketch_style")  # fmt: skip
         values = tuple(str(getattr(args, name, None)) for name in options)
         beside = None if self.path is None else self.path.with_suffix(".navmesh")
         files = (self.path, args.coarse_map, getattr(args, "navmesh", None), beside)
@@ -589,7 +595,7 @@ class HouseSource:
 
         coarse = coarse_config(args)
         if args.task == "HD":  # drawings are made from the generated houses' layouts
-            return use_sketch(load_world(self.name), args.seed)
+            return use_sketch(load_world(self.name), args.seed, args.sketch_style)
         if self.path is None:
             return load_world(self.name, coarse_config=coarse)
         if args.metric_map:
@@ -1002,10 +1008,12 @@ def _input_digests(args: argparse.Namespace, names: list[str]) -> dict:
             config.PanoramaCamera,
         )
     ]
-    if args.task == "HD":  # how its drawings are made
-        from cmn_taichi.maps.sketch import SketchStyle
+    if args.task == "HD":  # how its drawings are made and read
+        from cmn_taichi.maps.hand_drawn import IMPORTER_VERSION
+        from cmn_taichi.maps.sketch import named_style
 
-        defaults.append(dataclasses.asdict(SketchStyle()))
+        defaults.append(dataclasses.asdict(named_style(args.sketch_style)))
+        defaults.append({"importer": IMPORTER_VERSION})
     code = json.dumps(
         [__version__, GENERATOR_VERSION, STREAMS_VERSION, METHODS_VERSION, defaults],
         sort_keys=True,

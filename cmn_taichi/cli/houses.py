@@ -20,7 +20,7 @@ from cmn_taichi.cli.common import (
     navigable_config,
     seed_number,
 )
-from cmn_taichi.config import DEFAULT_MPPS
+from cmn_taichi.config import DEFAULT_MPPS, SKETCH_STYLES
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import read_json
 from cmn_taichi.folders import hold
@@ -85,8 +85,11 @@ def register(subparsers) -> None:
         description="Draw a generated house from its layout with the errors people make (each "
         "stretch between walls at its own scale, wobbly walls, doors moved, small furniture "
         "left out, large furniture as rough boxes), photograph the sheet on a table (slant, "
-        "uneven light, shadow, noise) and import the photo as `maps import` does. Writes "
-        "HOUSE_sheet.png, HOUSE_photo.jpg, HOUSE_drawn.npy (the grid) and HOUSE_preview.png.",
+        "uneven light, shadow, noise) and import the photo as `maps import` does. Style "
+        "`filled` draws as with a marker on a notebook page: walls as thick bands, furniture "
+        "hatched, doorways left open in the outer wall, a lined page with a header, a margin "
+        "line and punched holes. Writes HOUSE_sheet.png and HOUSE_photo.jpg, then imports the "
+        "photo and writes HOUSE_drawn.npy (the grid) and HOUSE_preview.png.",
     )
     sketch.add_argument(
         "house",
@@ -103,6 +106,13 @@ def register(subparsers) -> None:
         type=integer(8, 400),
         default=40,
         help="cells on the grid's long side (default %(default)s)",
+    )
+    sketch.add_argument(
+        "--style",
+        choices=SKETCH_STYLES,
+        default=SKETCH_STYLES[0],
+        help="thin: pen lines on plain paper; filled: marker bands and hatches on a notebook "
+        "page (default %(default)s)",
     )
     sketch.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(sketch)
@@ -257,7 +267,7 @@ def run_sketch(args: argparse.Namespace) -> int:
 
     from cmn_taichi.files import atomic_path
     from cmn_taichi.maps.hand_drawn import preview_figure
-    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.maps.sketch import imported_map, named_style, photographed_drawing
     from cmn_taichi.scene.houses import generate_house, house_names, house_seed
 
     if args.house not in house_names("all"):
@@ -276,12 +286,18 @@ def run_sketch(args: argparse.Namespace) -> int:
     for path in paths.values():
         check_writable(path, args.force)
     record = generate_house(house_seed(args.house), args.house).info
-    drawn = hand_drawn_map(record, args.seed, args.cells)
+    drawing = photographed_drawing(record, args.seed, named_style(args.style))
     args.out.mkdir(parents=True, exist_ok=True)
     with atomic_path(paths["sheet"]) as partial:
-        Image.fromarray(drawn.sheet).save(partial)
+        Image.fromarray(drawing.sheet).save(partial)
     with atomic_path(paths["photo"]) as partial:
-        cv2.imwrite(str(partial), cv2.cvtColor(drawn.photo, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(partial), cv2.cvtColor(drawing.photo, cv2.COLOR_RGB2BGR))
+    try:  # the drawing and its photo are kept to look at where the importer cannot read it
+        drawn = imported_map(drawing, args.cells)
+    except CmnError as exc:
+        raise CmnError(
+            f"wrote {paths['sheet']} and {paths['photo']}, but the photo does not import: {exc}"
+        ) from exc
     with atomic_path(paths["grid"]) as partial:
         np.save(partial, drawn.imported.grid)
     preview_figure(drawn.photo, drawn.imported, paths["preview"])
@@ -290,13 +306,15 @@ def run_sketch(args: argparse.Namespace) -> int:
     report = {
         "house": args.house,
         "seed": args.seed,
+        "style": args.style,
         "shape": [rows, cols],
         "free_fraction": free,
         "files": [str(p) for p in paths.values()],
     }
+    styled = "" if args.style == "thin" else f", in the {args.style} style"
     lines = [
-        f"{args.house}: drawn and photographed (seed {args.seed}), imported as {rows} x {cols} "
-        f"cells, {100 * free:.1f}% free",
+        f"{args.house}: drawn and photographed (seed {args.seed}{styled}), imported as {rows} x "
+        f"{cols} cells, {100 * free:.1f}% free",
         f"wrote {', '.join(str(p) for p in paths.values())}",
     ]
     emit(args, report, lines)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cmn_taichi.cli.common import add_force_flag, add_json_flag, check_writable, emit, integer
@@ -74,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
         "stroke_width_px": imported.stroke_width,
         "threshold": imported.threshold,
         "marks": {name: list(cell) for name, cell in imported.marks.items()},
+        "openings_closed": imported.openings,
+        "warnings": imported.warnings,
         "files": files,
     }
     sheet = "sheet found" if imported.sheet_found else "no sheet stood out: the whole image taken"
@@ -81,7 +84,13 @@ def run(args: argparse.Namespace) -> int:
         f"{args.image}: {sheet}; strokes {imported.stroke_width:.1f} px wide",
         f"grid {rows} x {cols} cells, {100 * free:.1f}% free",
     ]
+    if imported.openings:
+        lines.append(
+            f"closed {imported.openings} opening(s) in the outer wall to tell outside from rooms"
+        )
     lines += [f"{name} mark at cell {cell}" for name, cell in imported.marks.items()]
     lines.append(f"wrote {', '.join(files)}")
+    for warning in imported.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     emit(args, report, lines)
     return 0

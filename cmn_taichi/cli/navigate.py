@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from cmn_taichi.cli.common import (
     add_navmesh_options,
     add_protocol_options,
     add_robot_options,
+    add_sketch_style_option,
     add_up_flag,
     check_output_folder,
     coarse_config,
@@ -127,6 +129,7 @@ def register(subparsers) -> None:
         "bounds for the evaluator: Task HD (default: none; Task HD without it draws a "
         "generated house's map with `houses sketch`)",
     )
+    add_sketch_style_option(where)
     where.add_argument(
         "--cells",
         type=integer(MIN_CELLS, MAX_CELLS, "a sketch holds no finer detail"),
@@ -270,6 +273,11 @@ def _check_options(args: argparse.Namespace) -> None:
         raise CmnError("--hand-drawn hands the robot a drawing: that is Task HD")
     if args.cells is not None and args.hand_drawn is None:
         raise CmnError("--cells sizes a --hand-drawn drawing; give the drawing too")
+    if args.sketch_style != "thin" and (args.task != "HD" or args.hand_drawn is not None):
+        raise CmnError(
+            "--sketch-style is how Task HD draws a generated house's map; give --task HD "
+            "without --hand-drawn (your drawing is read whatever its style)"
+        )
     if args.task == "HD":
         if args.coarse_map is not None or args.mpp is not None:
             raise CmnError("Task HD hands the robot a drawing; drop --coarse-map and --mpp")
@@ -325,13 +333,15 @@ def _with_drawing(args: argparse.Namespace, world):
                 "Task HD without --hand-drawn draws a generated house's map (train_00 .. "
                 f"test_08), not {args.mesh}; give your drawing with --hand-drawn"
             )
-        return use_sketch(world, args.seed)
+        return use_sketch(world, args.seed, args.sketch_style)
     from cmn_taichi.maps.hand_drawn import import_drawing, read_image
 
     photo = read_image(args.hand_drawn)
     x_min, x_max, y_min, y_max = world.space.navigable_bounds()
     cells = args.cells or drawing_cells(x_max - x_min, y_max - y_min)
     imported = import_drawing(photo, cells)
+    for warning in imported.warnings:
+        print(f"warning: {args.hand_drawn}: {warning}", file=sys.stderr)
     use_drawing(world, imported.grid)
     if "goal" in imported.marks and args.goal is None and args.goal_cell is None:
         args.goal_cell = ",".join(str(v) for v in imported.marks["goal"])

@@ -9,13 +9,16 @@ The steps, each robust to what a phone photo of a sheet on a table brings:
    the sheet), the whole image;
 2. **uneven light**: the grey image is divided by the paper's own brightness, estimated at low
    resolution by a morphological closing wide enough to erase strokes and drawn furniture;
-3. **ink**: Otsu's threshold on that ratio (kept within [0.5, 0.85]); coloured marks (a red
-   goal, a green start) are found by hue and are not ink; specks (components of under three
-   square stroke widths) are dropped;
+3. **ink**: what is much darker than the paper around it, strokes and fills in any dark colour
+   (Otsu's threshold on that ratio, kept within [0.5, 0.85]); marks (a red goal, a green start)
+   are colours saturated, clearly red or green and compact (a dot, a cross, a small circle),
+   and are not ink; specks (components of under three square stroke widths) are dropped, as is
+   what lies beside the drawing (a notebook's punched holes and printed header), which grows
+   from its largest piece of ink;
 4. **outside**: the drawing is cropped to its ink, and the paper reached from beyond the
    crop's edge without crossing ink, outside the drawn outer boundary, is occupied (the authors
-   flood-fill from the image corner); where that fill leaks into the house through a gap in the
-   outer wall, gaps are closed first;
+   flood-fill from the image corner); doorways in the outer wall, up to a door's width, are
+   closed for that fill first, and counted;
 5. **a drawing, not noise**: a map is a few strokes that enclose rooms. It is no drawing where
    its ink is many small pieces (the ten largest hold under half of it: noise, grain, texture),
    where its longest piece spans under twelve stroke widths (specks: those of the generated
@@ -23,10 +26,11 @@ The steps, each robust to what a phone photo of a sheet on a table brings:
    noise 4-8), or where it encloses rooms of under a fifth of its area (a house's rooms are
    most of its plan: the drawings of the 45 generated houses, scanned or photographed,
    enclose 47 % or more, noise that gets this far 15 % at most);
-6. **cells**: the crop is resampled to ``cells`` on its long side; a cell is occupied when ink
-   or outside covers more than half of what a stroke crossing it would cover (half the stroke
-   width over the cell size, within [0.05, 0.5]), so that thin pen lines keep every wall they
-   draw while a door gap of a cell stays open.
+6. **cells**: hatched shapes are filled (gaps of a hatch closed), and the crop is resampled to
+   ``cells`` on its long side; a cell is occupied when ink or outside covers more than half of
+   what a stroke crossing it would cover (half the stroke width over the cell size, within
+   [0.05, 0.5]), so that thin pen lines keep every wall they draw while a door gap of a cell
+   stays open; a grid under 15 % or over 90 % free, which no house plan gives, is said.
 """
 
 from __future__ import annotations
@@ -39,6 +43,10 @@ import numpy as np
 
 from cmn_taichi.errors import CmnError
 
+IMPORTER_VERSION = 2
+"""Raised whenever the importer reads a drawing otherwise, so that a Task HD run folder of an
+older importer is not resumed (2: marks compact, the drawing alone, doorways closed to a door's
+width, hatches filled)."""
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MARK_COLOURS = ("goal", "start")  # red and green marks
 MIN_CELLS, MAX_CELLS = 8, 400
@@ -46,6 +54,7 @@ STROKE_PIECES, MIN_STROKE_SHARE = 10, 0.5  # the largest pieces of ink, and thei
 MIN_STROKE_LENGTH = 12  # stroke widths the longest piece of ink spans at least (a wall)
 MIN_ROOMS = 0.2  # the least share of the drawing's area that its strokes enclose as rooms
 PHONE_FOCAL = 0.78  # focal length over the photo's long side: a phone's main camera, 65 degrees
+MARK_HUE = 20  # a mark's hue lies within this many degrees of pure red or green
 
 
 @dataclass
@@ -62,6 +71,9 @@ class ImportedDrawing:
         marks: the cell (row, col) of each coloured mark found (``goal`` red, ``start`` green).
         stroke_width: the strokes' median width [px of the rectified sheet].
         threshold: the covered fraction above which a cell is occupied.
+        openings: the openings in the outer wall (doorways to the outside) closed to tell the
+            outside from the rooms.
+        warnings: what makes the result implausible, one line each.
     """
 
     grid: np.ndarray
@@ -73,6 +85,8 @@ class ImportedDrawing:
     marks: dict[str, tuple[int, int]] = field(default_factory=dict)
     stroke_width: float = 0.0
     threshold: float = 0.5
+    openings: int = 0
+    warnings: list[str] = field(default_factory=list)
 
 
 def read_image(path: str | Path) -> np.ndarray:
@@ -104,22 +118,22 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
     marks_px, mark_pixels = _marks(sheet)
     ink = _ink(sheet, mark_pixels)
     width = _stroke_width(ink)
-    ink = _without_specks(ink, width)
+    ink = _drawing_only(_without_specks(ink, width), width)
     if not ink.any():
         raise CmnError("no drawing found on the sheet: no dark strokes or shapes")
     _check_strokes(ink, width)
     ys, xs = np.nonzero(ink)
     x0, x1, y0, y1 = int(xs.min()), int(xs.max()) + 1, int(ys.min()), int(ys.max()) + 1
     drawing = ink[y0:y1, x0:x1]  # the grid spans the drawing, edge to edge
-    outside = _outside(drawing)
+    outside, openings = _outside(drawing)
     rooms = float(np.mean(~drawing & ~outside))
     if rooms < MIN_ROOMS:
         raise CmnError(
             f"no drawing found on the sheet: its ink encloses rooms of {100 * rooms:.0f}% of its "
             f"area, where a house plan's cover at least {100 * MIN_ROOMS:.0f}% (blots or noise?)"
         )
-    occupied = drawing | outside
     cell = max(drawing.shape) / cells
+    occupied = _hatches_filled(drawing, width, cell) | outside
     shape = (
         max(int(round(drawing.shape[0] / cell)), 1),
         max(int(round(drawing.shape[1] / cell)), 1),
@@ -139,8 +153,35 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
         col = int(np.clip((mx - x0) * scale[1], 0, shape[1] - 1))
         marks[name] = (row, col)
     return ImportedDrawing(
-        grid, corners, found, sheet, ink, (x0, y0, x1, y1), marks, width, threshold
+        grid,
+        corners,
+        found,
+        sheet,
+        ink,
+        (x0, y0, x1, y1),
+        marks,
+        width,
+        threshold,
+        openings,
+        _implausible(grid),
     )
+
+
+PLAUSIBLE_FREE = (0.15, 0.9)  # the free share of a house plan's bounding box
+
+
+def _implausible(grid: np.ndarray) -> list[str]:
+    """What is implausible about an imported grid: a house plan's rooms cover 15-90 % of its
+    bounding box (walls and the outside of its notches the rest)."""
+    free = float(np.mean(grid == 0))
+    low, high = PLAUSIBLE_FREE
+    if low <= free <= high:
+        return []
+    what = "little" if free < low else "much"
+    return [
+        f"the grid is {100 * free:.0f}% free, {what} for a house plan ({100 * low:.0f}-"
+        f"{100 * high:.0f}% of its box is usual): check the preview"
+    ]
 
 
 def find_sheet(image: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -235,25 +276,39 @@ def rectify(image: np.ndarray, corners: np.ndarray, inset: float = 0.015) -> np.
 
 
 def _marks(sheet: np.ndarray) -> tuple[dict[str, tuple[float, float]], np.ndarray]:
-    """The centre (x, y) of the largest red (goal) and green (start) mark, where there is one
-    (saturated and bright, at least 1/5000 of the sheet), and the pixels of every such mark."""
+    """The centre (x, y) of the largest red (goal) and green (start) mark, where there is one,
+    and the pixels of every mark. A mark is a colour both saturated and clearly red or green
+    (within :data:`MARK_HUE` degrees of either), bright, and compact: a dot, a cross or a small
+    circle (:func:`_compact`), at least 1/5000 of the sheet. A long coloured line (a notebook's
+    margin, a table's rim) is no mark, nor is a dark marker of another hue (purple, brown)."""
     hsv = cv2.cvtColor(sheet, cv2.COLOR_RGB2HSV)
     hue, saturation, value = hsv[..., 0], hsv[..., 1], hsv[..., 2]
     strong = (saturation > 110) & (value > 110)
+    half = MARK_HUE // 2  # OpenCV's hue runs 0-180, two degrees a step
     masks = {
-        "goal": strong & ((hue < 10) | (hue > 170)),  # OpenCV's hue runs 0-180
-        "start": strong & (hue > 40) & (hue < 85),
+        "goal": strong & ((hue <= half) | (hue >= 180 - half)),
+        "start": strong & (np.abs(hue.astype(np.int16) - 60) <= half),
     }
+    long_side = max(sheet.shape[:2])
     marks, pixels = {}, np.zeros(sheet.shape[:2], bool)
     for name, mask in masks.items():
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8))
-        if count < 2:
+        compact = [k for k in range(1, count) if _compact(stats[k], long_side)]
+        large = [k for k in compact if stats[k, cv2.CC_STAT_AREA] >= 2e-4 * mask.size]
+        if not large:
             continue
-        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        if stats[best, cv2.CC_STAT_AREA] >= 2e-4 * mask.size:
-            marks[name] = (float(centroids[best][0]), float(centroids[best][1]))
-            pixels |= mask
+        best = max(large, key=lambda k: stats[k, cv2.CC_STAT_AREA])
+        marks[name] = (float(centroids[best][0]), float(centroids[best][1]))
+        pixels |= np.isin(labels, compact)  # the mark, and specks of its colour
     return marks, pixels
+
+
+def _compact(stats: np.ndarray, long_side: int) -> bool:
+    """Whether a component of ``stats`` (OpenCV's) is a mark's size and shape: within a tenth of
+    the sheet's long side, at most three times as long as wide, and covering a tenth of its box
+    or more (a cross or a ring covers less than a dot, a line along a diagonal less still)."""
+    w, h, area = stats[cv2.CC_STAT_WIDTH], stats[cv2.CC_STAT_HEIGHT], stats[cv2.CC_STAT_AREA]
+    return max(w, h) <= 0.1 * long_side and max(w, h) <= 3 * min(w, h) and area >= 0.1 * w * h
 
 
 def _ink(sheet: np.ndarray, marks: np.ndarray) -> np.ndarray:
@@ -297,6 +352,59 @@ def _without_specks(ink: np.ndarray, width: float) -> np.ndarray:
     return keep[labels]
 
 
+def _drawing_only(ink: np.ndarray, width: float) -> np.ndarray:
+    """The ink of the drawing alone, without what lies beside it on the sheet: a notebook's
+    punched holes (round, filled, by an edge: :func:`_is_hole`), its printed header, a note in
+    the margin. The drawing grows from its largest piece of ink: a piece joins where its box
+    comes within a door's width (a tenth of the drawing's long side) of the drawing's box, as
+    the pieces of an outer wall broken by doorways do, and it is a stroke (at least two stroke
+    widths long) or overlaps the box (furniture, labels)."""
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), connectivity=8)
+    if count < 2:
+        return ink
+    pieces = [k for k in range(1, count) if not _is_hole(stats[k], ink.shape)]
+    if not pieces:
+        return np.zeros_like(ink)
+    first = max(pieces, key=lambda k: stats[k, cv2.CC_STAT_AREA])
+    x, y, w, h = (int(stats[first, i]) for i in range(4))
+    box = [x, y, x + w, y + h]
+    kept, grown = {first}, True
+    while grown:
+        grown = False
+        reach = 0.1 * max(box[2] - box[0], box[3] - box[1])
+        for k in pieces:
+            if k in kept:
+                continue
+            x, y, w, h = (int(stats[k, i]) for i in range(4))
+            overlaps = x < box[2] and x + w > box[0] and y < box[3] and y + h > box[1]
+            near = (
+                x <= box[2] + reach
+                and x + w >= box[0] - reach
+                and y <= box[3] + reach
+                and y + h >= box[1] - reach
+            )
+            if overlaps or (near and max(w, h) >= 2 * width):
+                kept.add(k)
+                box = [min(box[0], x), min(box[1], y), max(box[2], x + w), max(box[3], y + h)]
+                grown = True
+    keep = np.zeros(count, bool)
+    keep[list(kept)] = True
+    return keep[labels]
+
+
+def _is_hole(stats: np.ndarray, shape: tuple[int, ...]) -> bool:
+    """Whether a piece of ink of ``stats`` (OpenCV's) is a notebook's punched hole: a round,
+    filled disc of 2-8 % of the sheet's short side (ISO 838's 6 mm on A4 is 2.9 %), within a
+    tenth of it from an edge."""
+    x, y, w, h, area = (int(stats[i]) for i in range(5))
+    short = min(shape[:2])
+    round_ = max(w, h) <= 1.3 * min(w, h) and area >= 0.7 * np.pi / 4 * w * h
+    sized = 0.02 * short <= max(w, h) <= 0.08 * short
+    cx, cy = x + w / 2, y + h / 2
+    by_edge = min(cx, cy, shape[1] - cx, shape[0] - cy) <= 0.1 * short
+    return round_ and sized and by_edge
+
+
 def _check_strokes(ink: np.ndarray, width: float) -> None:
     """Refuse ink that is not strokes of ``width`` [px]. A hand's lines run on and meet, and a
     wall is a line many times longer than wide: a drawing is a few pieces of ink (walls,
@@ -323,28 +431,79 @@ def _check_strokes(ink: np.ndarray, width: float) -> None:
         )
 
 
-def _outside(drawing: np.ndarray) -> np.ndarray:
+DOOR_SHARES = (16, 12, 9, 6)
+"""The closings tried before the outside's fill, as parts of the drawing's long side: a door
+(0.8-1 m) is a sixteenth to a sixth of a house of 5-15 m."""
+SEALED = 0.9  # the share of the most that closing encloses, at which the openings are shut
+
+
+HATCH_GAP = 1.5  # stroke widths: paper between strokes no wider than this is a hatch's ...
+HATCH_CELLS = 0.8  # ... and no wider than this share of a cell, which a door far exceeds
+
+
+def _hatches_filled(drawing: np.ndarray, width: float, cell: float) -> np.ndarray:
+    """The drawing with its hatched shapes filled: furniture drawn as parallel marker strokes
+    with paper between them (a few mm, about a stroke's width) is furniture throughout. A
+    closing fills gaps of up to :data:`HATCH_GAP` stroke widths and :data:`HATCH_CELLS` of a
+    cell of ``cell`` px: a door (a cell or more) stays open."""
+    size = max(int(round(min(HATCH_GAP * width, HATCH_CELLS * cell))), 1) | 1
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    return cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+
+
+def _outside(drawing: np.ndarray) -> tuple[np.ndarray, int]:
     """The paper outside the drawn outer boundary: what is reached from beyond the drawing's
-    edge without crossing ink. Where that is nearly all the paper (gaps in the outer wall let it
-    in), gaps of up to a twelfth, then a ninth, then a sixth of the drawing are closed first.
+    edge without crossing ink; and how many openings in the outer wall were closed to find it.
+
+    Doorways or gaps in the outer wall let the fill into the rooms. So gaps of up to a door's
+    width (:data:`DOOR_SHARES`) are closed, for the fill only (the rooms keep their doors): the
+    least closing that encloses :data:`SEALED` of what the widest one does is taken (none,
+    where the boundary is closed already). Closing more only seals the outside's narrow
+    recesses.
 
     Raises:
-        CmnError: the outer boundary stays open.
+        CmnError: the outer boundary stays open even at a door's widest.
     """
     free = ~drawing
-    for part in (None, 12, 9, 6):
-        walls = drawing
-        if part is not None:
-            size = max(int(max(drawing.shape) / part), 3)
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-            walls = cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+    widest = _reached_from_border(_closed(drawing, DOOR_SHARES[-1])) & free
+    most = int(free.sum() - widest.sum())
+    if most <= 0.05 * free.sum():
+        raise CmnError(
+            "the drawing's outer boundary is open: draw the outer walls as one closed line "
+            "(gaps in it wider than a door let the outside in)"
+        )
+    for part in (None, *DOOR_SHARES):
+        walls = _closed(drawing, part)
         outside = _reached_from_border(walls) & free
-        if outside.sum() <= 0.95 * free.sum():
-            return outside
-    raise CmnError(
-        "the drawing's outer boundary is open: draw the outer walls as one closed line "
-        "(gaps in it let the outside in)"
-    )
+        if free.sum() - outside.sum() >= SEALED * most:
+            return outside, 0 if part is None else _openings(walls & free, outside, free)
+    raise AssertionError("the widest closing encloses all it encloses")  # not reached
+
+
+def _closed(drawing: np.ndarray, part: int | None) -> np.ndarray:
+    """The drawing's ink with its gaps of up to ``part``-th of its long side closed (None:
+    as it is)."""
+    if part is None:
+        return drawing
+    size = max(int(max(drawing.shape) / part), 3)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    return cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+
+
+def _openings(closed: np.ndarray, outside: np.ndarray, free: np.ndarray) -> int:
+    """How many of the ``closed`` gaps lie between the outside and the rooms: the openings in
+    the outer wall that the closing shut (beyond the drawing's edge is outside too)."""
+    closed = np.pad(closed, 1, constant_values=False)
+    outside = np.pad(outside, 1, constant_values=True)
+    free = np.pad(free, 1, constant_values=True)
+    count, labels = cv2.connectedComponents(closed.astype(np.uint8), connectivity=8)
+    ring = np.ones((3, 3), np.uint8)
+    rooms = free & ~outside & ~closed
+
+    def touched(region: np.ndarray) -> set[int]:
+        return set(np.unique(labels[cv2.dilate(region.astype(np.uint8), ring) > 0]).tolist())
+
+    return len((touched(outside) & touched(rooms)) - {0})
 
 
 def _reached_from_border(walls: np.ndarray) -> np.ndarray:
@@ -375,7 +534,8 @@ def preview_figure(photo: np.ndarray, imported: ImportedDrawing, out: Path) -> N
     middle.imshow(ink, cmap="autumn", alpha=0.6)
     x0, y0, x1, y1 = imported.crop
     middle.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "--", color="tab:blue", lw=1)
-    middle.set_title(f"rectified, ink (strokes {imported.stroke_width:.1f} px)")
+    closed = f", {imported.openings} outer opening(s) closed" if imported.openings else ""
+    middle.set_title(f"rectified, ink (strokes {imported.stroke_width:.1f} px){closed}")
     right.imshow(1 - imported.grid, cmap="gray", vmin=0, vmax=1)
     for name, colour in zip(MARK_COLOURS, ("tab:red", "tab:green"), strict=True):
         if name in imported.marks:

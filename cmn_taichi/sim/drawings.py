@@ -23,15 +23,17 @@ def drawing_cells(width: float, depth: float) -> int:
     return max(1, int(round(max(width, depth) / HD_MPP)))
 
 
-def use_sketch(world, seed: int):
+def use_sketch(world, seed: int, style: str = "thin"):
     """``world`` (a generated house) handed its hand-drawn map (:meth:`World.use_drawing`),
-    drawn from ``seed``, photographed and imported at cells of about HD_MPP; the world."""
-    from cmn_taichi.maps.sketch import hand_drawn_map
+    drawn in ``style`` (one of :data:`cmn_taichi.maps.sketch.STYLES`) from ``seed``,
+    photographed and imported at cells of about HD_MPP; the world."""
+    from cmn_taichi.maps.sketch import hand_drawn_map, named_style
     from cmn_taichi.scene.houses import generate_house, house_seed
 
     info = generate_house(house_seed(world.name), world.name).info
     x_min, y_min, x_max, y_max = info["bounds"]
-    drawn = hand_drawn_map(info, seed, drawing_cells(x_max - x_min, y_max - y_min))
+    cells = drawing_cells(x_max - x_min, y_max - y_min)
+    drawn = hand_drawn_map(info, seed, cells, named_style(style))
     world.use_drawing(drawn.occupancy)
     return world
 

@@ -17,8 +17,8 @@ start method: a child forked from a process that ran Taichi replaces the runtime
 
 ## Observation Space
 
-A ``Dict``: ``heading`` (an int, 0 east, 1 north, 2 west, 3 south), ``bump`` (1 where the last
-forward step was blocked) and as configured ``grid``
+A ``Dict``: ``heading`` (an int, 0 east, 1 north, 2 west, 3 south; absent with an unknown
+heading), ``bump`` (1 where the last forward step was blocked) and as configured ``grid``
 (the Task CG crop, egocentric) and / or ``panorama`` (front, left, back, right views), as in
 the vector environment. ``info`` holds ``goal_cell``, the ``pose`` and the measures.
 

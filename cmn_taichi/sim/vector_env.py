@@ -16,16 +16,18 @@ heading, not where it is. Each of the B slots runs one episode at a time.
 
 ## Observation Space
 
-A ``Dict`` batched over slots: ``heading`` (``Discrete(4)``: 0 east, 1 north, 2 west, 3 south),
-``bump`` (``Discrete(2)``: 1 where the last action was a forward step that moved the robot less
-than half of it), and as configured ``grid`` (the Task CG crop of the coarse map around the
+A ``Dict`` batched over slots: ``heading`` (``Discrete(4)``: 0 east, 1 north, 2 west, 3 south;
+the heading intended, or with ``EnvConfig.compass`` the true one's nearest quarter, which differ
+under actuation noise; absent with ``EnvConfig.heading`` "unknown"), ``bump``
+(``Discrete(2)``: 1 where the last action was a forward step that moved the robot less than
+half of it), and as configured ``grid`` (the Task CG crop of the coarse map around the
 robot's true cell, egocentric, ``Box(0, 1, (n, n), uint8)``) and / or ``panorama`` (front,
 left, back, right views, ``Box(0, 255, (4, H, W, 3), uint8)``, with ``depth`` on request).
 
 ``info`` holds the goal as marked on the robot's map (``goal_cell``, row and column of the map),
 ``episode_started`` (which slots began an episode in this call: all slots reset, and under
 ``NextStep`` those replaced), and what the robot must not see: its ``pose`` (x [m], y [m],
-heading) and the measures (``distance_to_goal``, ``success``, ``path_length``, ``spl``).
+intended heading) and the measures (``distance_to_goal``, ``success``, ``path_length``, ``spl``).
 
 ## Rewards
 
@@ -59,7 +61,8 @@ evaluation runs a fixed set (:func:`cmn_taichi.evaluation.runner.run_episodes`).
 
 ## Version History
 
-- v0: the paper's protocol (Tasks CG, CI and HD).
+- v0: the paper's protocol (Tasks CG, CI and HD); a real robot's terms as options of
+  ``EnvConfig`` (actuation noise, a compass, an unknown heading), off by default.
 """
 
 from __future__ import annotations

@@ -12,9 +12,10 @@ The steps, each robust to what a phone photo of a sheet on a table brings:
 3. **ink**: what is much darker than the paper around it, strokes and fills in any dark colour
    (Otsu's threshold on that ratio, kept within [0.5, 0.85]); marks (a red goal, a green start)
    are colours saturated, clearly red or green and compact (a dot, a cross, a small circle),
-   and are not ink; specks (components of under three square stroke widths) are dropped, as is
-   what lies beside the drawing (a notebook's punched holes and printed header), which grows
-   from its largest piece of ink;
+   and are not ink, nor are a notebook's printed lines (thin, straight, long, evenly spaced)
+   where they are dark enough to pass; specks (components of under three square stroke
+   widths) are dropped, as is what lies beside the drawing (a notebook's punched holes and
+   printed header), which grows from its largest piece of ink;
 4. **outside**: the drawing is cropped to its ink, and the paper reached from beyond the
    crop's edge without crossing ink, outside the drawn outer boundary, is occupied (the authors
    flood-fill from the image corner); doorways in the outer wall, up to a door's width, are
@@ -46,7 +47,8 @@ from cmn_taichi.errors import CmnError
 IMPORTER_VERSION = 2
 """Raised whenever the importer reads a drawing otherwise, so that a Task HD run folder of an
 older importer is not resumed (2: marks compact, the drawing alone, doorways closed to a door's
-width, hatches filled)."""
+width, hatches filled, dark ruled lines left out: the last reads none of the generated drawings
+otherwise)."""
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MARK_COLOURS = ("goal", "start")  # red and green marks
 MIN_CELLS, MAX_CELLS = 8, 400
@@ -116,7 +118,7 @@ def import_drawing(image: np.ndarray, cells: int = 40) -> ImportedDrawing:
     corners, found = find_sheet(image)
     sheet = rectify(image, corners) if found else image  # a scan is the sheet itself
     marks_px, mark_pixels = _marks(sheet)
-    ink = _ink(sheet, mark_pixels)
+    ink = _without_rules(_ink(sheet, mark_pixels))
     width = _stroke_width(ink)
     ink = _drawing_only(_without_specks(ink, width), width)
     if not ink.any():
@@ -338,6 +340,48 @@ def _stroke_width(ink: np.ndarray) -> float:
     distance = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 5)
     ridge = (distance >= cv2.dilate(distance, np.ones((3, 3), np.uint8))) & ink
     return float(max(2.0 * np.median(distance[ridge]), 1.0))
+
+
+RULE_LENGTH = 1 / 3  # a ruled line runs straight across at least this share of the sheet
+RULES = 3  # ... and comes with at least two more, evenly spaced
+RULE_WIDTH = 0.0025  # of the sheet's long side: the widest a printed line is across (0.75 mm
+# of an A4 page's 297; ruled lines are printed 0.2-0.4 mm wide, a pen's stroke is wider)
+
+
+def _without_rules(ink: np.ndarray) -> np.ndarray:
+    """``ink`` without a notebook's printed lines, where they were dark enough to be taken for
+    ink: thin (:data:`RULE_WIDTH` of the sheet across at most), straight, long
+    (a third of the sheet), and, across the sheet, regular (at least :data:`RULES` of them,
+    evenly spaced); or, down it, a single margin line two thirds of the sheet long. Strokes
+    that cross them keep their pixels there."""
+    h, w = ink.shape
+    thin = max(int(round(RULE_WIDTH * max(h, w))), 2)
+    mask = ink.astype(np.uint8)
+    out = ink.copy()
+    for axis, length in ((1, RULE_LENGTH * w), (0, 2 / 3 * h)):
+        along = (1, int(length)) if axis == 1 else (int(length), 1)
+        across = (thin + 1, 1) if axis == 1 else (1, thin + 1)
+        long = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones(along, np.uint8)) > 0
+        thick = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones(across, np.uint8)) > 0
+        rules = long & ~thick
+        lines = np.flatnonzero(rules.any(axis=axis))
+        if lines.size == 0:
+            continue
+        if axis == 1:  # across the sheet: the lines on a lattice of the commonest spacing
+            starts = lines[np.concatenate([[True], np.diff(lines) > 1])]  # one per line
+            if len(starts) < RULES:
+                continue
+            spacing = float(np.median(np.diff(starts)))
+            phase = (starts - starts[0]) % spacing
+            ruled = starts[np.minimum(phase, spacing - phase) <= 2]
+            if len(ruled) < RULES or spacing < 4 * thin:
+                continue
+            rows = np.zeros(h, bool)
+            for start in ruled:
+                rows[start : start + thin + 1] = True
+            rules &= rows[:, None]
+        out &= ~rules
+    return out
 
 
 def _without_specks(ink: np.ndarray, width: float) -> np.ndarray:

@@ -109,3 +109,19 @@ def test_a_house_plan_that_is_nearly_all_free_is_said_to_be_implausible():
     imported = import_drawing(_sheet(np.kron(room, np.ones((1, 1), np.uint8))), cells=40)
     assert imported.warnings and "free" in imported.warnings[0]
     assert import_drawing(_sheet(_house()), cells=16).warnings == []
+
+
+@pytest.mark.parametrize("colour", [(200, 210, 235), (100, 110, 160)], ids=["light", "dark"])
+def test_ruled_lines_and_a_margin_line_are_no_ink(colour):
+    """A notebook's ruled lines every 30 px across the page and its margin line down it, light
+    as printed or dark enough to pass for ink (as in a dim photo): the grid is the plain
+    page's. The dark ones are told from strokes by being thin, straight, long and evenly
+    spaced."""
+    plain = import_drawing(_pen_drawing(False, False), cells=30)
+    page = _pen_drawing(False, False)
+    for y in range(90, 840, 30):
+        cv2.line(page, (0, y), (1187, y), colour, 2)
+    cv2.line(page, (120, 0), (120, 839), (200, 60, 60), 2)
+    imported = import_drawing(page, cells=30)
+    assert imported.crop == plain.crop
+    np.testing.assert_array_equal(imported.grid, plain.grid)

@@ -19,6 +19,13 @@ STEP = np.array([(0, 1), (-1, 0), (0, -1), (1, 0)], dtype=np.int64)  # (d_row, d
 UNIT_VECTOR = np.array([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)])  # world (x, y)
 
 
+def quarter_turns(actions) -> np.ndarray:
+    """(B,) int64 quarter turns counter-clockwise of (B,) ``actions``: +1 turn_left, -1
+    turn_right, 0 anything else (a step, or no action)."""
+    actions = np.asarray(actions)
+    return (actions == TURN_LEFT).astype(np.int64) - (actions == TURN_RIGHT)
+
+
 def egocentric_to_map(local: np.ndarray, heading) -> np.ndarray:
     """Rotate an egocentric grid (forward at the top) into the map frame (north at the top).
 

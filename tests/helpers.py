@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import trimesh
 
@@ -95,3 +98,13 @@ def apartment_scene() -> trimesh.Scene:
         scene.add_geometry(box([0.05, 0.05, 0.73], [cx + dx, cy + dy, 0.365]), f"leg_{j}")
     scene.add_geometry(box([0.9, 2.0, 0.8], [5.513, 1.313, 0.4]), geom_name="sofa")
     return scene
+
+
+def script_module(name: str):
+    """``scripts/NAME.py`` loaded as a module, for tests of a script's own functions."""
+    path = Path(__file__).parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -121,14 +121,12 @@ class GridLocalizer(_BatchFilterLocalizer):
         from cmn_taichi.runtime import ensure_taichi
 
         ensure_taichi()
-        from cmn_taichi.filter.kernels import BatchBayesFilter
-
         self.coarse_map, self.batch = coarse_map, batch
         self.rngs = [None] * batch
         self.map = coarse_map
         if self.rescale_to is not None:
             self.map = rescale_nearest(coarse_map, self.rescale_to)
-        self.filter = BatchBayesFilter(
+        self.filter = self._filter_kind()(
             self.map.grid,
             batch,
             w_obs=self.config.w_obs,
@@ -136,6 +134,12 @@ class GridLocalizer(_BatchFilterLocalizer):
             exact=self.config.likelihood == "exact",
         )
         self._belief: np.ndarray | None = None
+
+    def _filter_kind(self) -> type:
+        """The batched filter the beliefs live in (imported here: it needs Taichi)."""
+        from cmn_taichi.filter.kernels import BatchBayesFilter
+
+        return BatchBayesFilter
 
     def start(self, slots: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
         for slot, rng in zip(slots, rngs, strict=True):
@@ -209,24 +213,14 @@ class HeadingLocalizer(GridLocalizer):
         super().__init__(config, forward_step=forward_step)
 
     def reset(self, coarse_map: OccupancyMap, batch: int) -> None:
-        from cmn_taichi.runtime import ensure_taichi
+        super().reset(coarse_map, batch)
+        self.headings = np.zeros(batch, dtype=np.int64)  # the last estimates' headings
+        self._heading_belief: np.ndarray | None = None
 
-        ensure_taichi()
+    def _filter_kind(self) -> type:
         from cmn_taichi.filter.heading_kernels import HeadingBayesFilter
 
-        self.coarse_map = self.map = coarse_map
-        self.batch = batch
-        self.rngs = [None] * batch
-        self.filter = HeadingBayesFilter(
-            coarse_map.grid,
-            batch,
-            w_obs=self.config.w_obs,
-            w_trans=self.config.w_trans,
-            exact=self.config.likelihood == "exact",
-        )
-        self.headings = np.zeros(batch, dtype=np.int64)  # the last estimates' headings
-        self._belief: np.ndarray | None = None
-        self._heading_belief: np.ndarray | None = None
+        return HeadingBayesFilter
 
     def predict(self, headings: np.ndarray | None, moved: np.ndarray) -> None:
         """The episodes ``moved`` took a move_forward (``headings`` are unknown: ignored)."""

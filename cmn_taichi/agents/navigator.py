@@ -13,10 +13,9 @@ from cmn_taichi.actions import (
     ACTIONS,
     MOVE_FORWARD,
     NORTH,
-    TURN_LEFT,
-    TURN_RIGHT,
     egocentric_to_map,
     map_to_egocentric,
+    quarter_turns,
 )
 from cmn_taichi.agents.base import AgentState
 from cmn_taichi.agents.localizer import GridLocalizer, HeadingLocalizer, Localizer
@@ -82,10 +81,7 @@ class Navigator:
     def act(self, observations: dict[str, np.ndarray], active: np.ndarray) -> np.ndarray:
         blind = isinstance(self.localizer, HeadingLocalizer)
         if blind:
-            turned = active * (
-                (self.last_actions == TURN_LEFT).astype(np.int64)
-                - (self.last_actions == TURN_RIGHT)
-            )
+            turned = active * quarter_turns(self.last_actions)
             if np.any(turned):
                 cast(HeadingLocalizer, self.localizer).turn(turned)
             self.turns = (self.turns + turned) % 4

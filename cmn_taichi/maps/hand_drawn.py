@@ -490,9 +490,7 @@ def _hatches_filled(drawing: np.ndarray, width: float, cell: float) -> np.ndarra
     with paper between them (a few mm, about a stroke's width) is furniture throughout. A
     closing fills gaps of up to :data:`HATCH_GAP` stroke widths and :data:`HATCH_CELLS` of a
     cell of ``cell`` px: a door (a cell or more) stays open."""
-    size = max(int(round(min(HATCH_GAP * width, HATCH_CELLS * cell))), 1) | 1
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    return cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+    return _closing(drawing, max(int(round(min(HATCH_GAP * width, HATCH_CELLS * cell))), 1) | 1)
 
 
 def _outside(drawing: np.ndarray) -> tuple[np.ndarray, int]:
@@ -509,19 +507,23 @@ def _outside(drawing: np.ndarray) -> tuple[np.ndarray, int]:
         CmnError: the outer boundary stays open even at a door's widest.
     """
     free = ~drawing
-    widest = _reached_from_border(_closed(drawing, DOOR_SHARES[-1])) & free
-    most = int(free.sum() - widest.sum())
+    walls = _closed(drawing, DOOR_SHARES[-1])
+    outside = _reached_from_border(walls) & free
+    most = int(free.sum() - outside.sum())
     if most <= 0.05 * free.sum():
         raise CmnError(
             "the drawing's outer boundary is open: draw the outer walls as one closed line "
             "(gaps in it wider than a door let the outside in)"
         )
-    for part in (None, *DOOR_SHARES):
-        walls = _closed(drawing, part)
-        outside = _reached_from_border(walls) & free
-        if free.sum() - outside.sum() >= SEALED * most:
-            return outside, 0 if part is None else _openings(walls & free, outside, free)
-    raise AssertionError("the widest closing encloses all it encloses")  # not reached
+    for part in (None, *DOOR_SHARES[:-1]):  # the least that seals, else the widest
+        narrower = _closed(drawing, part)
+        reached = _reached_from_border(narrower) & free
+        if free.sum() - reached.sum() >= SEALED * most:
+            if part is None:
+                return reached, 0
+            walls, outside = narrower, reached
+            break
+    return outside, _openings(walls & free, outside, free)
 
 
 def _closed(drawing: np.ndarray, part: int | None) -> np.ndarray:
@@ -529,9 +531,13 @@ def _closed(drawing: np.ndarray, part: int | None) -> np.ndarray:
     as it is)."""
     if part is None:
         return drawing
-    size = max(int(max(drawing.shape) / part), 3)
+    return _closing(drawing, max(int(max(drawing.shape) / part), 3))
+
+
+def _closing(mask: np.ndarray, size: int) -> np.ndarray:
+    """``mask`` closed by a disc ``size`` px across: gaps narrower than it filled."""
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    return cv2.morphologyEx(drawing.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
 
 
 def _openings(closed: np.ndarray, outside: np.ndarray, free: np.ndarray) -> int:

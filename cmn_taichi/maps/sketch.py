@@ -568,6 +568,11 @@ def _hatch(canvas, polygon: np.ndarray, angle: float, stroke: float, gap: float,
     canvas[y0:y1, x0:x1] |= strokes
 
 
+def _paper_colour(rng: np.random.Generator) -> np.ndarray:
+    """An off-white paper's RGB, a little yellowish, as plain sheets vary."""
+    return np.array([rng.uniform(225, 250), rng.uniform(220, 245), rng.uniform(200, 235)])
+
+
 def sheet_image(
     ink: np.ndarray,
     rng: np.random.Generator,
@@ -576,7 +581,7 @@ def sheet_image(
     """The drawing on paper: (H, W, 3) uint8 RGB, the ink in a dark pen colour on off-white
     paper, with anti-aliased edges; ``marks`` (x, y) [px] drawn as a red (goal) or green
     (start) dot."""
-    paper = np.array([rng.uniform(225, 250), rng.uniform(220, 245), rng.uniform(200, 235)])
+    paper = _paper_colour(rng)
     pen = rng.choice([[25, 25, 30], [20, 30, 90], [40, 40, 40]]).astype(float)
     soft = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 0.8)[..., None]
     sheet = paper * (1 - soft) + pen * soft
@@ -627,7 +632,7 @@ def marker_sheet(
     """The drawing in marker on plain paper, as a clean scan shows it: (H, W, 3) uint8 RGB,
     off-white paper, the ink in a colour of :func:`marker_colour`; ``marks`` (x, y) [px] as
     :func:`sheet_image` draws them. The notebook page's drawing without the notebook."""
-    paper = np.array([rng.uniform(225, 250), rng.uniform(220, 245), rng.uniform(200, 235)])
+    paper = _paper_colour(rng)
     sheet = _marker_on(np.broadcast_to(paper, (*ink.shape, 3)), ink, marker_colour(rng, style), rng)
     _dots(sheet, marks)
     return np.clip(sheet, 0, 255).astype(np.uint8)

@@ -72,7 +72,6 @@ NOISE_MODELS = {
         rotational=MotionNoise((0.002, 0.002), (0.001, 0.002), 0.122, 0.03),
     ),
 }
-ACTUATION_NOISES = ("none", *NOISE_MODELS)
 
 
 def truncated_normal(

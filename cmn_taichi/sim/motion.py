@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cmn_taichi.actions import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, UNIT_VECTOR
+from cmn_taichi.actions import MOVE_FORWARD, UNIT_VECTOR, quarter_turns
 from cmn_taichi.config import EnvConfig
 from cmn_taichi.scene.navigable import NavigableSpace
 
@@ -56,7 +56,7 @@ class Motion:
         forward = actions == MOVE_FORWARD
         if np.any(forward):
             xy[forward] = self.forward(xy[forward], headings[forward])
-        headings = (headings + (actions == TURN_LEFT) - (actions == TURN_RIGHT)) % 4
+        headings = (headings + quarter_turns(actions)) % 4
         return xy, headings
 
     def forward(self, xy: np.ndarray, headings: np.ndarray) -> np.ndarray:

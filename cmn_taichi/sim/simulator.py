@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 from gymnasium import spaces
 
-from cmn_taichi.actions import MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, UNIT_VECTOR
+from cmn_taichi.actions import MOVE_FORWARD, UNIT_VECTOR, quarter_turns
 from cmn_taichi.config import EnvConfig, PanoramaCamera
 from cmn_taichi.maps.coarse import NearestFreeCell, OccupancyMap
 from cmn_taichi.sim.actuation import TURN_ANGLE, ActuationNoise
@@ -188,8 +188,7 @@ class Simulator:
         before = self.xy[indices]
         target = before + along[:, None] * ahead + noise.right[:, None] * right
         self.xy[indices] = self.motion.move(before, target)
-        turn = (actions == TURN_LEFT).astype(np.int64) - (actions == TURN_RIGHT)
-        self.headings[indices] = (headings + turn) % 4
+        self.headings[indices] = (headings + quarter_turns(actions)) % 4
         self.yaw_errors[indices] += noise.rotation
         return np.hypot(along, noise.right)
 

@@ -1,21 +1,14 @@
 """scripts/error_persistence.py's bookkeeping on worked examples: which cells a prediction
 marks, and how errors pair up from step to step."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-SCRIPT = Path(__file__).parents[2] / "scripts" / "error_persistence.py"
+from helpers import script_module
 
 
 @pytest.fixture(scope="module")
 def persistence():
-    spec = importlib.util.spec_from_file_location("error_persistence", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("error_persistence")
 
 
 def test_a_cell_is_occupied_where_most_of_its_pixels_are(persistence):

@@ -1,21 +1,15 @@
 """scripts/robustness.py's report on worked examples: SR and SPL with their sampling errors,
 SR's paired difference, and the record-for-record check that noise at scale 0 is CMN."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).parents[2] / "scripts" / "robustness.py"
+from helpers import script_module
 
 
 @pytest.fixture(scope="module")
 def robustness():
-    spec = importlib.util.spec_from_file_location("robustness", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return script_module("robustness")
 
 
 def _records(successes, spls, mpp="0.3"):

@@ -7,7 +7,7 @@ gets the same inputs and 2 CPU threads; the printed numbers are best-of-N wall t
 ratios between them. The per-cell loop is timed on one belief and taken as 64 times that for a
 batch of 64 (running it would take minutes); that number is marked "extrapolated".
 
-    python scripts/bench_filter.py [--mesh PATH] [--repeats 5] [--json]
+    python scripts/bench_filter.py [--mesh PATH] [--repeats 5] [--size 256] [--json]
 """
 
 from __future__ import annotations
@@ -199,6 +199,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--mesh", default=None, help="house for the small map (default test_00)")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--size", type=int, default=256, help="side of the random map")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
@@ -215,12 +216,12 @@ def main() -> None:
 
     world = load_world(args.mesh)
     rng = np.random.default_rng(1)
-    large = (rng.random((256, 256)) < 0.3).astype(np.uint8)
+    large = (rng.random((args.size, args.size)) < 0.3).astype(np.uint8)
     reports = [
         bench_map(
             f"{world.name} MPP 0.3", world.coarse_map(0.3).grid, args.repeats, ti, kernels, torch
         ),
-        bench_map("random 256 x 256", large, args.repeats, ti, kernels, torch),
+        bench_map(f"random {args.size} x {args.size}", large, args.repeats, ti, kernels, torch),
     ]
     big64 = reports[1]["batch_64"]["likelihood"]
     big1 = reports[1]["batch_1"]["likelihood"]
@@ -246,8 +247,8 @@ def main() -> None:
                 note = " (loop extrapolated)" if batch > 1 else ""
                 print(f"  B={batch:<3} {kernel:<10} taichi {1e3 * t:8.3f} ms | {cells}{note}")
     print(
-        f"\nlikelihood, 256 x 256: Taichi is {summary['speedup_vs_loop']:.0f} x the per-cell loop "
-        f"(batch 1), {summary['speedup_vs_numpy_b64']:.1f} x NumPy and "
+        f"\nlikelihood, {args.size} x {args.size}: Taichi is {summary['speedup_vs_loop']:.0f} x "
+        f"the per-cell loop (batch 1), {summary['speedup_vs_numpy_b64']:.1f} x NumPy and "
         f"{summary['speedup_vs_torch_b64']:.1f} x PyTorch (batch 64), {THREADS} threads each"
     )
 

@@ -18,22 +18,28 @@ import tempfile
 import time
 from pathlib import Path
 
-CASES = {
-    "python -m cmn_taichi maps missing.npy": ["-m", "cmn_taichi", "maps", "missing.npy"],
-    "python -m cmn_taichi evaluate --help": ["-m", "cmn_taichi", "evaluate", "--help"],
-    "python -c 'import numpy'": ["-c", "import numpy"],
-    "python -c 'import torch'": ["-c", "import torch"],
-    "python -c 'import taichi'": ["-c", "import taichi"],
+CASES = {  # each case's argv and the exit status it must give (the refusal's is 2)
+    "python -m cmn_taichi maps missing.npy": (["-m", "cmn_taichi", "maps", "missing.npy"], 2),
+    "python -m cmn_taichi evaluate --help": (["-m", "cmn_taichi", "evaluate", "--help"], 0),
+    "python -c 'import numpy'": (["-c", "import numpy"], 0),
+    "python -c 'import torch'": (["-c", "import torch"], 0),
+    "python -c 'import taichi'": (["-c", "import taichi"], 0),
 }
 
 
-def wall_time(argv: list[str], repeats: int, folder: Path) -> float:
-    """The median wall time of ``python ARGV`` over ``repeats`` runs [s]."""
+def wall_time(argv: list[str], expected: int, repeats: int, folder: Path) -> float:
+    """The median wall time of ``python ARGV`` over ``repeats`` runs [s]; a run that exits
+    with another status than ``expected`` ends the benchmark, as its time would mean nothing."""
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        subprocess.run([sys.executable, *argv], cwd=folder, capture_output=True, check=False)
+        done = subprocess.run([sys.executable, *argv], cwd=folder, capture_output=True, text=True)
         times.append(time.perf_counter() - start)
+        if done.returncode != expected:
+            raise SystemExit(
+                f"python {' '.join(argv)} exited {done.returncode}, not {expected}: "
+                f"{done.stderr.strip()[-500:]}"
+            )
     return statistics.median(times)
 
 
@@ -44,7 +50,8 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         seconds = {
-            name: wall_time(argv, args.repeats, Path(folder)) for name, argv in CASES.items()
+            name: wall_time(argv, expected, args.repeats, Path(folder))
+            for name, (argv, expected) in CASES.items()
         }
     if args.json:
         print(json.dumps(seconds))

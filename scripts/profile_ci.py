@@ -3,7 +3,7 @@ at batch 1, 8, 32 and 128, beside the ray caster's panoramas per second renderin
 and nothing else, and each stage's share of a step (render, predict, filter, plan, env).
 
     python scripts/profile_ci.py [--house test_00] [--mpp 0.3] [--steps 60] [--batches 1,8,32,128]
-                                 [--arch cpu] [--model CKPT] [--json]
+                                 [--rounds 3] [--arch cpu] [--model CKPT] [--json]
 
 Each run steps B seeded episodes of the house through the vector environment (one ray-caster
 launch renders the panorama of every active episode that moved; a robot that turned gets its
@@ -13,13 +13,15 @@ panorama sensor, ``predict`` the occupancy source, ``filter`` the localizer's pr
 and estimate, ``plan`` the planner, ``env`` the rest of the environment's step (motion,
 collisions, measures). The poses the sensor observed are then rendered again, every one of them,
 alone, launch by launch: ``render_only_panoramas_per_s``, the agent-steps per second of a ray
-caster that rendered a panorama every step and did nothing else. This machine is shared: compare
-shares and ratios, not absolute times.
+caster that rendered a panorama every step and did nothing else. Each batch runs ``--rounds``
+rounds, each the loop and then its poses alone, seconds apart, and reports the medians: this
+machine is shared, and its speed drifts by a third from one hour, or minute, to the next, so
+compare shares and ratios, not absolute times.
 
 ``--json`` prints one object: ``steps_per_s``, ``render_only_panoramas_per_s``, ``ratio``
-(the two divided), ``predict_ms_per_panorama`` (the predictor's time per panorama observed)
-and ``stage_share`` (for every batch, keyed by
-stage), each keyed by batch ("1", "8", "32", "128").
+(the two medians divided), ``ratio_per_round`` (each round's own), ``predict_ms_per_panorama``
+(the predictor's time per panorama observed) and ``stage_share`` (for every batch, keyed by
+stage, over all rounds), each keyed by batch ("1", "8", "32", "128").
 """
 
 from __future__ import annotations
@@ -54,9 +56,10 @@ class Stages:
         setattr(owner, name, timed)
 
 
-def profile(world, mpp: float, batch: int, steps: int, models, seed: int) -> dict:
+def profile(world, mpp: float, batch: int, steps: int, models, seed: int, rounds: int) -> dict:
     """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes, their
-    stages' shares, and the panoramas per second of rendering their poses alone."""
+    stages' shares, and the panoramas per second of rendering their poses alone: the median of
+    ``rounds`` rounds, each the loop and then its poses alone."""
     from cmn_taichi.evaluation.runs import build_run, episode_set
 
     episodes = episode_set(world, "CI", mpp, batch, seed)
@@ -91,9 +94,12 @@ def profile(world, mpp: float, batch: int, steps: int, models, seed: int) -> dic
     sensor = next(s for s in env.sim.sensors if type(s).__name__ == "PanoramaSensor")
     observe = sensor.observe
 
-    def recorded(xy, headings):
-        poses.append(np.column_stack([xy, np.asarray(headings) * (np.pi / 2.0)]))
-        return observe(xy, headings)
+    def recorded(xy, headings, yaw_offsets=None):
+        yaws = np.asarray(headings) * (np.pi / 2.0)
+        if yaw_offsets is not None:
+            yaws = yaws + yaw_offsets
+        poses.append(np.column_stack([xy, yaws]))
+        return observe(xy, headings, yaw_offsets)
 
     sensor.observe = recorded
     stages.wrap(sensor, "observe", "render")
@@ -112,19 +118,28 @@ def profile(world, mpp: float, batch: int, steps: int, models, seed: int) -> dic
             stages.seconds["env"] += time.perf_counter() - start - inside
 
     env.step = timed_step
-    seconds, agent_steps = run(steps, timed=True)
-    accounted = sum(stages.seconds.values())
-    shares = {k: v / seconds for k, v in sorted(stages.seconds.items())}
-    shares["other"] = max(0.0, 1.0 - accounted / seconds)
     renderer = world.renderer(sensor.camera)
-    start = time.perf_counter()
-    for launch in poses:
-        renderer.render(launch)
-    rendered = time.perf_counter() - start
+    rates, replays, predict_ms = [], [], []
+    stage_seconds: dict[str, float] = defaultdict(float)
+    total = 0.0
+    for _ in range(rounds):  # the loop, then its poses alone, seconds apart: the same hour
+        seconds, agent_steps = run(steps, timed=True)
+        rates.append(agent_steps / seconds)
+        predict_ms.append(1e3 * stages.seconds["predict"] / agent_steps)
+        for stage, spent in stages.seconds.items():
+            stage_seconds[stage] += spent
+        total += seconds
+        start = time.perf_counter()
+        for launch in poses:
+            renderer.render(launch)
+        replays.append(sum(len(p) for p in poses) / (time.perf_counter() - start))
+    shares = {k: v / total for k, v in sorted(stage_seconds.items())}
+    shares["other"] = max(0.0, 1.0 - sum(stage_seconds.values()) / total)
     return {
-        "steps_per_s": agent_steps / seconds,
-        "render_only_panoramas_per_s": sum(len(p) for p in poses) / rendered,
-        "predict_ms_per_panorama": 1e3 * stages.seconds["predict"] / agent_steps,
+        "steps_per_s": float(np.median(rates)),
+        "render_only_panoramas_per_s": float(np.median(replays)),
+        "ratio_per_round": [r / q for r, q in zip(rates, replays, strict=True)],
+        "predict_ms_per_panorama": float(np.median(predict_ms)),
         "share": shares,
     }
 
@@ -136,6 +151,7 @@ def main() -> None:
     parser.add_argument("--house", default="test_00", help="a bundled house or a mesh file")
     parser.add_argument("--mpp", type=float, default=0.3)
     parser.add_argument("--steps", type=int, default=60, help="lockstep steps per run")
+    parser.add_argument("--rounds", type=int, default=3, help="runs per batch (median)")
     parser.add_argument("--batches", default="1,8,32,128", help="batch sizes to profile")
     parser.add_argument("--arch", default="cpu", choices=ARCHS, help="Taichi backend")
     parser.add_argument("--model", default=None, help="checkpoint (default: the bundled one)")
@@ -155,7 +171,10 @@ def main() -> None:
     model = find(args.mpp, args.model)
     world = load_world(args.house)
     batches = [str(int(b)) for b in args.batches.split(",")]
-    runs = {b: profile(world, args.mpp, int(b), args.steps, model, args.seed) for b in batches}
+    runs = {
+        b: profile(world, args.mpp, int(b), args.steps, model, args.seed, args.rounds)
+        for b in batches
+    }
     report = {
         "house": args.house,
         "mpp": args.mpp,
@@ -167,6 +186,7 @@ def main() -> None:
             b: r["render_only_panoramas_per_s"] for b, r in runs.items()
         },
         "ratio": {b: r["steps_per_s"] / r["render_only_panoramas_per_s"] for b, r in runs.items()},
+        "ratio_per_round": {b: r["ratio_per_round"] for b, r in runs.items()},
         "predict_ms_per_panorama": {b: r["predict_ms_per_panorama"] for b, r in runs.items()},
         "stage_share": {b: r["share"] for b, r in runs.items()},
     }
@@ -188,9 +208,12 @@ def main() -> None:
             f"{b:>6} {r['steps_per_s']:14.1f} {r['render_only_panoramas_per_s']:14.1f} "
             f"{100 * report['ratio'][b]:5.0f}% {r['predict_ms_per_panorama']:11.2f} {shares}"
         )
+    for b, r in runs.items():
+        rounds = ", ".join(f"{100 * x:.0f}%" for x in r["ratio_per_round"])
+        print(f"batch {b}: the ratio of each round {rounds}")
     print(
-        "ratio: agent-steps per second over render-only panoramas per second; "
-        "predict ms: the predictor's time per panorama in the loop"
+        "ratio: agent-steps per second over render-only panoramas per second (medians of the "
+        "rounds); predict ms: the predictor's time per panorama in the loop"
     )
     if len(batches) > 1:
         first, last = batches[0], batches[-1]

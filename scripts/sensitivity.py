@@ -1,7 +1,7 @@
 """What drives Task CG's numbers: CMN's and RMN's success against wall thickness, door width and
 house area, under the authors' protocol (point-sampled maps, their RMN and SPL).
 
-    python scripts/sensitivity.py [--episodes 20] [--json]
+    python scripts/sensitivity.py [--episodes 20] [--houses N] [--variants N] [--json]
 
 Each variant rebuilds the nine test houses from their seeds with other dimensions
 (:class:`cmn_taichi.scene.houses.HouseStyle`), one factor at a time, and runs the same seeded
@@ -57,6 +57,12 @@ def evaluate_house(name: str, style, episodes: int, seed: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=20, help="per house and MPP")
+    parser.add_argument(
+        "--houses", type=int, default=None, help="the first N test houses (default all)"
+    )
+    parser.add_argument(
+        "--variants", type=int, default=None, help="the first N variants (default all)"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -67,8 +73,8 @@ def main() -> None:
     from cmn_taichi.scene.houses import house_names
 
     init_taichi("cpu")
-    houses = house_names("test")
-    styles = variants()
+    houses = house_names("test")[: args.houses]
+    styles = dict(list(variants().items())[: args.variants])
     report = {}
     with tqdm(total=len(styles) * len(houses), desc="sensitivity", disable=args.json) as bar:
         for label, style in styles.items():

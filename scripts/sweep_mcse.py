@@ -1,7 +1,8 @@
 """MCSE's parameters, swept: success rate against the particle count and the scale walk, one
 line per setting, on the validation houses (never the test houses the tables report).
 
-    python scripts/sweep_mcse.py [--episodes 20] [--task CG] [--json]
+    python scripts/sweep_mcse.py [--episodes 20] [--task CG] [--particles 1000,4000,16000]
+                                 [--scale-walks 0,0.02,0.05] [--json]
 
 Each setting runs the same seeded episodes per house and MPP (0.3, 0.4, 0.5) as ``evaluate``
 would, with the other parameters at their defaults (:class:`cmn_taichi.config.MCSEConfig`).
@@ -47,6 +48,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20, help="per house and MPP")
     parser.add_argument("--task", choices=("CG", "CI"), default="CG")
+    parser.add_argument(
+        "--particles", default=",".join(map(str, PARTICLES)), help="particle counts to sweep"
+    )
+    parser.add_argument(
+        "--scale-walks", default=",".join(map(str, SCALE_WALKS)), help="scale walks to sweep"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
 
@@ -64,8 +71,8 @@ def main() -> None:
             flush=True,
         )
         print(f"{'particles':>9} {'scale walk':>10}   " + "   ".join(f"MPP {m:g}" for m in MPPS))
-    for particles in PARTICLES:
-        for walk in SCALE_WALKS:
+    for particles in (int(n) for n in args.particles.split(",")):
+        for walk in (float(w) for w in args.scale_walks.split(",")):
             config = replace(MCSEConfig(), particles=particles, scale_walk=walk)
             start = time.perf_counter()
             rates = success_rate(config, worlds, args.episodes, args.task)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -101,10 +102,12 @@ def apartment_scene() -> trimesh.Scene:
 
 
 def script_module(name: str):
-    """``scripts/NAME.py`` loaded as a module, for tests of a script's own functions."""
+    """``scripts/NAME.py`` loaded as a module ``script_NAME``, for tests of a script's own
+    functions; it is registered in ``sys.modules``, where a dataclass looks up its module."""
     path = Path(__file__).parents[1] / "scripts" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
+    spec = importlib.util.spec_from_file_location(f"script_{name}", path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module

@@ -864,12 +864,13 @@ class _RunFolder:
             if not isinstance(earlier, dict):
                 previous, earlier = None, {}
             changed = [m for m, p in methods.items() if earlier.get(m, p) != p]
-            if changed and previous == settings and not force:
+            same = _continues(previous, settings)
+            if changed and same and not force:
                 raise CmnError(
                     f"{out} holds {changed[0]} episodes run with other parameters; pass --force "
                     "to replace the run, or choose another --out"
                 )
-            if previous != settings or changed:
+            if not same or changed:
                 if not force:
                     what = _what_differs(previous, settings)
                     raise CmnError(
@@ -881,8 +882,11 @@ class _RunFolder:
                 self.started = True
                 self.records = _read_records(out / RECORDS, counts)
                 self.methods = {**earlier, **methods}
-                if self.methods != earlier:  # a method joins the run
-                    self._write_run()
+                assert isinstance(previous, dict)  # _continues checked it
+                inputs = {**previous["inputs"], **settings["inputs"]}
+                self.settings = {**settings, "inputs": inputs}
+                if self.methods != earlier or inputs != previous["inputs"]:
+                    self._write_run()  # a method joins the run, maybe with an input of its own
         elif holds_files(out) and not force:
             raise CmnError(f"{out} is not empty and holds no evaluation; choose another --out")
 
@@ -944,6 +948,23 @@ def read_times(out: Path) -> dict[str, float]:
     except CmnError:
         return {}  # a cache of the jobs' times: rebuilt as jobs finish
     return {k: v for k, v in times.items() if isinstance(v, (int, float))}
+
+
+def _continues(previous: dict | None, settings: dict) -> bool:
+    """Whether a run of ``settings`` continues the run whose run.json (less its ``methods``)
+    is ``previous``: the same settings, and the same digest of every input both name. A method
+    may read an input the earlier run had no use for (rmn-step-model its 0.15 m model), and
+    joins the run with it."""
+    if not isinstance(previous, dict) or not isinstance(previous.get("inputs"), dict):
+        return previous == settings
+
+    def others(run: dict) -> dict:
+        return {k: v for k, v in run.items() if k != "inputs"}
+
+    before, now = previous["inputs"], settings["inputs"]
+    return others(previous) == others(settings) and all(
+        before[k] == now[k] for k in before.keys() & now.keys()
+    )
 
 
 def _what_differs(previous: dict | None, settings: dict) -> str:

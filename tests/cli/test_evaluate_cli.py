@@ -322,3 +322,37 @@ def test_rmn_reads_the_coarse_maps_model_and_the_step_model_variant_its_own(
     assert main([*step, "--out", str(tmp_path / "step")]) == 2
     assert "no local-occupancy model for MPP 0.15" in capsys.readouterr().err
     assert not (tmp_path / "step").exists()
+
+
+@pytest.mark.slow  # 10-20 s: three Task CI runs of one episode
+def test_a_method_with_a_model_of_its_own_joins_a_finished_run(tmp_path, house, capsys, taichi_cpu):
+    """rmn-step-model reads the 0.15 m model, which a finished rmn run had no use for: added to
+    --methods, it joins that run (its records beside the earlier ones, untouched, and run.json
+    naming its model too); the same run with a shared input changed (the MPP 0.5 model, saved
+    again with another seed) is still a run of other inputs, refused with nothing touched."""
+    import torch
+
+    from cmn_taichi.perception.checkpoint import BUNDLED, bundled_name
+
+    models = tmp_path / "models"
+    models.mkdir()
+    for mpp in (0.5, 0.15):
+        (models / bundled_name(mpp)).write_bytes((BUNDLED / bundled_name(mpp)).read_bytes())
+    out = tmp_path / "run"
+    common = ["evaluate", "--task", "CI", "--mesh", house, "--mpp", "0.5", "--episodes", "1"]
+    common += ["--models", str(models), "--out", str(out)]
+    assert main([*common, "--methods", "rmn"]) == 0
+    first = (out / "episodes.jsonl").read_text()
+    assert main([*common, "--methods", "rmn,rmn-step-model"]) == 0
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert first.splitlines() == [line for line in lines if '"method": "rmn"' in line]
+    assert [json.loads(line)["method"] for line in lines] == ["rmn", "rmn-step-model"]
+    inputs = json.loads((out / "run.json").read_text())["inputs"]
+    assert {"model_0.5", "model_0.15"} <= set(inputs)
+    joined = (out / "episodes.jsonl").read_bytes()
+    checkpoint = torch.load(models / bundled_name(0.5), weights_only=False)
+    torch.save({**checkpoint, "seed": checkpoint["seed"] + 1}, models / bundled_name(0.5))
+    capsys.readouterr()
+    assert main([*common, "--methods", "rmn,rmn-step-model"]) == 2
+    assert "other inputs" in capsys.readouterr().err
+    assert (out / "episodes.jsonl").read_bytes() == joined

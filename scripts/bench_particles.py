@@ -16,11 +16,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
+from pathlib import Path
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+# its sibling bench_filter.py, also where PYTHONSAFEPATH keeps the script's folder off the path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from bench_filter import best_time  # noqa: E402  (the scripts folder is on the path)
+from bench_filter import best_time  # noqa: E402
 
 THREADS = 2
 BATCHES = (1, 16, 64)

@@ -6,8 +6,7 @@ up). Timings are never compared with each other or with a bound: only that they 
 sane. A script that breaks when the code it drives changes (as profile_ci.py did when the
 sensors' ``observe`` gained an argument) fails here.
 
-Not run: ablation.py and robustness.py (run folders of ``evaluate``, left out to keep this file
-short), compare_predictors.py (trains two predictors on a generated dataset) and
+Not run: compare_predictors.py (trains two predictors on a generated dataset) and
 trivial_predictors.py (needs generated datasets)."""
 
 import json
@@ -335,3 +334,56 @@ def test_mutation_kills_one_chosen_mutant_with_its_own_tests():
     assert record["file"] == mutant.file and (ROOT / mutant.file).is_file()
     caught_in = record["caught_by"].split("::")[0]
     assert any(caught_in == t or caught_in.startswith(t + "/") for t in mutant.tests), caught_in
+
+
+def _records(folder: Path) -> list[dict]:
+    return [json.loads(line) for line in (folder / "episodes.jsonl").read_text().splitlines()]
+
+
+def test_ablation_pairs_each_choice_with_ours(tmp_path):
+    """Task CG, one episode on one test house at MPP 0.5: one run folder per variant, each of
+    that one episode; each row's success rate is its folder's, and its difference is that
+    rate less ours (the pairing the script reports)."""
+    ablation = script_module("ablation")
+    out = tmp_path / "ablation"
+    options = ["--out", str(out), "--task", "CG", "--mpp", "0.5", "--episodes", "1"]
+    report = run_json("ablation", *options, "--houses", "1", "--workers", "1")
+    assert (report["task"], report["method"]) == ("CG", "cmn")
+    rows = report["rows"]
+    assert set(rows) == set(ablation.VARIANTS)
+    assert len([p for p in out.iterdir() if p.is_dir()]) == len(ablation.VARIANTS)
+    ours = rows["ours"]["0.5"]["sr"]
+    for name, row in rows.items():
+        cell = row["0.5"]
+        assert cell["episodes"] == 1 and cell["sr"] in (0.0, 1.0), name
+        assert cell["difference"] == pytest.approx(cell["sr"] - ours), name
+        assert _number(cell["se"]) and cell["se"] >= 0, name
+    folders = {p.name: _records(p) for p in out.iterdir() if p.is_dir()}
+    assert all(len(records) == 1 for records in folders.values())
+    assert float(folders["ours"][0]["success"]) == ours
+
+
+def test_robustness_runs_every_variant_and_scale_zero_is_cmn(tmp_path):
+    """Task CG, one episode on one test house at MPP 0.5: every variant has its run folder of
+    that one episode and a row with its success rate and SPL (mean and standard error); noise
+    at scale 0 gives CMN's row exactly (the script's own check, reported as
+    ``zero_is_noiseless``), and the table and figure are written."""
+    robustness = script_module("robustness")
+    out = tmp_path / "robustness"
+    options = ["--out", str(out), "--tasks", "CG", "--mpp", "0.5", "--episodes", "1"]
+    report = run_json("robustness", *options, "--houses", "1", "--workers", "1")
+    assert (report["houses"], report["episodes"]) == (1, 1)
+    rows = report["tasks"]["CG"]
+    assert set(rows) == set(robustness.VARIANTS)
+    for name, row in rows.items():
+        mean, error = row["0.5"]["sr"]
+        assert row["0.5"]["episodes"] == 1 and mean in (0.0, 1.0), name
+        assert_share(row["0.5"]["spl"][0], f"{name} SPL")
+        assert _number(error) and error >= 0, name
+    assert report["zero_is_noiseless"] == {"CG": True}
+    assert rows[robustness.ZERO] == rows[robustness.BASE]
+    folders = [p for p in (out / "CG").iterdir() if p.is_dir()]
+    assert len(folders) == len(robustness.VARIANTS)
+    assert all(len(_records(folder)) == 1 for folder in folders)
+    for name in ("robustness.json", "robustness.md", "robustness.png"):
+        assert (out / name).is_file(), name

@@ -305,15 +305,17 @@ def robot_config(args: argparse.Namespace, env: EnvConfig) -> EnvConfig:
     )
 
 
-def add_sketch_style_option(parser) -> None:
-    """How Task HD's drawings of the generated houses are drawn."""
+def add_sketch_style_option(
+    parser, flag: str = "--sketch-style", what: str = "Task HD's drawings"
+) -> None:
+    """How the generated houses' drawings are drawn (one of SKETCH_STYLES), under ``flag``."""
     parser.add_argument(
-        "--sketch-style",
+        flag,
         choices=SKETCH_STYLES,
         default=SKETCH_STYLES[0],
-        help="Task HD's drawings: thin, pen outlines and furniture as boxes on plain paper; "
-        "filled, marker bands and hatched furniture on a notebook page, doorways in the outer "
-        "wall (default %(default)s)",
+        help=f"{what}: thin, pen outlines and furniture as boxes on plain paper; filled, "
+        "marker bands and hatched furniture on a notebook page, doorways in the outer wall "
+        "(default %(default)s)",
     )
 
 

@@ -472,11 +472,10 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.task == "HD":
         if args.metric_map or args.coarse_map is not None:
             raise CmnError("Task HD draws the generated houses' maps; give no map of your own")
-    elif args.sketch_style != "thin":
-        raise CmnError("--sketch-style is how Task HD's drawings are drawn; give --task HD")
-    if args.task == "HD":
         if coarse.method != "point" or coarse.anchor is not None:
             raise CmnError("the coarse-map options do not apply to Task HD's drawings")
+    elif args.sketch_style != "thin":
+        raise CmnError("--sketch-style is how Task HD's drawings are drawn; give --task HD")
     for name in _methods(args.methods):
         if args.task not in METHODS[name].tasks:
             raise CmnError(

@@ -11,6 +11,7 @@ from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
     add_navigable_options,
+    add_sketch_style_option,
     add_up_flag,
     check_output_folder,
     check_writable,
@@ -20,7 +21,7 @@ from cmn_taichi.cli.common import (
     navigable_config,
     seed_number,
 )
-from cmn_taichi.config import DEFAULT_MPPS, SKETCH_STYLES
+from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import read_json
 from cmn_taichi.folders import hold
@@ -107,13 +108,7 @@ def register(subparsers) -> None:
         default=40,
         help="cells on the grid's long side (default %(default)s)",
     )
-    sketch.add_argument(
-        "--style",
-        choices=SKETCH_STYLES,
-        default=SKETCH_STYLES[0],
-        help="thin: pen lines on plain paper; filled: marker bands and hatches on a notebook "
-        "page (default %(default)s)",
-    )
+    add_sketch_style_option(sketch, "--style", "how the house is drawn")
     sketch.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(sketch)
     add_json_flag(sketch)

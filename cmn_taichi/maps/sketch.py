@@ -639,7 +639,8 @@ def marker_sheet(
 
 
 HEADER = "Date ______  No. ____"  # printed at the top of a notebook page
-HOLE_RGB = (120, 80, 50)  # what a punched hole shows on a clean sheet: the table's brown
+TABLE_RGB = (120, 80, 50)  # the wooden table a sheet is photographed on, before its grain
+HOLE_RGB = TABLE_RGB  # what a punched hole shows on a clean sheet: the table's brown
 
 
 def notebook_sheet(
@@ -741,7 +742,7 @@ def photograph(
     out_w, out_h = int(w * 1.3), int(h * 1.3)
     warp = _camera_warp(w, h, out_w, out_h, rng, tilt)
     grain = cv2.resize(rng.normal(0, 1, (out_h // 8 + 1, 4)), (out_w, out_h))
-    table = np.array([120, 80, 50]) + 18 * grain[..., None] + rng.normal(0, 4, (out_h, out_w, 1))
+    table = np.array(TABLE_RGB) + 18 * grain[..., None] + rng.normal(0, 4, (out_h, out_w, 1))
     if rim:
         table = _painted_rim(table, rng)
     flat = cv2.warpPerspective(sheet.astype(np.float32), warp, (out_w, out_h))

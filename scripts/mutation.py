@@ -234,6 +234,20 @@ MUTANTS = (
         ),
     ),
     Mutant(
+        "walls under a floor's edge taken for walls beside a table top (issue 39)",
+        "cmn_taichi/scene/navigable.py",
+        "beside = ~_under(surface, sides.mean(axis=1)[:, :2])",
+        "beside = np.ones(len(sides), bool)",
+        ("tests/scene/test_storeys_and_floors.py",),
+    ),
+    Mutant(
+        "walls beside a table top taken for walls under it (issue 39)",
+        "cmn_taichi/scene/navigable.py",
+        "WALL_REACH = 0.5\n",
+        "WALL_REACH = 2.0\n",
+        ("tests/scene/test_storeys_and_floors.py",),
+    ),
+    Mutant(
         "far-off houses not recentred",
         "cmn_taichi/scene/loading.py",
         "if np.abs(xyz).max() > RECENTRE_BEYOND:",

@@ -181,8 +181,8 @@ def storey_floors(
     least a third of the upward-facing area of the fullest one (tables, beds and wall tops hold
     less than the floor; a roof seen from outside, or the tops of walls without a floor, have
     nothing above them). The ground floor is the lowest candidate that the walls stand on:
-    where they go on below it (:func:`walls_go_on_below`), it is a table or a bed in a room
-    without a floor. Each storey above has its floor at the lowest candidate a storey
+    where they go on below it beside it (:func:`walls_go_on_below`), it is a table or a bed in
+    a room without a floor. Each storey above has its floor at the lowest candidate a storey
     (:data:`~cmn_taichi.scene.loading.STOREY`) or more above the floor below it, whatever
     walls run through it.
 
@@ -207,7 +207,13 @@ def storey_floors(
         for b in np.flatnonzero(area_per_bin >= area_per_bin.max() / 3.0)
     ]
     sides = triangles[np.abs(normal_z) <= UPWARD]
-    ground = next((h for h in candidates if not walls_go_on_below(sides, h)), None)
+    upward_z = upward[:, :, 2].mean(axis=1)
+
+    def stood_on(height: float) -> bool:
+        at = np.abs(upward_z - height) <= NavigableConfig.floor_tolerance
+        return not walls_go_on_below(sides, upward[at], height)
+
+    ground = next((h for h in candidates if stood_on(h)), None)
     if ground is None:
         raise CmnError(
             f"no floor: the walls go on below every large upward-facing surface (the lowest at "
@@ -222,17 +228,43 @@ def storey_floors(
 
 def walls_go_on_below(
     sides: np.ndarray,
+    surface: np.ndarray,
     height: float,
     step: float = NavigableConfig.obstacle_min_height,
     band: float = 0.4,
 ) -> bool:
-    """Whether the walls go on below ``height``: whether more of ``sides`` (the triangles facing
-    neither up nor down) lies in the ``band`` [m] from ``step`` [m] below it than half of what
-    lies in the band from ``step`` above it. Nothing lies below a floor but its own edge (less
-    than ``step`` deep); below a table top in a room lie the same walls as above it."""
+    """Whether the walls go on below the ``surface`` (upward-facing triangles) at ``height``
+    beside it: whether more of ``sides`` (the triangles facing neither up nor down) lies in the
+    ``band`` [m] from ``step`` [m] below it, away from the surface, than half of what lies in
+    the band from ``step`` above it. Below a table top in a room lie the walls around it, as
+    above it. Below a floor lie only what the floor covers or edges: its slab's own sides, and
+    walls modelled through the slab (habitat-sim's test room: a 0.2 m slab under 114 m² of
+    floor), at most :data:`WALL_REACH` from it."""
     above = _area_between(sides, height + step, height + step + band)
-    below = _area_between(sides, height - step - band, height - step)
+    beside = ~_under(surface, sides.mean(axis=1)[:, :2])
+    below = _area_between(sides[beside], height - step - band, height - step)
     return below > 0.5 * above and below > 0
+
+
+WALL_REACH = 0.5
+"""[m] How far from a floor's edge a wall through its slab may stand (half the thickest
+walls, with room to spare): geometry below a floor as near to it as this is the floor's own."""
+
+
+def _under(surface: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Whether each point ``xy`` (N, 2) [m] lies under the (F, 3, 3) ``surface`` triangles, or
+    within :data:`WALL_REACH` of them, seen from above (on a grid of at most 2,000 cells a side
+    and at least 0.1 m cells)."""
+    if len(surface) == 0 or len(xy) == 0:
+        return np.zeros(len(xy), bool)
+    low = surface[:, :, :2].reshape(-1, 2).min(axis=0) - 2 * WALL_REACH
+    high = surface[:, :, :2].reshape(-1, 2).max(axis=0) + 2 * WALL_REACH
+    cell = max(0.1, float((high - low).max()) / 2000.0)
+    spec = GridSpec.covering(low[0], high[0], low[1], high[1], cell)
+    flat = surface.copy()
+    flat[:, :, 2] = 0.0
+    footprint = dilate_disk(rasterize_slab(flat, -1.0, 1.0, spec), WALL_REACH / cell)
+    return spec.value_at(footprint, xy[:, 0], xy[:, 1], outside=False)
 
 
 def _areas(triangles: np.ndarray) -> np.ndarray:

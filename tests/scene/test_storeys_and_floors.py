@@ -139,17 +139,64 @@ def test_a_room_of_walls_and_a_table_has_no_floor():
     assert not space.is_navigable(2.0, 1.5) and space.is_navigable(0.5, 0.5)
 
 
+def _walls(bottom: float, width: float = 4.0, depth: float = 3.0) -> np.ndarray:
+    """The side triangles of a room's four 0.1 m walls, from ``bottom`` to 2.5 m."""
+    scene = room_scene(width, depth, table=False)
+    walls = flatten(trimesh.Scene([g for n, g in scene.geometry.items() if n.startswith("wall")]))
+    walls.vertices[walls.vertices[:, 2] < 0.0, 2] = bottom
+    return walls.triangles[np.abs(walls.face_normals[:, 2]) <= 0.7]
+
+
+def _top(size_x: float, size_y: float, centre, height: float) -> np.ndarray:
+    """The upward triangles of a flat top of ``size_x`` x ``size_y`` m at ``height``."""
+    top = box([size_x, size_y, 0.02], [*centre, height - 0.01])
+    return top.triangles[top.face_normals[:, 2] > 0.7]
+
+
 def test_walls_go_on_below_a_table_top_and_not_below_the_floor():
-    """Hand-worked, on a wall from 0 to 2.5 m: the bands are 0.4 m high, from 0.1 m off the
-    height. Below the floor (0) nothing lies; below a 0.8 m table top as much as above it;
-    below 0.4 m, 0.3 m of wall against 0.4 m above (a coffee table is no floor either); below
-    0.25 m, 0.15 m against 0.4 m (a floor the walls reach a little below)."""
-    wall = flatten(trimesh.Scene([box([4.0, 0.1, 2.5], [2.0, 0.0, 1.25])]))
-    sides = wall.triangles[np.abs(wall.face_normals[:, 2]) <= 0.7]
-    assert not walls_go_on_below(sides, 0.0)
-    assert walls_go_on_below(sides, 0.8)
-    assert walls_go_on_below(sides, 0.4)
-    assert not walls_go_on_below(sides, 0.25)
+    """Hand-worked, on a 4 x 3 m room's walls from 0 to 2.5 m; the bands are 0.4 m high, from
+    0.1 m off the height. Below the floor (0) nothing lies; below a 1 x 1 m table top in the
+    middle at 0.8 m, the walls around it as much as above it; below 0.4 m, 0.3 m of wall
+    against 0.4 m above (a coffee table is no floor either). Walls that go on 0.5 m below the
+    floor (modelled through its slab) stand under its edge, and so stand on it; beside a table
+    top they are still the walls around it."""
+    floor = _top(4.0, 3.0, (2.0, 1.5), 0.0)
+    sides = _walls(0.0)
+    assert not walls_go_on_below(sides, floor, 0.0)
+    assert walls_go_on_below(sides, _top(1.0, 1.0, (2.0, 1.5), 0.8), 0.8)
+    assert walls_go_on_below(sides, _top(1.0, 1.0, (2.0, 1.5), 0.4), 0.4)
+    through = _walls(-0.5)
+    assert not walls_go_on_below(through, floor, 0.0)
+    assert walls_go_on_below(through, _top(1.0, 1.0, (2.0, 1.5), 0.4), 0.4)
+
+
+@pytest.mark.parametrize("slab", [0.02, 0.2, 0.3])
+@pytest.mark.parametrize("through", [0.0, 0.21, 0.5])
+def test_a_floor_on_a_slab_that_the_walls_pass_through_is_the_floor(slab, through):
+    """As habitat-sim's test room (simple_room.glb) is modelled: an 11 x 11 m floor whose top
+    is at 0.15 m, on a slab ``slab`` m thick, its walls reaching ``through`` m below the
+    floor's top (0.21 m there). The walls and the slab's sides go on below the floor, under
+    its edge: it is the floor they stand on, with the room's inside free."""
+    top = 0.15
+    scene = trimesh.Scene()
+    scene.add_geometry(box([11.0, 11.0, slab], [5.5, 5.5, top - slab / 2]), geom_name="floor")
+    for i, (extents, centre) in enumerate(
+        [
+            ([11.2, 0.1], [5.5, -0.05]),
+            ([11.2, 0.1], [5.5, 11.05]),
+            ([0.1, 11.0], [-0.05, 5.5]),
+            ([0.1, 11.0], [11.05, 5.5]),
+        ]
+    ):
+        height = 2.0 + through
+        scene.add_geometry(
+            box([*extents, height], [*centre, top - through + height / 2]), geom_name=f"w{i}"
+        )
+    space = compute_navigable_space(mesh_from_scene(scene, up="z"))
+    assert space.floor_height == pytest.approx(top, abs=1e-6)
+    assert space.is_navigable(5.5, 5.5) and space.is_navigable(1.0, 10.0)
+    x_min, x_max, y_min, y_max = space.navigable_bounds()
+    assert x_min == pytest.approx(0.1, abs=0.06) and x_max == pytest.approx(10.9, abs=0.06)
 
 
 def test_a_fine_grid_of_more_cells_than_a_grid_may_hold_is_refused_before_it_is_made():

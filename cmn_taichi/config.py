@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -129,6 +129,10 @@ class EnvConfig:
             )
         if self.heading not in HEADINGS:
             raise CmnError(f"unknown heading {self.heading!r}; use known or unknown")
+        if self.compass and self.actuation_noise == "none":
+            raise CmnError(
+                "a compass corrects a heading that actuation noise turned; give actuation noise"
+            )
         if self.compass and self.heading == "unknown":
             raise CmnError("a compass tells the heading; it cannot be unknown as well")
         if self.spl_reference not in SPL_REFERENCES:
@@ -285,6 +289,9 @@ class BumpConfig:
         return float(np.interp(mpp, mpps, ratios))
 
 
+PROTOCOLS = ("ours", "authors-code")
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything a run of a method is configured by besides its house, task and map: the
@@ -294,6 +301,19 @@ class RunConfig:
     agent: AgentConfig = AgentConfig()
     mcse: MCSEConfig = MCSEConfig()
     bump: BumpConfig = BumpConfig()
+
+    def with_protocol(self, protocol: str) -> RunConfig:
+        """This config under a protocol (one of :data:`PROTOCOLS`): "ours" leaves it as it is;
+        "authors-code" takes the authors' code's four choices that ours differ from (Task CG's
+        crop at the nearest free cell, their cell offset, a 4-connected heuristic path, the
+        lagged update)."""
+        if protocol not in PROTOCOLS:
+            raise CmnError(f"unknown protocol {protocol!r}; use {' or '.join(PROTOCOLS)}")
+        if protocol == "ours":
+            return self
+        env = replace(self.env, crop_at="nearest-free", cell_offset="authors")
+        agent = replace(self.agent, path_connectivity=4, lagged_update=True)
+        return replace(self, env=env, agent=agent)
 
 
 @dataclass(frozen=True)

@@ -158,3 +158,38 @@ def holds_files(folder: Path) -> bool:
 def checkpoint_lock(path: Path) -> str:
     """The name of the lock file that holds the single output file ``path`` in its folder."""
     return f".{path.name}.lock"
+
+
+def check_writable(path: Path, force: bool, suffixes: tuple[str, ...] = ()) -> Path:
+    """An output file that can be written: of one of ``suffixes`` (if given), in a folder that
+    is or can be made, not a folder itself, and not overwritten unless ``--force`` was given."""
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise CmnError(f"--out {path} must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise CmnError(f"--out {path} is a folder; give a file name")
+    if path.exists() and not force:
+        raise CmnError(f"{path} exists; pass --force to overwrite it")
+    _check_folder_can_hold(path.parent)
+    return path
+
+
+def check_output_folder(path: Path) -> Path:
+    """An output folder that is, or can be made, and written into."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CmnError(f"--out {path} is a file, not a folder")
+    _check_folder_can_hold(path)
+    return path
+
+
+def _check_folder_can_hold(folder: Path) -> None:
+    """``folder`` exists and is writable, or its nearest existing ancestor is a writable folder
+    (so that it can be made)."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise CmnError(f"cannot write under {folder}: {existing} is a file")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise CmnError(f"cannot write under {folder}: {existing} is not writable")

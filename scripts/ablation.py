@@ -1,7 +1,7 @@
 """The authors' code's four choices that ours differ from, one at a time and together: SR of
 each beside ours on the same episodes, with the paired difference and its sampling error.
 
-Each variant is one ``evaluate`` run folder under --out (resumable; a finished one is read
+Each variant is one experiment's run folder under --out (resumable; a finished one is read
 back, not run again): ours, ``--lagged-update``, ``--path-connectivity 4``, ``--crop-at
 nearest-free`` (Task CG only: Task CI observes no crop), the three together, and ``--protocol
 authors-code`` (the three and ``--cell-offset authors``). Every run has the same seed, so the
@@ -15,7 +15,6 @@ error is that of the mean of the paired differences.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
@@ -24,34 +23,40 @@ from pathlib import Path
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 VARIANTS = {
-    "ours": [],
-    "lagged update": ["--lagged-update"],
-    "4-connected path": ["--path-connectivity", "4"],
-    "crop at nearest free": ["--crop-at", "nearest-free"],
-    "first three": ["--lagged-update", "--path-connectivity", "4", "--crop-at", "nearest-free"],
-    "authors' code (all four)": ["--protocol", "authors-code"],
+    "ours": {},
+    "lagged update": {"lagged_update": True},
+    "4-connected path": {"path_connectivity": 4},
+    "crop at nearest free": {"crop_at": "nearest-free"},
+    "first three": {"lagged_update": True, "path_connectivity": 4, "crop_at": "nearest-free"},
+    "authors' code (all four)": "authors-code",
 }
+"""Each variant: the fields of :class:`~cmn_taichi.config.EnvConfig` or
+:class:`~cmn_taichi.config.AgentConfig` it changes, or a protocol
+(:meth:`~cmn_taichi.config.RunConfig.with_protocol`)."""
 
 
 GRID_ONLY = ("crop at nearest free",)
 """Variants that change only Task CG's crop: Task CI observes panoramas, and runs them as ours."""
 
 
-def run_variant(name: str, flags: list[str], args: argparse.Namespace) -> Path:
-    """The variant's run folder, run (or resumed) by ``evaluate``."""
-    from cmn_taichi.cli import main
+def variant_config(variant: dict | str):
+    """The run config of a variant."""
+    from dataclasses import fields, replace
 
-    folder = args.out / name.replace(" ", "_").replace("'", "").replace("(", "").replace(")", "")
-    argv = ["evaluate", "--task", args.task, "--methods", args.method, "--mpp", args.mpp]
-    argv += ["--episodes", str(args.episodes), "--split", "test", "--seed", str(args.seed)]
-    argv += ["--houses", str(args.houses), "--workers", str(args.workers), *flags]
-    argv += ["--out", str(folder), "--json"]
-    # evaluate's JSON goes nowhere: the records are read from the folder
-    with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
-        status = main(argv)
-    if status != 0:
-        raise SystemExit(f"evaluate failed for {name}")
-    return folder
+    from cmn_taichi.config import EnvConfig, RunConfig
+
+    if isinstance(variant, str):
+        return RunConfig().with_protocol(variant)
+    env_fields = {f.name for f in fields(EnvConfig)}
+    env = {k: v for k, v in variant.items() if k in env_fields}
+    agent = {k: v for k, v in variant.items() if k not in env_fields}
+    base = RunConfig()
+    return replace(base, env=replace(base.env, **env), agent=replace(base.agent, **agent))
+
+
+def folder_of(out: Path, name: str) -> Path:
+    slug = name.replace(" ", "_").replace("'", "").replace("(", "").replace(")", "")
+    return out / slug
 
 
 def successes(folder: Path, mpp: str) -> dict[tuple[str, int], bool]:
@@ -83,11 +88,32 @@ def main() -> None:
     args = parser.parse_args()
 
     variants = {
-        name: flags
-        for name, flags in VARIANTS.items()
+        name: variant
+        for name, variant in VARIANTS.items()
         if args.task == "CG" or name not in GRID_ONLY  # Task CI observes no crop
     }
-    folders = {name: run_variant(name, flags, args) for name, flags in variants.items()}
+    from cmn_taichi.evaluation.executors import Executor
+    from cmn_taichi.evaluation.experiment import Experiment, run_experiments
+    from cmn_taichi.evaluation.spec import EvaluationSpec
+
+    experiments = [
+        Experiment(
+            EvaluationSpec(
+                task=args.task,
+                methods=(args.method,),
+                mpps=tuple(float(m) for m in args.mpp.split(",")),
+                episodes=args.episodes,
+                split="test",
+                seed=args.seed,
+                houses=args.houses,
+                run=variant_config(variant),
+            ),
+            folder_of(args.out, name),
+        )
+        for name, variant in variants.items()
+    ]
+    run_experiments(experiments, Executor(args.workers), progress=not args.json, name="ablation")
+    folders = {name: e.out for name, e in zip(variants, experiments, strict=True)}
     mpps = args.mpp.split(",")
     rows = {}
     for name, folder in folders.items():

@@ -263,8 +263,8 @@ MUTANTS = (
     ),
     Mutant(
         "run records without the inputs' hashes",
-        "cmn_taichi/cli/evaluate.py",
-        'settings["inputs"] = _input_digests(args, [house.name for house in houses])',
+        "cmn_taichi/evaluation/experiment.py",
+        'settings["inputs"] = input_digests(spec, [h.world for h in self.houses])',
         'settings["inputs"] = {}',
         ("tests/cli/test_evaluate_cli.py",),
     ),

@@ -3,7 +3,7 @@ its heading, and LoCoBot actuation noise at scales 0, 0.5, 1 and 2 (with and wit
 compass), in Tasks CG and CI: SR and SPL with their sampling errors, and SR's paired
 difference from CMN on the same episodes.
 
-Each (task, variant) is one ``evaluate`` run folder under --out (``TASK/VARIANT``: resumable,
+Each (task, variant) is one experiment's run folder under --out (``TASK/VARIANT``: resumable,
 and a finished one is read back, not run again), all run under one progress bar. Every run has
 the same seed and so the same episodes. Sampling errors are those of the mean over the
 episodes (standard deviation over sqrt(n)); a difference's is that of the mean of the paired
@@ -21,7 +21,6 @@ adds its MPPs' episodes and reports them all.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
@@ -30,18 +29,19 @@ from pathlib import Path
 
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
-NOISE = ["--actuation-noise", "locobot"]
-VARIANTS: dict[str, tuple[str, list[str]]] = {
-    "CMN": ("cmn", []),
-    "CMN + bump": ("cmn-bump", []),
-    "heading unknown": ("cmn", ["--heading", "unknown"]),
-    "noise x0": ("cmn", [*NOISE, "--actuation-noise-scale", "0"]),
-    "noise x0.5": ("cmn", [*NOISE, "--actuation-noise-scale", "0.5"]),
+NOISE = {"actuation_noise": "locobot"}
+VARIANTS: dict[str, tuple[str, dict]] = {
+    "CMN": ("cmn", {}),
+    "CMN + bump": ("cmn-bump", {}),
+    "heading unknown": ("cmn", {"heading": "unknown"}),
+    "noise x0": ("cmn", {**NOISE, "actuation_noise_scale": 0.0}),
+    "noise x0.5": ("cmn", {**NOISE, "actuation_noise_scale": 0.5}),
     "noise x1": ("cmn", NOISE),
-    "noise x2": ("cmn", [*NOISE, "--actuation-noise-scale", "2"]),
-    "noise x1, compass": ("cmn", [*NOISE, "--compass"]),
-    "noise x1, compass, bump": ("cmn-bump", [*NOISE, "--compass"]),
+    "noise x2": ("cmn", {**NOISE, "actuation_noise_scale": 2.0}),
+    "noise x1, compass": ("cmn", {**NOISE, "compass": True}),
+    "noise x1, compass, bump": ("cmn-bump", {**NOISE, "compass": True}),
 }
+"""Each variant's method and its robot (fields of :class:`~cmn_taichi.config.EnvConfig`)."""
 BASE, ZERO = "CMN", "noise x0"  # scale 0 must be CMN's episodes exactly
 OUTCOME = ("success", "spl", "steps", "path_length", "final_distance")
 
@@ -51,18 +51,26 @@ def folder_of(out: Path, task: str, variant: str) -> Path:
     return out / task / slug
 
 
-def evaluate_args(args: argparse.Namespace, task: str, variant: str) -> argparse.Namespace:
-    """The variant's ``evaluate`` options, parsed by evaluate's own parser."""
-    from cmn_taichi.cli import build_parser
+def experiment(args: argparse.Namespace, task: str, variant: str):
+    """The variant's experiment: CMN's evaluation with the variant's robot."""
+    from dataclasses import replace
 
-    method, flags = VARIANTS[variant]
-    argv = ["evaluate", "--task", task, "--methods", method, "--mpp", args.mpp]
-    argv += ["--episodes", str(args.episodes), "--split", "test", "--seed", str(args.seed)]
-    argv += ["--houses", str(args.houses), *flags, "--json"]
-    argv += ["--out", str(folder_of(args.out, task, variant))]
-    options = build_parser().parse_args(argv)
-    options.workers, options.ray = args.workers, None
-    return options
+    from cmn_taichi.config import EnvConfig, RunConfig
+    from cmn_taichi.evaluation.experiment import Experiment
+    from cmn_taichi.evaluation.spec import EvaluationSpec
+
+    method, robot = VARIANTS[variant]
+    spec = EvaluationSpec(
+        task=task,
+        methods=(method,),
+        mpps=tuple(float(m) for m in args.mpp.split(",")),
+        split="test",
+        houses=args.houses,
+        episodes=args.episodes,
+        seed=args.seed,
+        run=RunConfig(env=replace(EnvConfig(), **robot)),
+    )
+    return Experiment(spec, folder_of(args.out, task, variant))
 
 
 def records(folder: Path) -> dict[tuple[str, str, int], dict]:
@@ -191,30 +199,15 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     args = parser.parse_args()
-    args.ray = None  # executed here or in --workers processes
 
-    from cmn_taichi.cli.evaluate import execute, prepare, progress_bar
     from cmn_taichi.errors import CmnError
-    from cmn_taichi.folders import hold
-    from cmn_taichi.runtime import init_taichi
+    from cmn_taichi.evaluation.executors import Executor
+    from cmn_taichi.evaluation.experiment import run_experiments
 
     tasks = [t.strip().upper() for t in args.tasks.split(",") if t.strip()]
     try:
-        with contextlib.ExitStack() as folders:
-            evaluations = []
-            for task in tasks:
-                for variant in VARIANTS:
-                    options = evaluate_args(args, task, variant)
-                    options.out.mkdir(parents=True, exist_ok=True)
-                    folders.enter_context(hold(options.out))
-                    evaluations.append(prepare(options))
-            if any(e.jobs for e in evaluations):
-                init_taichi("cpu")
-            total, done = sum(e.total for e in evaluations), sum(e.done for e in evaluations)
-            with progress_bar(total, done, "robustness", False) as bar:
-                execute(evaluations, bar, args)
-            for evaluation in evaluations:
-                evaluation.finish()
+        experiments = [experiment(args, task, variant) for task in tasks for variant in VARIANTS]
+        run_experiments(experiments, Executor(args.workers), name="robustness")
     except CmnError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -16,15 +16,19 @@ from cmn_taichi.config import (
     COARSE_METHODS,
     CROP_AT,
     HEADINGS,
+    PROTOCOLS,
     SKETCH_STYLES,
     AgentConfig,
     CoarseMapConfig,
     EnvConfig,
     NavigableConfig,
     RobotConfig,
+    RunConfig,
 )
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import check_output_folder, check_writable  # noqa: F401 (the commands')
 from cmn_taichi.scene.loading import UNITS
+from cmn_taichi.scene.mesh import mesh_frame  # noqa: F401 (the commands')
 
 # --------------------------------------------------------------------------------------------
 # Option values, checked at parse time: every numeric option takes one of these types
@@ -173,21 +177,10 @@ def add_navmesh_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def navmesh_args(args: argparse.Namespace) -> dict:
-    """load_world's navmesh arguments from ``add_navmesh_options`` options."""
-    return {
-        "navmesh": getattr(args, "navmesh", None),
-        "find_navmesh": not getattr(args, "no_navmesh", False),
-    }
-
-
 def note_navmesh(world) -> None:
     """Say on stderr which navmesh a world took, and which floor of it."""
     if world.navmesh_note:
         print(world.navmesh_note, file=sys.stderr)
-
-
-PROTOCOLS = ("ours", "authors-code")
 
 
 def add_protocol_options(parser) -> None:
@@ -232,19 +225,74 @@ def add_protocol_options(parser) -> None:
 def protocol_configs(args: argparse.Namespace, env: EnvConfig, agent: AgentConfig):
     """``env`` and ``agent`` with the ``add_protocol_options`` choices: each given one, and
     with ``--protocol authors-code`` the authors' code's for the rest."""
-    authors = getattr(args, "protocol", "ours") == "authors-code"
-    connectivity = args.path_connectivity or (4 if authors else agent.path_connectivity)
+    base = RunConfig(env=env, agent=agent).with_protocol(getattr(args, "protocol", "ours"))
     env = replace(
-        env,
-        crop_at=args.crop_at or ("nearest-free" if authors else env.crop_at),
-        cell_offset=args.cell_offset or ("authors" if authors else env.cell_offset),
+        base.env,
+        crop_at=args.crop_at or base.env.crop_at,
+        cell_offset=args.cell_offset or base.env.cell_offset,
     )
     agent = replace(
-        agent,
-        path_connectivity=connectivity,
-        lagged_update=args.lagged_update or authors or agent.lagged_update,
+        base.agent,
+        path_connectivity=args.path_connectivity or base.agent.path_connectivity,
+        lagged_update=args.lagged_update or base.agent.lagged_update,
     )
     return env, agent
+
+
+def add_method_options(parser) -> None:
+    """The options of the method and the robot that ``evaluate`` and ``navigate`` share, read
+    by :func:`run_config` into one RunConfig, so that ``navigate`` replays ``evaluate``'s
+    episodes with the same settings step for step."""
+    from cmn_taichi.config import LIKELIHOODS, SPL_REFERENCES, TRANSITION_PS
+    from cmn_taichi.evaluation.spec import MAX_TREE_DEPTH
+
+    parser.add_argument(
+        "--tree-depth",
+        type=integer(1, MAX_TREE_DEPTH, f"3^k leaves per step, {3**MAX_TREE_DEPTH:,} at k = 8"),
+        default=AgentConfig.tree_depth,
+        help=f"k of the lookahead tree, 1 to {MAX_TREE_DEPTH} (default %(default)s)",
+    )
+    parser.add_argument(
+        "--likelihood",
+        choices=LIKELIHOODS,
+        default=AgentConfig.likelihood,
+        help="CMN's measurement model: soft, the paper's eq. 2 (default); exact, the authors' "
+        "grid-observation score (1.01 for an exact match, 0.01 otherwise)",
+    )
+    parser.add_argument(
+        "--transition-p",
+        choices=TRANSITION_PS,
+        default=AgentConfig.transition_p,
+        help="CMN's p of eq. 1: uniform, drawn U[0, 1] at every forward step as the paper "
+        "(default %(default)s); step, the share of a cell one step covers (0.15 / MPP)",
+    )
+    parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
+    parser.add_argument(
+        "--spl-reference",
+        choices=SPL_REFERENCES,
+        default=EnvConfig.spl_reference,
+        help="l of SPL: actions, 0.15 m per forward action of a greedy geodesic follower, as the "
+        "authors measured it (default); geodesic, the geodesic distance (kept in every record "
+        "either way)",
+    )
+    add_protocol_options(parser)
+    add_robot_options(parser)
+
+
+def run_config(args: argparse.Namespace) -> RunConfig:
+    """The RunConfig of ``add_method_options``."""
+    env, agent = protocol_configs(
+        args,
+        robot_config(
+            args, EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference)
+        ),
+        AgentConfig(
+            tree_depth=args.tree_depth,
+            likelihood=args.likelihood,
+            transition_p=args.transition_p,
+        ),
+    )
+    return RunConfig(env=env, agent=agent)
 
 
 def add_robot_options(parser) -> None:
@@ -422,94 +470,20 @@ def load_world_arg(
     coarse: CoarseMapConfig = CoarseMapConfig(),
 ):
     """The world of the house that ``add_mesh_argument`` options name."""
-    from cmn_taichi.sim.world import load_world
+    from cmn_taichi.sim.world_spec import WorldSpec
 
-    world = load_world(
+    spec = WorldSpec(
         args.mesh,
         up=args.up,
         units=args.units,
-        navigable_config=navigable,
-        coarse_config=coarse,
-        **navmesh_args(args),
+        navigable=navigable,
+        coarse=coarse,
+        navmesh=getattr(args, "navmesh", None),
+        find_navmesh=not getattr(args, "no_navmesh", False),
     )
+    world = spec.build()
     note_navmesh(world)
     return world
-
-
-def metric_world(path: Path, inflate: float, coarse: CoarseMapConfig = CoarseMapConfig()):
-    """The 2-D world of a metric map that says where it lies (a ROS .yaml, or our .npy/.png
-    with its .json sidecar), its obstacles grown by ``inflate`` [m]."""
-    from cmn_taichi.maps.io import load_map
-    from cmn_taichi.sim.world import World
-
-    return World.from_metric_map(Path(path).stem, load_map(path), inflate, coarse)
-
-
-def use_own_coarse_map(world, path: Path, mpp: float | None, origin=None):
-    """Hand ``world``'s robot the user's coarse map ``path`` (.npy / .png / ROS .yaml) of ``mpp``
-    m cells (None: as its sidecar or yaml says) and return it. It lies at ``origin`` (its
-    top-left corner, in the file's frame) if given, else where its sidecar or yaml says, else at
-    the north-west corner of the house's navigable bounds."""
-    from cmn_taichi.maps.io import load_map, map_sidecar
-
-    path = Path(path)
-    placed = path.suffix.lower() == ".yaml" or map_sidecar(path).is_file()
-    if origin is None and not placed:
-        x_min, _, _, y_max = world.space.navigable_bounds()
-        origin = world.to_file_frame(x_min, y_max)
-    coarse_map = load_map(path, meters_per_cell=mpp, origin=origin)
-    world.use_coarse_map(coarse_map.spec.cell_size, coarse_map)
-    return coarse_map
-
-
-def mesh_frame(mesh) -> tuple[dict, str]:
-    """How a mesh was read: its up axis and why, and any recentring offset (JSON and text)."""
-    offset = [float(v) for v in mesh.offset]
-    data = {"up_axis": mesh.up_axis, "up_reason": mesh.up_reason, "offset": offset}
-    text = f"up axis {mesh.up_axis} ({mesh.up_reason})"
-    if any(offset):
-        text += (
-            f", recentred by ({offset[0]:.2f}, {offset[1]:.2f}, {offset[2]:.2f}) m inside; "
-            "positions given and reported are in the file's frame"
-        )
-    return data, text
-
-
-def check_writable(path: Path, force: bool, suffixes: tuple[str, ...] = ()) -> Path:
-    """An output file that can be written: of one of ``suffixes`` (if given), in a folder that
-    is or can be made, not a folder itself, and not overwritten unless ``--force`` was given."""
-    path = Path(path)
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise CmnError(f"--out {path} must end in {' or '.join(suffixes)}")
-    if path.is_dir():
-        raise CmnError(f"--out {path} is a folder; give a file name")
-    if path.exists() and not force:
-        raise CmnError(f"{path} exists; pass --force to overwrite it")
-    _check_folder_can_hold(path.parent)
-    return path
-
-
-def check_output_folder(path: Path) -> Path:
-    """An output folder that is, or can be made, and written into."""
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise CmnError(f"--out {path} is a file, not a folder")
-    _check_folder_can_hold(path)
-    return path
-
-
-def _check_folder_can_hold(folder: Path) -> None:
-    """``folder`` exists and is writable, or its nearest existing ancestor is a writable folder
-    (so that it can be made)."""
-    import os
-
-    existing = folder
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if not existing.is_dir():
-        raise CmnError(f"cannot write under {folder}: {existing} is a file")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise CmnError(f"cannot write under {folder}: {existing} is not writable")
 
 
 def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
@@ -584,11 +558,9 @@ def add_executor_options(parser: argparse.ArgumentParser, jobs: str) -> None:
     )
 
 
-def check_executor_options(args: argparse.Namespace) -> None:
-    """--ray and --workers are not given together, and Ray is there when asked for."""
-    from cmn_taichi.evaluation.executors import require_ray
+def executor(args: argparse.Namespace):
+    """The :class:`~cmn_taichi.evaluation.executors.Executor` of ``add_executor_options``:
+    --ray and --workers are not given together, and Ray is there when asked for."""
+    from cmn_taichi.evaluation.executors import Executor
 
-    if args.ray is not None and args.workers > 1:
-        raise CmnError("--ray runs the jobs on Ray's workers; drop --workers")
-    if args.ray is not None:
-        require_ray()
+    return Executor(args.workers, args.ray)

@@ -10,9 +10,9 @@ from cmn_taichi.cli.common import (
     add_executor_options,
     add_force_flag,
     add_json_flag,
-    check_executor_options,
     check_output_folder,
     emit,
+    executor,
     integer,
     length,
     sample_count,
@@ -65,18 +65,14 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from cmn_taichi.evaluation.executors import run_jobs
     from cmn_taichi.folders import hold
     from cmn_taichi.perception.dataset import check_folder, plan, write_dataset
 
     manifest = plan(
         args.split, args.mpp, args.samples, args.seed, args.shard_size, label_at=args.label_at
     )
-    check_executor_options(args)
+    run_shards = executor(args).map  # here, in --workers processes or on Ray
     check_output_folder(args.out)
-
-    def run_shards(function, jobs):  # here, in --workers processes or on Ray
-        return run_jobs(function, jobs, args.workers, args.ray)
 
     start = time.perf_counter()
     with hold(args.out):  # for the run's life: a second run into the folder is refused

@@ -205,26 +205,36 @@ def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.maps.figures import house_figure
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
+    from cmn_taichi.scene.houses import generate_house, house_names, house_seed
     from cmn_taichi.sim.world import load_world
 
     check_writable(args.out, args.force, (".png",))
-    path = resolve_house(args.house, args.houses_dir)
-    world = load_world(path, up=args.up, units=args.units, navigable_config=navigable_config(args))
+    try:
+        path = resolve_house(args.house, args.houses_dir)
+        info, source = house_info(path), path
+    except CmnError:  # one of the generated houses, built on demand as every command builds it
+        if args.house not in house_names("all"):
+            raise
+        info = generate_house(house_seed(args.house), args.house).info
+        source = args.house
+    world = load_world(
+        source, up=args.up, units=args.units, navigable_config=navigable_config(args)
+    )
     mesh, space, metric = world.mesh, world.space, world.metric
     assert mesh is not None  # load_world reads a mesh
     coarse = {mpp: world.coarse_map(mpp) for mpp in DEFAULT_MPPS}
     x0, x1, y0, y1 = metric.spec.extent
     view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
-    cut = space.floor_height + _cut_height(house_info(path))
+    cut = space.floor_height + _cut_height(info)
     init_taichi("cpu")  # before taichi is imported, so that its banner goes to stderr
     from cmn_taichi.render.topdown import top_down_view
 
     view = top_down_view(mesh, view_spec, cut_height=cut)
-    house_figure(view, view_spec.extent, metric, coarse, title=path.stem, out=args.out)
+    house_figure(view, view_spec.extent, metric, coarse, title=world.name, out=args.out)
 
     frame, frame_text = mesh_frame(mesh)
     report = {
-        "house": str(path),
+        "house": str(source),
         "figure": str(args.out),
         "triangles": mesh.num_faces,
         **frame,
@@ -240,7 +250,7 @@ def run_show(args: argparse.Namespace) -> int:
         args,
         report,
         [
-            f"{path.stem}: {mesh.num_faces} triangles, {frame_text}",
+            f"{world.name}: {mesh.num_faces} triangles, {frame_text}",
             f"metric map {metric.grid.shape[0]} x {metric.grid.shape[1]}, coarse maps {shapes}",
             f"wrote {args.out}",
         ],

@@ -18,10 +18,9 @@ from cmn_taichi.cli.common import (
     add_coarse_options,
     add_floor_height_option,
     add_json_flag,
+    add_method_options,
     add_metric_map_options,
     add_navmesh_options,
-    add_protocol_options,
-    add_robot_options,
     add_sketch_style_option,
     add_up_flag,
     check_output_folder,
@@ -30,30 +29,25 @@ from cmn_taichi.cli.common import (
     heading_index,
     integer,
     mesh_frame,
-    metric_world,
     navigable_config,
-    navmesh_args,
     note_navmesh,
     number,
     parse_pose,
     parse_xy,
-    protocol_configs,
-    robot_config,
+    run_config,
     seed_number,
-    use_own_coarse_map,
 )
 from cmn_taichi.config import (
     HD_MPP,
     IMAGE_TASKS,
     TASKS,
-    AgentConfig,
     CoarseMapConfig,
-    EnvConfig,
     NavigableConfig,
     RunConfig,
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
+from cmn_taichi.evaluation.spec import check_methods
 from cmn_taichi.runtime import ARCHS
 
 if TYPE_CHECKING:
@@ -192,16 +186,9 @@ def register(subparsers) -> None:
         "`evaluate` with this seed (default %(default)s)",
     )
     what.add_argument(
-        "--tree-depth",
-        type=integer(1, MAX_TREE_DEPTH, f"3^k leaves per step, {3**MAX_TREE_DEPTH:,} at k = 8"),
-        default=AgentConfig.tree_depth,
-        help="k of the lookahead tree (default %(default)s)",
-    )
-    what.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
-    add_protocol_options(what)
-    add_robot_options(what)
+    add_method_options(parser.add_argument_group("the method and the robot"))
 
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -288,34 +275,38 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.map_origin is not None and args.coarse_map is None:
         raise CmnError("--map-origin places a --coarse-map; give the map too")
     coarse_config(args)  # --threshold / --anchor fit --coarse-method
+    check_methods(args.task, (args.method,), run_config(args))
 
 
 def _world(args: argparse.Namespace):
     """The world (mesh or metric map), handed the user's coarse map if one was given; fixes
     ``args.mpp`` to the map's own where it was not given."""
-    from cmn_taichi.sim.world import load_world
+    from cmn_taichi.sim.world_spec import WorldSpec
 
-    coarse = coarse_config(args)
-    if args.metric_map is not None:
-        world = metric_world(args.metric_map, args.inflate, coarse)
-    else:
-        world = load_world(
-            args.mesh,
-            up=args.up,
-            units=args.units,
-            navigable_config=navigable_config(args),
-            coarse_config=coarse,
-            **navmesh_args(args),
-        )
-        note_navmesh(world)
+    if args.coarse_map is not None and (args.coarse_map.is_dir() or not args.coarse_map.exists()):
+        raise CmnError(f"coarse map file not found: {args.coarse_map}")
+    own = args.task != "HD" and args.coarse_map is not None
+    spec = WorldSpec(
+        args.mesh,
+        args.metric_map,
+        up=args.up,
+        units=args.units,
+        navigable=navigable_config(args),
+        coarse=coarse_config(args),
+        navmesh=args.navmesh,
+        find_navmesh=not args.no_navmesh,
+        inflate=args.inflate,
+        coarse_map=args.coarse_map if own else None,
+        coarse_map_mpp=args.mpp,
+        map_origin=parse_xy(args.map_origin, "--map-origin"),
+    )
+    world = spec.build()
+    note_navmesh(world)
     if args.task == "HD":
         args.mpp = HD_MPP
         return _with_drawing(args, world)
-    if args.coarse_map is not None:
-        if args.coarse_map.is_dir() or not args.coarse_map.exists():
-            raise CmnError(f"coarse map file not found: {args.coarse_map}")
-        origin = parse_xy(args.map_origin, "--map-origin")
-        args.mpp = use_own_coarse_map(world, args.coarse_map, args.mpp, origin).spec.cell_size
+    if own:
+        (args.mpp,) = world.own_coarse_map_mpps
     if args.mpp is None:
         args.mpp = DEFAULT_MPP
     return world
@@ -429,7 +420,7 @@ def _episodes(args: argparse.Namespace, world, coarse_map):
     elif args.goal_cell is not None:
         goal = _goal_in_cell(world, coarse_map, args.goal_cell)
     rng = np.random.default_rng(episode_seed(args.seed, world.name, args.mpp))
-    sampler = EpisodeSampler(world, coarse_map, RunConfig().env)
+    sampler = EpisodeSampler(world, coarse_map, run_config(args).env)
     return [sampler.sample(rng, start, goal) for _ in range(args.episodes)]
 
 
@@ -454,9 +445,7 @@ def _run(args, world, mpp: float, episodes) -> tuple[object, list[_Run]]:
     from cmn_taichi.evaluation.runs import build_run
 
     figures = not args.no_figures and world.mesh is not None
-    env = robot_config(args, EnvConfig())
-    env, agent = protocol_configs(args, env, AgentConfig(tree_depth=args.tree_depth))
-    configs = RunConfig(env=env, agent=agent)
+    configs = run_config(args)
     run = build_run(
         world,
         args.task,

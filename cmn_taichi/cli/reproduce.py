@@ -4,8 +4,8 @@ runs them, each beside the paper's numbers, in ``tables.md``."""
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -15,13 +15,15 @@ from cmn_taichi.cli.common import (
     add_json_flag,
     check_output_folder,
     emit,
+    executor,
     seed_number,
 )
 from cmn_taichi.config import EvaluationConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
+from cmn_taichi.evaluation.spec import EvaluationSpec
 from cmn_taichi.files import read_json, write_atomically
-from cmn_taichi.folders import hold, holds_files, refuse_links
+from cmn_taichi.folders import LOCK, hold, refuse_links
 from cmn_taichi.runtime import ARCHS
 
 QUICK_HOUSES, QUICK_EPISODES = 3, 5  # --quick: a first look, in minutes
@@ -80,32 +82,35 @@ def run(args: argparse.Namespace) -> int:
     # a table's folder linked elsewhere would take its records out of the reproduction's
     refuse_links(args.out, [TABLES, RUN, *(_table_folder(t) for t in PAPER_TABLES.values())])
     _check_folder(args.out, args.force)
-    with contextlib.ExitStack() as folders:  # each held for the run's life
-        folders.enter_context(hold(args.out))
-        return _reproduce(args, tables, folders)
+    with hold(args.out):  # for the run's life; each table's folder is held by its experiment
+        return _reproduce(args, tables)
 
 
-def _reproduce(args: argparse.Namespace, tables: list[PaperTable], folders) -> int:
-    from cmn_taichi.cli.evaluate import execute, prepare, progress_bar
-    from cmn_taichi.runtime import init_taichi
+def _reproduce(args: argparse.Namespace, tables: list[PaperTable]) -> int:
+    from cmn_taichi.evaluation.experiment import Experiment, run_experiments
 
-    evaluations = []
-    for table in tables:
-        options = _evaluate_args(args, table)
-        folders.enter_context(hold(options.out))
-        evaluations.append(prepare(options))
-    if any(e.jobs for e in evaluations):
-        init_taichi(args.arch)  # warns where it falls back to the CPU
-    total = sum(e.total for e in evaluations)
-    done = sum(e.done for e in evaluations)
+    experiments = [
+        Experiment(_spec(args, table), args.out / _table_folder(table), args.force)
+        for table in tables
+    ]
     began = time.perf_counter()
-    with progress_bar(total, done, "reproduce", args.json) as bar:
-        execute(evaluations, bar, args)
-    summaries = [e.finish()[0] for e in evaluations]
+    try:
+        results = run_experiments(
+            experiments, executor(args), not args.json, args.arch, name="reproduce"
+        )
+    except KeyboardInterrupt:
+        _add_time(args.out, time.perf_counter() - began, args, tables)
+        kept = sum(len(e.folder.records) for e in experiments if e.folder is not None)
+        print(
+            f"error: interrupted; {kept} episodes are kept in {args.out}: run the same command "
+            "to resume",
+            file=sys.stderr,
+        )
+        return 130
     seconds = _add_time(args.out, time.perf_counter() - began, args, tables)
     parts = [
-        _part(table, summary, e.args.out)
-        for table, summary, e in zip(tables, summaries, evaluations, strict=True)
+        _part(table, result.summary, experiment.out)
+        for table, result, experiment in zip(tables, results, experiments, strict=True)
     ]
     text = tables_markdown(parts, seconds, args.quick)
     write_atomically(args.out / TABLES, text)
@@ -127,10 +132,13 @@ def _tables(text: str) -> list[PaperTable]:
 
 
 def _check_folder(out: Path, force: bool) -> None:
-    """A reproduction's folder: new, empty, or one that holds a reproduction (which resumes;
-    each table's evaluate folder checks its own settings)."""
+    """A reproduction's folder: new, empty, or one that holds a reproduction, finished or cut
+    short before its first record of time (which resumes; each table's evaluate folder checks
+    its own settings)."""
     check_output_folder(out)
-    if holds_files(out) and not (out / RUN).is_file() and not force:
+    own = {TABLES, RUN, LOCK, *(_table_folder(t) for t in PAPER_TABLES.values())}
+    others = [p.name for p in out.iterdir() if p.name not in own] if out.is_dir() else []
+    if others and not (out / RUN).is_file() and not force:
         raise CmnError(f"{out} is not empty and holds no reproduction; choose another --out")
 
 
@@ -138,29 +146,19 @@ def _table_folder(table: PaperTable) -> str:
     return f"table_{table.name}"
 
 
-def _evaluate_args(args: argparse.Namespace, table: PaperTable) -> argparse.Namespace:
-    """The options of ``evaluate`` that run ``table``, parsed by evaluate's own parser, so that
-    every default is the one a separate ``evaluate`` run takes."""
-    from cmn_taichi.cli import build_parser
-
-    argv = ["evaluate", "--task", table.task, "--methods", ",".join(table.methods)]
-    argv += ["--split", PAPER_SPLIT, "--seed", str(args.seed), "--arch", args.arch]
-    argv += ["--out", str(args.out / _table_folder(table))]
-    if table.task != "HD":
-        argv += ["--mpp", ",".join(f"{m:g}" for m in table.mpps)]
-    if args.quick:
-        argv += ["--houses", str(QUICK_HOUSES), "--episodes", str(QUICK_EPISODES)]
-    else:
-        argv += ["--episodes", str(PAPER_EPISODES)]
-    if args.models is not None and table.task != "CG":
-        argv += ["--models", str(args.models)]
-    if args.force:
-        argv.append("--force")
-    if args.json:
-        argv.append("--json")
-    evaluate = build_parser().parse_args(argv)
-    evaluate.workers, evaluate.ray = args.workers, args.ray
-    return evaluate
+def _spec(args: argparse.Namespace, table: PaperTable) -> EvaluationSpec:
+    """The evaluation that runs ``table``: every other field the default a separate
+    ``evaluate`` run takes."""
+    return EvaluationSpec(
+        task=table.task,
+        methods=tuple(table.methods),
+        mpps=None if table.task == "HD" else tuple(table.mpps),
+        split=PAPER_SPLIT,
+        houses=QUICK_HOUSES if args.quick else None,
+        episodes=QUICK_EPISODES if args.quick else PAPER_EPISODES,
+        seed=args.seed,
+        models=args.models if table.task != "CG" else None,
+    )
 
 
 def _add_time(out: Path, seconds: float, args: argparse.Namespace, tables) -> float:
@@ -180,7 +178,7 @@ def _add_time(out: Path, seconds: float, args: argparse.Namespace, tables) -> fl
 def _part(table: PaperTable, summary: dict, folder: Path) -> dict:
     """One table's rows: ours, the paper's and the difference per method and MPP [%], the
     episodes and houses behind each, and the time its jobs took."""
-    from cmn_taichi.cli.evaluate import read_times
+    from cmn_taichi.evaluation.run_folder import read_times
 
     results = summary["results"].get(table.task, {})
     rows = []

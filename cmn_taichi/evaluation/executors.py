@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from cmn_taichi.errors import CmnError
@@ -22,6 +23,31 @@ RAY_INSTALL = "pip install 'cmn_taichi[ray]'"
 LOCAL_RAY = "local"  # --ray without an address: a Ray started on this machine for the run
 
 Job = tuple[Any, ...]  # the arguments of one call
+
+
+@dataclass(frozen=True)
+class Executor:
+    """Where jobs run: here (the default), in ``workers`` processes on this machine, or as Ray
+    tasks (``ray``: a cluster's address, or :data:`LOCAL_RAY` for a Ray started here).
+
+    Raises:
+        CmnError: both workers and Ray, or Ray asked for and not installed.
+    """
+
+    workers: int = 1
+    ray: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers < 1:
+            raise CmnError(f"workers must be at least 1, got {self.workers}")
+        if self.ray is not None and self.workers > 1:
+            raise CmnError("--ray runs the jobs on Ray's workers; drop --workers")
+        if self.ray is not None:
+            require_ray()
+
+    def map(self, function: Callable, jobs: Sequence[Job]) -> Iterator[tuple[int, Any]]:
+        """``(index, function(*job, threads))`` for every job, as they finish."""
+        return run_jobs(function, jobs, self.workers, self.ray)
 
 
 def run_jobs(

@@ -210,6 +210,23 @@ METHODS: dict[str, MethodSpec] = {
 }
 
 
+def register_method(spec: MethodSpec, replace: bool = False) -> MethodSpec:
+    """Add a method of your own to the table, so that :class:`~cmn_taichi.evaluation.spec.
+    EvaluationSpec`, :func:`~cmn_taichi.evaluation.runs.build_run` and the tables take it by
+    name. Its ``agent`` factory should be a module-level function, so that worker processes
+    and Ray can run it too.
+
+    Raises:
+        CmnError: a method of that name exists (unless ``replace``).
+    """
+    if not spec.name or spec.name != spec.name.strip().lower() or "," in spec.name:
+        raise CmnError(f"a method's name is lower-case, without commas: {spec.name!r}")
+    if spec.name in METHODS and not replace and METHODS[spec.name] != spec:
+        raise CmnError(f"a method named {spec.name!r} exists; pass replace=True to replace it")
+    METHODS[spec.name] = spec
+    return spec
+
+
 def method(name: str) -> MethodSpec:
     """The entry of ``name``.
 

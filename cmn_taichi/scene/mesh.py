@@ -116,3 +116,16 @@ def sample_texture(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
     col = np.minimum((u * w).astype(np.int64), w - 1)
     row = np.minimum(((1.0 - v) * h).astype(np.int64), h - 1)
     return texture[row, col, :3].astype(np.float32) / 255.0
+
+
+def mesh_frame(mesh) -> tuple[dict, str]:
+    """How a mesh was read: its up axis and why, and any recentring offset (JSON and text)."""
+    offset = [float(v) for v in mesh.offset]
+    data = {"up_axis": mesh.up_axis, "up_reason": mesh.up_reason, "offset": offset}
+    text = f"up axis {mesh.up_axis} ({mesh.up_reason})"
+    if any(offset):
+        text += (
+            f", recentred by ({offset[0]:.2f}, {offset[1]:.2f}, {offset[2]:.2f}) m inside; "
+            "positions given and reported are in the file's frame"
+        )
+    return data, text

@@ -201,6 +201,11 @@ class World:
         rather than made here."""
         return meters_per_cell in self._own_maps
 
+    @property
+    def own_coarse_map_mpps(self) -> tuple[float, ...]:
+        """The cell sizes [m] of the coarse maps given (:meth:`use_coarse_map`)."""
+        return tuple(sorted(self._own_maps))
+
     def use_drawing(self, drawing: OccupancyMap) -> None:
         """Hand the robot ``drawing``, a hand-drawn map of the house placed in the file's frame
         (Task HD); the coarse maps stay as they are."""

@@ -380,8 +380,9 @@ def test_an_mp4_the_encoder_cut_short_is_not_left_under_its_name(tmp_path, monke
 def test_the_progress_bar_moves_as_episodes_are_drawn_and_end(tmp_path, taichi_cpu):
     """A job run in this process reports each episode drawn (in the bar's text) and each
     episode's end (on the bar), not only the whole job's end; the bar still adds up."""
-    from cmn_taichi.cli import build_parser
-    from cmn_taichi.cli.evaluate import execute, prepare
+    from cmn_taichi.evaluation import experiment
+    from cmn_taichi.evaluation.executors import Executor
+    from cmn_taichi.evaluation.spec import EvaluationSpec
 
     class Bar:
         def __init__(self):
@@ -393,13 +394,15 @@ def test_the_progress_bar_moves_as_episodes_are_drawn_and_end(tmp_path, taichi_c
         def set_postfix_str(self, text):
             self.texts.append(text)
 
-        def write(self, text):
+        def close(self):
             pass
 
-    args = build_parser().parse_args([*CG[:-1], "4", "--methods", "cmn", "--out", str(tmp_path)])
-    evaluation = prepare(args)
-    bar = Bar()
-    execute([evaluation], bar, args)
+    spec = EvaluationSpec(methods=("cmn",), mpps=(0.5,), houses=1, episodes=4)
+    run = experiment.Experiment(spec, tmp_path)
+    run.prepare()
+    progress = experiment.Progress(run.total, run.done, "evaluate", shown=False)
+    progress.bar = bar = Bar()
+    experiment._execute([run], progress, Executor(), "cpu")
     assert sum(bar.updates) == 4 and len([u for u in bar.updates if u]) >= 2
     assert any("drawing episodes" in t or "episodes drawn" in t for t in bar.texts)
 

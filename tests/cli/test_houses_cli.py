@@ -56,6 +56,24 @@ def test_show_writes_a_figure_of_the_default_house(tmp_path, capsys):
     assert "no house named" in capsys.readouterr().err
 
 
+def test_show_builds_a_generated_house_that_is_not_bundled(tmp_path, capsys):
+    """test_05 is listed by ``houses list`` and built on demand by ``navigate`` and ``maps``;
+    ``houses show`` builds it too: its maps are those of the house generated from its seed."""
+    from cmn_taichi.scene.houses import generate_house, house_seed
+    from cmn_taichi.scene.loading import mesh_from_scene
+    from cmn_taichi.scene.navigable import compute_navigable_space
+
+    assert "test_05" not in bundled_houses()
+    figure = tmp_path / "t05.png"
+    assert main(["houses", "show", "test_05", "--out", str(figure), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    house = generate_house(house_seed("test_05"), "test_05")
+    space = compute_navigable_space(mesh_from_scene(house.scene, up="z"))
+    assert report["metric_shape"] == list(space.navigable.shape)
+    assert report["floor_height"] == pytest.approx(space.floor_height)
+    assert figure.stat().st_size > 10_000
+
+
 def test_wrong_split_is_refused(capsys):
     assert main(["houses", "generate", "--split", "everything", "--out", "x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

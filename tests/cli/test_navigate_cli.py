@@ -14,6 +14,7 @@ from cmn_taichi.cli import main
 from cmn_taichi.open3d_loader import import_open3d
 from cmn_taichi.scene.catalog import resolve_house
 from cmn_taichi.sim.world import load_world
+from cmn_taichi.sim.world_spec import WorldSpec
 
 o3d = import_open3d()
 QUICK = ["--task", "CG", "--no-figures", "--json"]
@@ -133,6 +134,25 @@ def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, tai
     ]
 
 
+def test_navigate_replays_an_evaluate_episode_of_other_settings(tmp_path, capsys, taichi_cpu):
+    """``evaluate --likelihood exact`` on test_01 at MPP 0.4, replayed by ``navigate`` with the
+    same options: the same episodes, step for step. Under the soft likelihood they go
+    otherwise (test_01's first two take 52 and 86 steps, not 44 and 75), so the option is
+    read, not ignored."""
+    common = ["--task", "CG", "--mesh", "test_01", "--mpp", "0.4", "--episodes", "2"]
+    exact = [*common, "--likelihood", "exact"]
+    assert main(["evaluate", *exact, "--methods", "cmn", "--out", str(tmp_path / "e")]) == 0
+    capsys.readouterr()
+    evaluated = [json.loads(line) for line in (tmp_path / "e" / "episodes.jsonl").open()]
+    keys = ("start", "goal", "success", "steps", "spl", "path_length", "final_distance")
+    replayed = _navigate(capsys, *exact, *QUICK, "--out", str(tmp_path / "n"))["episodes"]
+    assert [{k: r[k] for k in keys} for r in replayed] == [
+        {k: r[k] for k in keys} for r in evaluated
+    ]
+    soft = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "s"))["episodes"]
+    assert [r["steps"] for r in soft] != [r["steps"] for r in evaluated]
+
+
 def _write_flat(folder, suffix: str, up: str):
     """The two-room flat written as another tool would: trimesh for .glb and .obj, Open3D for
     .ply; in ``up`` as its up axis."""
@@ -196,7 +216,6 @@ def _two_rooms_grid() -> np.ndarray:
 
 @pytest.mark.slow  # 10 s: four runs of navigate, with figures
 def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
-    from cmn_taichi.cli.common import metric_world
     from cmn_taichi.grid import GridSpec
     from cmn_taichi.maps.coarse import OccupancyMap
     from cmn_taichi.maps.ros import write_ros_map
@@ -209,7 +228,7 @@ def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
                         str(out))  # fmt: skip
     (record,) = summary["episodes"]
     assert record["task"] == "CG" and record["house"] == "flat"
-    world = metric_world(tmp_path / "flat.yaml", 0.1)
+    world = WorldSpec(metric_map=tmp_path / "flat.yaml", inflate=0.1).build()
     _replayed(record, world)
     assert (out / "trajectory_000.png").is_file() and (out / "animation_000.gif").is_file()
 

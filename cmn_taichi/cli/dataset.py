@@ -10,7 +10,6 @@ from cmn_taichi.cli.common import (
     add_executor_options,
     add_force_flag,
     add_json_flag,
-    check_output_folder,
     emit,
     executor,
     integer,
@@ -19,6 +18,7 @@ from cmn_taichi.cli.common import (
     seed_number,
 )
 from cmn_taichi.config import CROP_AT
+from cmn_taichi.folders import check_output_folder
 
 
 def register(subparsers) -> None:

@@ -19,7 +19,6 @@ from cmn_taichi.cli.common import (
     add_navmesh_options,
     add_sketch_style_option,
     add_up_flag,
-    check_writable,
     coarse_config,
     emit,
     episode_count,
@@ -38,6 +37,7 @@ from cmn_taichi.config import (
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.evaluation.spec import EvaluationSpec
+from cmn_taichi.folders import check_writable
 from cmn_taichi.runtime import ARCHS
 
 

@@ -13,18 +13,16 @@ from cmn_taichi.cli.common import (
     add_navigable_options,
     add_sketch_style_option,
     add_up_flag,
-    check_output_folder,
-    check_writable,
     emit,
     integer,
-    mesh_frame,
     navigable_config,
     seed_number,
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import read_json
-from cmn_taichi.folders import hold
+from cmn_taichi.folders import check_output_folder, check_writable, hold
+from cmn_taichi.scene.mesh import mesh_frame
 
 SPLIT_CHOICES = ("train", "val", "test", "all")
 

@@ -13,18 +13,17 @@ from cmn_taichi.cli.common import (
     add_metric_map_options,
     add_navigable_options,
     add_navmesh_options,
-    check_output_folder,
-    check_writable,
     coarse_config,
     emit,
     load_world_arg,
-    mesh_frame,
     mpp_list,
     navigable_config,
     parse_xy,
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import check_output_folder, check_writable
+from cmn_taichi.scene.mesh import mesh_frame
 
 
 def register(subparsers) -> None:

@@ -6,8 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from cmn_taichi.cli.common import add_force_flag, add_json_flag, check_writable, emit, integer
+from cmn_taichi.cli.common import add_force_flag, add_json_flag, emit, integer
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import check_writable
 
 NAME = "maps-import"  # what ``maps import`` is parsed as (see cmn_taichi.cli.main)
 DEFAULT_CELLS = 40

@@ -23,12 +23,10 @@ from cmn_taichi.cli.common import (
     add_navmesh_options,
     add_sketch_style_option,
     add_up_flag,
-    check_output_folder,
     coarse_config,
     emit,
     heading_index,
     integer,
-    mesh_frame,
     navigable_config,
     note_navmesh,
     number,
@@ -48,7 +46,9 @@ from cmn_taichi.config import (
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.evaluation.spec import check_methods
+from cmn_taichi.folders import check_output_folder
 from cmn_taichi.runtime import ARCHS
+from cmn_taichi.scene.mesh import mesh_frame
 
 if TYPE_CHECKING:
     from cmn_taichi.evaluation.recorders import Step

@@ -13,12 +13,12 @@ from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
     add_mesh_argument,
-    check_writable,
     emit,
     length,
     load_world_arg,
 )
 from cmn_taichi.errors import CmnError
+from cmn_taichi.folders import check_writable
 from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
 
 

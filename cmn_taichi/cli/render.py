@@ -12,18 +12,18 @@ from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
     add_mesh_argument,
-    check_writable,
     emit,
     integer,
     load_world_arg,
-    mesh_frame,
     number,
     parse_pose,
     thread_count,
 )
 from cmn_taichi.config import PanoramaCamera
 from cmn_taichi.files import atomic_path
+from cmn_taichi.folders import check_writable
 from cmn_taichi.runtime import ARCHS
+from cmn_taichi.scene.mesh import mesh_frame
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -13,7 +13,6 @@ from cmn_taichi.cli.common import (
     add_executor_options,
     add_force_flag,
     add_json_flag,
-    check_output_folder,
     emit,
     executor,
     seed_number,
@@ -23,7 +22,7 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
 from cmn_taichi.evaluation.spec import EvaluationSpec
 from cmn_taichi.files import read_json, write_atomically
-from cmn_taichi.folders import LOCK, hold, refuse_links
+from cmn_taichi.folders import LOCK, check_output_folder, hold, refuse_links
 from cmn_taichi.runtime import ARCHS
 
 QUICK_HOUSES, QUICK_EPISODES = 3, 5  # --quick: a first look, in minutes

@@ -12,7 +12,6 @@ from pathlib import Path
 from cmn_taichi.cli.common import (
     add_force_flag,
     add_json_flag,
-    check_writable,
     emit,
     integer,
     length,
@@ -22,7 +21,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import CROP_AT, TrainConfig
 from cmn_taichi.errors import CmnError
-from cmn_taichi.folders import checkpoint_lock, hold
+from cmn_taichi.folders import check_writable, checkpoint_lock, hold
 from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
 
 DATA_SEEDS = {"train": 0, "val": 1, "test": 2}

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from cmn_taichi.actions import map_to_egocentric
+from cmn_taichi.actions import TURN_LEFT, map_to_egocentric
+from cmn_taichi.agents.base import AgentState
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 
@@ -111,3 +112,20 @@ def script_module(name: str):
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
+
+
+class TurnsInPlace:
+    """An agent that only ever turns left: it never moves, so it never reaches a goal drawn
+    farther than the goal radius."""
+
+    def reset(self, coarse_map, batch):
+        self.batch = batch
+
+    def start(self, slots, goal_cells, rngs):
+        pass
+
+    def act(self, observations, active):
+        return np.full(self.batch, TURN_LEFT)
+
+    def state(self):
+        return AgentState()

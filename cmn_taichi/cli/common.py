@@ -122,6 +122,18 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of text")
 
 
+def add_seed_option(parser) -> None:
+    """An evaluation's ``--seed``: of its episodes and of every method's draws."""
+    from cmn_taichi.config import EvaluationConfig
+
+    parser.add_argument(
+        "--seed",
+        type=seed_number,
+        default=EvaluationConfig.seed,
+        help="seed of the episodes and of every method's draws (default %(default)s)",
+    )
+
+
 def add_force_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force", action="store_true", help="overwrite output files that already exist"

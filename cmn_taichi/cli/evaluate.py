@@ -17,6 +17,7 @@ from cmn_taichi.cli.common import (
     add_method_options,
     add_metric_map_options,
     add_navmesh_options,
+    add_seed_option,
     add_sketch_style_option,
     add_up_flag,
     coarse_config,
@@ -27,7 +28,6 @@ from cmn_taichi.cli.common import (
     mpp_list,
     parse_xy,
     run_config,
-    seed_number,
 )
 from cmn_taichi.config import (
     HD_MPP,
@@ -82,12 +82,7 @@ def register(subparsers) -> None:
         help=f"episodes per house and MPP (default {EvaluationConfig.episodes}; with "
         "--episodes-file, every episode of each scene, or the first N)",
     )
-    what.add_argument(
-        "--seed",
-        type=seed_number,
-        default=EvaluationConfig.seed,
-        help="seed of the episodes and of every method's draws (default %(default)s)",
-    )
+    add_seed_option(what)
     what.add_argument(
         "--models",
         type=Path,

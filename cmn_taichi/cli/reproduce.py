@@ -13,11 +13,10 @@ from cmn_taichi.cli.common import (
     add_executor_options,
     add_force_flag,
     add_json_flag,
+    add_seed_option,
     emit,
     executor,
-    seed_number,
 )
-from cmn_taichi.config import EvaluationConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
 from cmn_taichi.evaluation.spec import EvaluationSpec
@@ -53,12 +52,7 @@ def register(subparsers) -> None:
         help=f"a reduced version for a first look: the first {QUICK_HOUSES} houses, "
         f"{QUICK_EPISODES} episodes each (default: the paper's size)",
     )
-    parser.add_argument(
-        "--seed",
-        type=seed_number,
-        default=EvaluationConfig.seed,
-        help="seed of the episodes and of every method's draws (default %(default)s)",
-    )
+    add_seed_option(parser)
     parser.add_argument(
         "--models",
         type=Path,

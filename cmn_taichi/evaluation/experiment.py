@@ -20,7 +20,7 @@ import json
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from cmn_taichi.errors import CmnError
@@ -29,7 +29,6 @@ from cmn_taichi.evaluation.methods import METHODS, MethodSpec
 from cmn_taichi.evaluation.report import markdown_table, mpp_key, summarise
 from cmn_taichi.evaluation.run_folder import (
     RESULTS,
-    RUN,
     TABLE,
     RunFolder,
     read_records,
@@ -134,6 +133,7 @@ class Experiment:
         self.frames: dict[str, dict] = {}  # how each mesh of the run was read, by house
         self.notes: list[str] = []  # what loading the user's files had to say (a navmesh taken)
         self.exported: int | None = None  # episodes written by export_episodes
+        self.settings: dict = {}  # run.json's, as this run made them (prepare)
 
     @property
     def total(self) -> int:
@@ -156,10 +156,10 @@ class Experiment:
         folder, and list the jobs it lacks. :meth:`run` calls it; call it first to see
         :attr:`total` and :attr:`done`."""
         spec = self.spec
-        check_output_folder(self.out)
         self.houses = self._houses()
         settings = spec.settings()
         settings["inputs"] = input_digests(spec, [h.world for h in self.houses])
+        self.settings = settings
         own = {m: METHODS[m].own_parameters(spec.run) for m in spec.methods}
         counts = {house.name: house.count(spec) for house in self.houses}
         self.folder = RunFolder(
@@ -218,7 +218,7 @@ class Experiment:
             reasons = sorted({r["dropped"] for r in dropped})
             counts = ", ".join(f"{sum(r['dropped'] == w for r in dropped)} {w}" for w in reasons)
             table += f"\nDropped from the episodes file: {counts}.\n"
-        summary = {"results": results, "houses": names, "settings": self.folder.settings}
+        summary = {"results": results, "houses": names, "settings": self.settings}
         write_atomically(self.out / RESULTS, json.dumps(summary, indent=2) + "\n")
         write_atomically(self.out / TABLE, table)
         return Results(self.out, summary, chosen, table, spec)
@@ -329,13 +329,12 @@ def _mesh_source(mesh: Path | str) -> Path | str:
     from cmn_taichi.scene.catalog import resolve_house
     from cmn_taichi.scene.houses import house_names
 
-    text = str(mesh)
-    if not Path(text).suffix and text in house_names("all"):
-        try:
-            return resolve_house(text)  # a bundled house: read from its file
-        except CmnError:
-            return text  # generated on demand
-    return resolve_house(mesh)
+    try:
+        return resolve_house(mesh)  # a file, or a bundled house read from its file
+    except CmnError:
+        if Path(mesh).suffix or str(mesh) not in house_names("all"):
+            raise
+        return str(mesh)  # one of the generated houses, built on demand
 
 
 def run_experiments(
@@ -518,7 +517,6 @@ class Results:
     records: list[dict]
     table: str
     spec: EvaluationSpec | None = None
-    _per_house: dict = field(default_factory=dict, repr=False)
 
     @property
     def results(self) -> dict:
@@ -539,21 +537,25 @@ class Results:
 
     def per_house(self) -> dict:
         """``[house][method][mpp]`` = {sr, spl, episodes}: each house's own means."""
-        if not self._per_house:
-            for r in self.records:
-                if "dropped" in r:
-                    continue
-                cell = self._per_house.setdefault(r["house"], {}).setdefault(r["method"], {})
-                cell.setdefault(r["mpp"], []).append(r)
-            for methods in self._per_house.values():
-                for by_mpp in methods.values():
-                    for mpp, rs in by_mpp.items():
-                        by_mpp[mpp] = {
-                            "sr": sum(r["success"] for r in rs) / len(rs),
-                            "spl": sum(r["spl"] for r in rs) / len(rs),
-                            "episodes": len(rs),
-                        }
-        return self._per_house
+        groups: dict = {}
+        for r in self.records:
+            if "dropped" not in r:
+                methods = groups.setdefault(r["house"], {}).setdefault(r["method"], {})
+                methods.setdefault(r["mpp"], []).append(r)
+        return {
+            house: {
+                method: {
+                    mpp: {
+                        "sr": sum(r["success"] for r in rs) / len(rs),
+                        "spl": sum(r["spl"] for r in rs) / len(rs),
+                        "episodes": len(rs),
+                    }
+                    for mpp, rs in by_mpp.items()
+                }
+                for method, by_mpp in methods.items()
+            }
+            for house, methods in groups.items()
+        }
 
     def to_markdown(self) -> str:
         return self.table
@@ -574,7 +576,5 @@ def load_results(folder: str | Path) -> Results:
     summary = read_json(folder / RESULTS, "results", {"results": dict, "settings": dict})
     houses = summary.get("houses", [])
     records = [r for r in read_records(folder) if r["house"] in houses]
-    if not (folder / RUN).is_file():
-        raise CmnError(f"{folder} holds no {RUN}")
     table = (folder / TABLE).read_text() if (folder / TABLE).is_file() else ""
     return Results(folder, summary, records, table)

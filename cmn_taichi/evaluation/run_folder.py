@@ -219,19 +219,9 @@ def _read_records(path: Path, counts: dict[str, int]) -> list[dict]:
     the damaged lines."""
     if not path.is_file():
         return []
-    records, damaged = [], 0
     data = path.read_bytes()
-    lines = data.split(b"\n")
-    for line in lines:
-        try:
-            record = json.loads(line)
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            record = None
-        if is_record(record):
-            records.append(record)
-        elif line.strip():
-            damaged += 1
-    interrupted = bool(lines[-1].strip())  # a run cut short leaves its last line unended
+    records, damaged = _parse(data)
+    interrupted = bool(data.split(b"\n")[-1].strip())  # a run cut short leaves it unended
     if damaged > interrupted:
         print(
             f"warning: {path}: {damaged} damaged lines; their (house, MPP, method) jobs run again",
@@ -261,12 +251,20 @@ def read_records(folder: Path) -> list[dict]:
     path = Path(folder) / RECORDS
     if not (Path(folder) / RUN).is_file() or not path.is_file():
         raise CmnError(f"{folder} holds no evaluation (no {RUN} and {RECORDS})")
-    out = []
-    for line in path.read_bytes().split(b"\n"):
+    return _parse(path.read_bytes())[0]
+
+
+def _parse(data: bytes) -> tuple[list[dict], int]:
+    """The records of an episodes.jsonl's bytes (lines of :func:`is_record`), and how many
+    other lines hold something."""
+    records, damaged = [], 0
+    for line in data.split(b"\n"):
         try:
             record = json.loads(line)
         except (UnicodeDecodeError, json.JSONDecodeError):
-            continue
+            record = None
         if is_record(record):
-            out.append(record)
-    return out
+            records.append(record)
+        elif line.strip():
+            damaged += 1
+    return records, damaged

@@ -307,16 +307,15 @@ class EvaluationSpec:
                 if coarse.get("anchor") is not None:
                     coarse["anchor"] = tuple(coarse["anchor"])
                 values["coarse"] = CoarseMapConfig(**coarse)
-            for name in ("methods", "meshes", "metric_maps"):
+            for name in ("methods", "meshes"):
                 if name in values:
                     values[name] = tuple(values[name])
+            if "metric_maps" in values:
+                values["metric_maps"] = tuple(Path(p) for p in values["metric_maps"])
             if values.get("mpps") is not None:
                 values["mpps"] = tuple(float(m) for m in values["mpps"])
             if values.get("map_origin") is not None:
                 values["map_origin"] = tuple(values["map_origin"])
-            for name in ("metric_maps",):
-                if name in values:
-                    values[name] = tuple(Path(p) for p in values[name])
             for name in ("episodes_file", "scenes_dir", "models", "navmesh", "coarse_map"):
                 if values.get(name) is not None:
                     values[name] = Path(values[name])

@@ -12,10 +12,9 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import TurnsInPlace
 
 import cmn_taichi as cmn
-from cmn_taichi.actions import MOVE_FORWARD, TURN_LEFT
-from cmn_taichi.agents.base import AgentState
 from cmn_taichi.cli import main
 from cmn_taichi.config import AgentConfig, EnvConfig, RunConfig
 from cmn_taichi.errors import CmnError
@@ -52,25 +51,8 @@ def test_an_experiment_writes_the_bytes_evaluate_writes(tmp_path, taichi_cpu, ca
     assert loaded.to_markdown() == results.to_markdown()
 
 
-class TurnLeftAlways:
-    """A method of a user's own: turns on the spot, so it succeeds only where it starts within
-    the goal radius (never, as episodes are drawn)."""
-
-    def reset(self, coarse_map, batch):
-        self.batch = batch
-
-    def start(self, slots, goal_cells, rngs):
-        pass
-
-    def act(self, observations, active):
-        return np.full(self.batch, TURN_LEFT)
-
-    def state(self):
-        return AgentState()
-
-
 def _turner(configs, occupancy):
-    return TurnLeftAlways()
+    return TurnsInPlace()
 
 
 def test_a_method_of_ones_own_is_registered_and_evaluated(tmp_path, taichi_cpu):
@@ -88,7 +70,6 @@ def test_a_method_of_ones_own_is_registered_and_evaluated(tmp_path, taichi_cpu):
             cmn.register_method(cmn.MethodSpec("turner", "T2", "", _turner))
     finally:
         cmn.METHODS.pop("turner")
-    assert MOVE_FORWARD != TURN_LEFT
 
 
 @pytest.mark.parametrize(

@@ -7,9 +7,9 @@ import pytest
 from grid_worlds import coarse, episode, grid_world, room
 from gymnasium import error
 from gymnasium.vector import AutoresetMode
+from helpers import TurnsInPlace
 
 from cmn_taichi.actions import EAST, TURN_LEFT
-from cmn_taichi.agents.base import AgentState
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.runner import run_episodes
 from cmn_taichi.grid import GridSpec
@@ -80,22 +80,6 @@ def test_an_episode_that_never_arrives_is_truncated_at_step_500():
         env.step(TURN_LEFT)
 
 
-class _TurnsInPlace:
-    """An agent that only ever turns left."""
-
-    def reset(self, coarse_map, batch):
-        self.batch = batch
-
-    def start(self, slots, goal_cells, rngs):
-        pass
-
-    def act(self, observations, active):
-        return np.full(self.batch, TURN_LEFT)
-
-    def state(self):
-        return AgentState()
-
-
 def test_the_evaluation_reports_500_steps_for_an_episode_cut_off_at_the_horizon():
     """Through the evaluation's runner and the vector env, two episodes, one slot: each is
     reported a failure of exactly 500 steps."""
@@ -105,5 +89,5 @@ def test_the_evaluation_reports_500_steps_for_an_episode_cut_off_at_the_horizon(
     )
     episodes = [episode(1.0, 1.0, EAST, goal=(3.0, 2.5)), episode(2.0, 2.0, EAST, goal=(1, 1))]
     rngs = [np.random.default_rng(k) for k in range(2)]
-    results = run_episodes(env, episodes, _TurnsInPlace(), rngs)
+    results = run_episodes(env, episodes, TurnsInPlace(), rngs)
     assert [(r.steps, r.success) for r in results] == [(HORIZON, False)] * 2

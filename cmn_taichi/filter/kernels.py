@@ -1,14 +1,23 @@
 """Taichi kernels of the modified Bayes filter, batched: B beliefs on one coarse map, each kernel
-launch updating all of them (parallel over (episode, row, column)).
+launch updating all of them (parallel over episodes, layers and rows).
 
 The maths is :mod:`cmn_taichi.filter.bayes`; tests hold the two together. The likelihood (eq. 2)
 unrolls small observations (3 x 3, 5 x 5) and runs one kernel, n read at run time, for larger
 ones. A predicted local map (32 x 32, the authors' score on rounded maps) is scored by lookup:
 its score against each of the 512 possible 3 x 3 crops is a count of mismatched bits (the maps
 packed 64 pixels to a word), and the kernel reads each cell's entry by the code of its crop.
-Beliefs stay on the Taichi side: resets rewrite only the chosen episodes, selected by a (B,)
-mask. Observations may be NumPy arrays or CPU torch tensors (passed to the kernels without a
-copy when float32 and contiguous). No float atomics: sums run per row, then per episode, so
+
+The filter's kernels (eqs. 1 and 3, the bump, the resets) work on layered beliefs: L maps over
+the cells per episode, one (L B, H, W) ndarray whose map L b + k is layer k of episode b (the
+memory order of (B, L, H, W)), each layer one hypothesis about what the robot is not told; the
+kernels that sum or mask per episode take L as a compile-time argument (``layers``).
+:class:`LayeredBayesFilter` holds what the grid filters share; :class:`BatchBayesFilter` is
+its one layer (the heading known), :class:`cmn_taichi.filter.heading_kernels.HeadingBayesFilter`
+its four (one per heading). Beliefs stay on the Taichi side between steps: a reset, a
+correction or a bump of some episodes rewrites only theirs, the others masked inside the
+kernel by a (B,) mask, and only ``belief()`` copies them out. Observations may be NumPy arrays
+or CPU torch tensors (passed to the kernels without a copy when float32 and contiguous). No
+float atomics: sums run per (episode, layer, row), then in a fixed order per episode, so
 results are the same from run to run. (No ``from __future__ import annotations`` here: Taichi
 reads the annotations as objects.)
 """
@@ -39,8 +48,8 @@ def _is_free(coarse_map: ti.template(), r: int, c: int) -> bool:
     return 0 <= r < rows and 0 <= c < cols and coarse_map[r, c] == 0
 
 
-# The per-cell kernels run parallel over (episode, row, chunk of CHUNK columns) with a serial
-# loop along the chunk: measured here 3 x faster than a parallel loop over every cell, whose
+# The per-cell kernels run parallel over (episode[, layer], row, chunk of CHUNK columns) with a
+# serial loop along the chunk: measured here 3 x faster than a parallel loop over every cell, whose
 # index arithmetic dominates such light per-cell work, while a batch of one large map still
 # has more than 512 iterations (Taichi runs smaller parallel loops on one thread).
 CHUNK = 64
@@ -55,7 +64,8 @@ def noisy_transition(
     d_col: ti.types.ndarray(dtype=ti.i32, ndim=1),
     p: ti.types.ndarray(dtype=ti.f32, ndim=1),
 ):
-    """Eq. 1 for every episode b: move with probability p[b] along (d_row[b], d_col[b])."""
+    """Eq. 1 for every belief map i (layer k of episode b where i = L b + k, L layers): move
+    with probability p[i] along (d_row[i], d_col[i])."""
     cols = belief.shape[2]
     for b, r, chunk in ti.ndrange(belief.shape[0], belief.shape[1], (cols + CHUNK - 1) // CHUNK):
         dr, dc, move = d_row[b], d_col[b], p[b]
@@ -224,50 +234,70 @@ def _weigh(
     predictive: ti.types.ndarray(dtype=ti.f32, ndim=3),
     likelihood: ti.types.ndarray(dtype=ti.f32, ndim=3),
     out: ti.types.ndarray(dtype=ti.f32, ndim=3),
-    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=3),
     w_obs: ti.f32,
     w_trans: ti.f32,
+    layers: ti.template(),
 ):
-    """exp(w_obs log lik + w_trans log pred) written as powers, with per-row sums."""
-    for b, r in ti.ndrange(out.shape[0], out.shape[1]):
+    """exp(w_obs log lik + w_trans log pred) written as powers (eq. 3 before normalising) for
+    every map i = L b + k of the (L B, H, W) predictive beliefs and likelihoods, with
+    per-(episode, layer, row) sums."""
+    for b, k, r in ti.ndrange(row_sums.shape[0], layers, out.shape[1]):
+        i = b * layers + k
         total = 0.0
         for c in range(out.shape[2]):
             weight = 0.0
-            lik = likelihood[b, r, c]
+            lik = likelihood[i, r, c]
             if lik > 0.0:
                 weight = ti.pow(ti.max(lik, LOG_FLOOR), w_obs) * ti.pow(
-                    ti.max(predictive[b, r, c], LOG_FLOOR), w_trans
+                    ti.max(predictive[i, r, c], LOG_FLOOR), w_trans
                 )
-            out[b, r, c] = weight
+            out[i, r, c] = weight
             total += weight
-        row_sums[b, r] = total
+        row_sums[b, k, r] = total
 
 
 @ti.func
-def _episode_totals(row_sums: ti.template(), totals: ti.template()):
-    """Each episode's total, its row sums added in order (a parallel loop over episodes where
-    it stands at a kernel's top level)."""
+def _episode_totals(row_sums: ti.template(), totals: ti.template(), layers: ti.template()):
+    """Each episode's total, its (layer, row) sums added layer by layer (a parallel loop over
+    episodes where it stands at a kernel's top level). One layer's rows are added in a single
+    loop, several layers' in nested loops: under fast math LLVM may reorder a loop's float sums,
+    and it orders these two differently, so each filter keeps the order it always had (the same
+    from run to run)."""
     for b in range(row_sums.shape[0]):
         total = 0.0
-        for r in range(row_sums.shape[1]):
-            total += row_sums[b, r]
+        if ti.static(layers == 1):
+            for r in range(row_sums.shape[2]):
+                total += row_sums[b, 0, r]
+        else:
+            for k in range(row_sums.shape[1]):
+                for r in range(row_sums.shape[2]):
+                    total += row_sums[b, k, r]
         totals[b] = total
 
 
 @ti.kernel
 def _normalise(
     weights: ti.types.ndarray(dtype=ti.f32, ndim=3),
-    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
-    fallback: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    predictive: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    chosen: ti.types.ndarray(dtype=ti.u8, ndim=1),
     totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
+    layers: ti.template(),
 ):
-    _episode_totals(row_sums, totals)
-    for b, r in ti.ndrange(weights.shape[0], weights.shape[1]):
-        for c in range(weights.shape[2]):
-            if totals[b] > 0.0:
-                weights[b, r, c] = weights[b, r, c] / totals[b]
-            else:  # no cell is compatible with the observation: keep the prediction
-                weights[b, r, c] = fallback[b, r, c]
+    """The chosen episodes' weights over their total (all layers and cells); an episode not
+    chosen, or one whose observation no (layer, cell) explains, gets its predictive belief back
+    as it is (already normalised: eq. 1 and the turns keep the mass)."""
+    _episode_totals(row_sums, totals, layers)
+    cols = weights.shape[2]
+    for b, k, r in ti.ndrange(totals.shape[0], layers, weights.shape[1]):
+        i = b * layers + k
+        if chosen[b] != 0 and totals[b] > 0.0:
+            for c in range(cols):
+                weights[i, r, c] = weights[i, r, c] / totals[b]
+        else:
+            for c in range(cols):
+                weights[i, r, c] = predictive[i, r, c]
 
 
 @ti.kernel
@@ -279,71 +309,76 @@ def _weigh_bump(
     d_col: ti.types.ndarray(dtype=ti.i32, ndim=1),
     bumped: ti.types.ndarray(dtype=ti.u8, ndim=1),
     free_ahead: ti.f32,
-    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=3),
     totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
+    layers: ti.template(),
 ):
-    """A bump's evidence: the bumped episodes' beliefs times ``free_ahead`` on every cell whose
-    next cell along the heading is free (a step from it is rarely blocked), normalised; the
-    others' copied as they are."""
+    """A bump's evidence: in the bumped episodes b, each belief map i's mass (layer k, i = L b +
+    k) times ``free_ahead`` on every cell whose next cell along (d_row[i], d_col[i]) is free,
+    normalised over all layers and cells; the others' copied as they are."""
     cols = belief.shape[2]
-    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+    for b, k, r in ti.ndrange(totals.shape[0], layers, belief.shape[1]):
+        i = b * layers + k
         total = 0.0
         for c in range(cols):
-            weight = belief[b, r, c]
-            if bumped[b] != 0 and _is_free(coarse_map, r + d_row[b], c + d_col[b]):
+            weight = belief[i, r, c]
+            if bumped[b] != 0 and _is_free(coarse_map, r + d_row[i], c + d_col[i]):
                 weight *= free_ahead
-            out[b, r, c] = weight
+            out[i, r, c] = weight
             total += weight
-        row_sums[b, r] = total
-    _episode_totals(row_sums, totals)
-    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
+        row_sums[b, k, r] = total
+    _episode_totals(row_sums, totals, layers)
+    for b, k, r in ti.ndrange(totals.shape[0], layers, belief.shape[1]):
+        i = b * layers + k
         if bumped[b] != 0 and totals[b] > 0.0:
             for c in range(cols):
-                out[b, r, c] = out[b, r, c] / totals[b]
+                out[i, r, c] = out[i, r, c] / totals[b]
 
 
 @ti.kernel
 def _reset_uniform(
     belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
     coarse_map: ti.types.ndarray(dtype=ti.u8, ndim=2),
-    mask: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    chosen: ti.types.ndarray(dtype=ti.u8, ndim=1),
     uniform: ti.f32,
+    layers: ti.template(),
 ):
-    """The chosen episodes' beliefs to ``uniform`` (1 / free cells) on every free cell."""
+    """The chosen episodes' beliefs to ``uniform`` (1 / (L x free cells)) on every free cell of
+    every layer."""
     cols = belief.shape[2]
-    for b, r, chunk in ti.ndrange(belief.shape[0], belief.shape[1], (cols + CHUNK - 1) // CHUNK):
-        if mask[b] != 0:
+    for b, k, r, chunk in ti.ndrange(
+        chosen.shape[0], layers, belief.shape[1], (cols + CHUNK - 1) // CHUNK
+    ):
+        if chosen[b] != 0:
             for c in range(chunk * CHUNK, ti.min(cols, (chunk + 1) * CHUNK)):
-                belief[b, r, c] = uniform if coarse_map[r, c] == 0 else 0.0
+                belief[b * layers + k, r, c] = uniform if coarse_map[r, c] == 0 else 0.0
 
 
 @ti.kernel
 def _reset_to_likelihood(
     likelihood: ti.types.ndarray(dtype=ti.f32, ndim=3),
     belief: ti.types.ndarray(dtype=ti.f32, ndim=3),
-    mask: ti.types.ndarray(dtype=ti.u8, ndim=1),
-    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=2),
+    chosen: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    row_sums: ti.types.ndarray(dtype=ti.f32, ndim=3),
     totals: ti.types.ndarray(dtype=ti.f32, ndim=1),
+    layers: ti.template(),
 ):
-    """The chosen episodes' beliefs to their likelihood normalised; where the likelihood has no
-    mass (sums to zero or less) the belief stays as it is."""
-    for b, r in ti.ndrange(belief.shape[0], belief.shape[1]):
-        if mask[b] != 0:
-            total = 0.0
-            for c in range(belief.shape[2]):
-                total += likelihood[b, r, c]
-            row_sums[b, r] = total
-    for b in range(belief.shape[0]):
-        if mask[b] != 0:
-            total = 0.0
-            for r in range(belief.shape[1]):
-                total += row_sums[b, r]
-            totals[b] = total
+    """The chosen episodes' beliefs to their likelihood normalised over all layers and cells;
+    where the likelihood has no mass (sums to zero or less) the belief stays as it is."""
     cols = belief.shape[2]
-    for b, r, chunk in ti.ndrange(belief.shape[0], belief.shape[1], (cols + CHUNK - 1) // CHUNK):
-        if mask[b] != 0 and totals[b] > 0.0:
-            for c in range(chunk * CHUNK, ti.min(cols, (chunk + 1) * CHUNK)):
-                belief[b, r, c] = likelihood[b, r, c] / totals[b]
+    for b, k, r in ti.ndrange(chosen.shape[0], layers, belief.shape[1]):
+        i = b * layers + k
+        if chosen[b] != 0:
+            total = 0.0
+            for c in range(cols):
+                total += likelihood[i, r, c]
+            row_sums[b, k, r] = total
+    _episode_totals(row_sums, totals, layers)  # the others' totals are not read
+    for b, k, r in ti.ndrange(chosen.shape[0], layers, belief.shape[1]):
+        i = b * layers + k
+        if chosen[b] != 0 and totals[b] > 0.0:
+            for c in range(cols):
+                belief[i, r, c] = likelihood[i, r, c] / totals[b]
 
 
 def _as_f32(array):
@@ -400,9 +435,18 @@ class MeasurementModel:
         _likelihood_from_table(table, self._codes, self.map, self.values)
 
 
-class BatchBayesFilter:
-    """B beliefs over one coarse map, kept on the Taichi side across the steps of an episode
-    batch. Call :func:`cmn_taichi.runtime.init_taichi` first."""
+class LayeredBayesFilter:
+    """B beliefs over L layers of one coarse map's cells, kept on the Taichi side across the
+    steps of an episode batch: what the grid filters share. The beliefs are one (L B, H, W)
+    float32 ndarray, map i = L b + k layer k of episode b (the memory order of (B, L, H, W), and
+    the order of the measurement model's L B likelihoods). A subclass says what differs:
+    :attr:`layers`, the direction each layer of each episode moves along (its ``predict`` and
+    ``bump`` hand (L B,) tables to :meth:`_predict` and :meth:`_bump`), how an episode's
+    observation reaches its layers (:meth:`_layer_observations`) and the shape :meth:`belief`
+    and :meth:`likelihood` give. Eq. 3, the bump and the restart normalise each episode over
+    its layers and cells together. Call :func:`cmn_taichi.runtime.init_taichi` first."""
+
+    layers = 1
 
     def __init__(
         self,
@@ -412,79 +456,122 @@ class BatchBayesFilter:
         w_trans: float = AgentConfig.w_trans,
         exact: bool = False,
     ):
-        self.measurement = MeasurementModel(coarse_map, batch, exact)
+        self.measurement = MeasurementModel(coarse_map, self.layers * batch, exact)
         self.coarse_map = self.measurement.coarse_map
         self.batch = batch
         self.w_obs, self.w_trans = float(w_obs), float(w_trans)
-        shape = (batch, *self.coarse_map.shape)
+        rows = self.coarse_map.shape[0]
         self._map = self.measurement.map
-        self._belief = ti.ndarray(ti.f32, shape)
-        self._scratch = ti.ndarray(ti.f32, shape)
-        self._row_sums = ti.ndarray(ti.f32, shape[:2])
+        self._belief = ti.ndarray(ti.f32, self.measurement.values.shape)
+        self._scratch = ti.ndarray(ti.f32, self.measurement.values.shape)
+        self._row_sums = ti.ndarray(ti.f32, (batch, self.layers, rows))
         self._totals = ti.ndarray(ti.f32, (batch,))
         self.reset()
 
     def reset(self, episodes: np.ndarray | None = None) -> None:
-        """Uniform belief over the free cells, for all episodes or the given ones."""
+        """Uniform belief over the free cells of every layer, for all episodes or the given ones
+        (indices or a boolean mask)."""
         free_cells = np.float32(np.count_nonzero(self.coarse_map == 0))
-        uniform = np.float32(1.0) / free_cells
-        _reset_uniform(self._belief, self._map, mask(self.batch, episodes), uniform)
+        uniform = np.float32(1.0) / (np.float32(self.layers) * free_cells)
+        chosen = mask(self.batch, episodes)
+        _reset_uniform(self._belief, self._map, chosen, uniform, self.layers)
+
+    def correct(self, local_occupancy, chosen: np.ndarray | None = None) -> None:
+        """Eqs. 2 and 3 for every episode, or only the ``chosen`` ones ((B,) booleans or
+        indices): the kernel gives the others their beliefs back bit for bit.
+        ``local_occupancy`` is (B, n, n), NumPy or CPU torch, as :meth:`_layer_observations`
+        takes it; the L B likelihoods are computed in one launch."""
+        self.measurement.compute(self._layer_observations(local_occupancy))
+        _weigh(
+            self._belief,
+            self.measurement.values,
+            self._scratch,
+            self._row_sums,
+            self.w_obs,
+            self.w_trans,
+            self.layers,
+        )
+        _normalise(
+            self._scratch,
+            self._row_sums,
+            self._belief,
+            mask(self.batch, chosen),
+            self._totals,
+            self.layers,
+        )
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def _layer_observations(self, local_occupancy):
+        """The (L B, n, n) observations :meth:`MeasurementModel.compute` scores, row L b + k for
+        layer k of episode b: here (one layer) ``local_occupancy`` as it is, in the map frame."""
+        return local_occupancy
+
+    def reset_to_likelihood(self, episodes: np.ndarray) -> None:
+        """Restart the given episodes' beliefs from their last measurement likelihood alone,
+        normalised over all layers and cells, kept where it has no mass (the authors' move when
+        the location estimate reaches the goal but the robot has not)."""
+        chosen = mask(self.batch, episodes)
+        if chosen.any():
+            _reset_to_likelihood(
+                self.measurement.values,
+                self._belief,
+                chosen,
+                self._row_sums,
+                self._totals,
+                self.layers,
+            )
+
+    def _predict(self, d_row: np.ndarray, d_col: np.ndarray, p) -> None:
+        """Eq. 1, belief map i (layer k of episode b, i = L b + k) moving along (d_row[i],
+        d_col[i]) with probability p[i], all (L B,), p NumPy or CPU torch; p = 0 leaves a map as
+        it is."""
+        noisy_transition(self._belief, self._scratch, self._map, d_row, d_col, _as_f32(p))
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def _bump(self, d_row: np.ndarray, d_col: np.ndarray, bumped, free_ahead: float) -> None:
+        """A blocked forward step of the ``bumped`` (B,) episodes (:func:`_weigh_bump`), belief
+        map i facing (d_row[i], d_col[i]), (L B,) int32; the other episodes keep their beliefs
+        bit for bit."""
+        _weigh_bump(
+            self._belief,
+            self._scratch,
+            self._map,
+            d_row,
+            d_col,
+            mask(self.batch, np.asarray(bumped, dtype=bool)),
+            float(free_ahead),
+            self._row_sums,
+            self._totals,
+            self.layers,
+        )
+        self._belief, self._scratch = self._scratch, self._belief
+
+    def belief(self) -> np.ndarray:
+        """(B, L, H, W) float32 copy of the beliefs."""
+        return self._belief.to_numpy().reshape(self.batch, self.layers, *self.coarse_map.shape)
+
+    def likelihood(self) -> np.ndarray:
+        """(B, L, H, W) float32 copy of the last measurement likelihoods, layer by layer."""
+        values = self.measurement.values.to_numpy()
+        return values.reshape(self.batch, self.layers, *self.coarse_map.shape)
+
+
+class BatchBayesFilter(LayeredBayesFilter):
+    """B beliefs over the cells of one coarse map, the heading known: the layered filter with
+    one layer, each episode moving along its own heading."""
 
     def predict(self, headings, p) -> None:
         """Eq. 1 for every episode; p = 0 leaves an episode's belief as it is (a turn).
         ``headings`` and ``p`` are (B,) NumPy arrays or CPU torch tensors."""
         headings = np.asarray(headings, dtype=np.int64)
-        noisy_transition(
-            self._belief,
-            self._scratch,
-            self._map,
-            _STEP_ROW[headings],
-            _STEP_COL[headings],
-            _as_f32(p),
-        )
-        self._belief, self._scratch = self._scratch, self._belief
+        self._predict(_STEP_ROW[headings], _STEP_COL[headings], p)
 
     def bump(self, headings, bumped: np.ndarray, free_ahead: float) -> None:
         """The evidence of a blocked forward step for the ``bumped`` (B,) episodes facing
         ``headings`` (B,): their belief of each cell whose next cell ahead is free times
         ``free_ahead`` (P(blocked | free ahead) / P(blocked | occupied ahead)), normalised."""
         headings = np.asarray(headings, dtype=np.int64)
-        _weigh_bump(
-            self._belief,
-            self._scratch,
-            self._map,
-            _STEP_ROW[headings],
-            _STEP_COL[headings],
-            mask(self.batch, np.asarray(bumped, dtype=bool)),
-            float(free_ahead),
-            self._row_sums,
-            self._totals,
-        )
-        self._belief, self._scratch = self._scratch, self._belief
-
-    def correct(self, local_occupancy, chosen: np.ndarray | None = None) -> None:
-        """Eqs. 2 and 3 for every episode, or only the ``chosen`` (B,) ones (the others keep
-        their beliefs); ``local_occupancy`` as :meth:`MeasurementModel.compute` takes it."""
-        kept = None if chosen is None else ~np.asarray(chosen, dtype=bool)
-        before = self.belief() if kept is not None and kept.any() else None
-        self.measurement.compute(local_occupancy)
-        likelihood = self.measurement.values
-        _weigh(self._belief, likelihood, self._scratch, self._row_sums, self.w_obs, self.w_trans)
-        _normalise(self._scratch, self._row_sums, self._belief, self._totals)
-        self._belief, self._scratch = self._scratch, self._belief
-        if before is not None:
-            after = self._belief.to_numpy()
-            after[kept] = before[kept]
-            self._belief.from_numpy(after)
-
-    def reset_to_likelihood(self, episodes: np.ndarray) -> None:
-        """Restart the given episodes' beliefs from their last measurement likelihood alone
-        (the authors' move when the location estimate reaches the goal but the robot has not)."""
-        chosen = mask(self.batch, episodes)
-        if chosen.any():
-            _reset_to_likelihood(
-                self.measurement.values, self._belief, chosen, self._row_sums, self._totals
-            )
+        self._bump(_STEP_ROW[headings], _STEP_COL[headings], bumped, free_ahead)
 
     def belief(self) -> np.ndarray:
         """(B, H, W) float32 copy of the beliefs."""

@@ -176,6 +176,35 @@ def test_reset_to_likelihood_rewrites_only_the_chosen_episodes(taichi_cpu):
         assert after[b].sum() == pytest.approx(1.0, abs=1e-5)
 
 
+@pytest.mark.parametrize("n", [3, 9])
+def test_correct_weighs_only_the_chosen_episodes(taichi_cpu, n):
+    """correct(chosen) on a subset: the chosen episodes' beliefs follow eq. 3 (the NumPy
+    reference) with the bits a correction of every episode gives them, one whose observation no
+    cell explains keeps its prediction, and the others keep their beliefs bit for bit; indices
+    choose as the boolean mask does."""
+    coarse_map = _random_map(np.random.default_rng(9), (21, 75))
+    batch = 6
+    filters = [_stepped_filter(np.random.default_rng(10), coarse_map, batch) for _ in range(3)]
+    before = filters[0].belief()
+    np.testing.assert_array_equal(filters[1].belief(), before)
+    local = (np.random.default_rng(11).random((batch, n, n)) < 0.4).astype(np.float32)
+    local[4] = 2.0  # no cell explains it: the likelihood holds no mass
+    chosen = np.array([True, False, True, False, True, False])
+    filters[0].correct(local, chosen)
+    filters[1].correct(local)
+    filters[2].correct(local, np.flatnonzero(chosen))
+    after, every = filters[0].belief(), filters[1].belief()
+    np.testing.assert_array_equal(after[~chosen], before[~chosen])
+    np.testing.assert_array_equal(after[chosen], every[chosen])
+    np.testing.assert_array_equal(filters[2].belief(), after)
+    np.testing.assert_array_equal(after[4], before[4])
+    for b in (0, 2):
+        lik = bayes.measurement_likelihood(local[b], coarse_map)
+        np.testing.assert_allclose(after[b], bayes.corrected_belief(before[b], lik), atol=2e-6)
+        assert not np.array_equal(after[b], before[b])
+    np.testing.assert_array_equal(filters[0].likelihood(), filters[1].likelihood())
+
+
 @pytest.mark.parametrize("n", [3, 7])
 def test_exact_match_likelihood_matches_numpy(taichi_cpu, n):
     import taichi as ti

@@ -44,6 +44,18 @@ _PUBLIC = {
     "load_results": "cmn_taichi.evaluation.experiment",
     "run_experiments": "cmn_taichi.evaluation.experiment",
     "Executor": "cmn_taichi.evaluation.executors",
+    "Reproduction": "cmn_taichi.evaluation.reproduction",
+    # episodes watched one by one (navigate)
+    "NavigationSpec": "cmn_taichi.evaluation.navigation",
+    "Navigation": "cmn_taichi.evaluation.navigation",
+    "navigate": "cmn_taichi.evaluation.navigation",
+    "draw_episodes": "cmn_taichi.evaluation.navigation",
+    "episode_record": "cmn_taichi.evaluation.navigation",
+    # training the local-occupancy predictor
+    "TrainingSpec": "cmn_taichi.perception.training_run",
+    "TrainingRun": "cmn_taichi.perception.training_run",
+    "TrainingResults": "cmn_taichi.perception.training_run",
+    "list_models": "cmn_taichi.perception.training_run",
     # methods and runs
     "METHODS": "cmn_taichi.evaluation.methods",
     "MethodSpec": "cmn_taichi.evaluation.methods",

@@ -19,6 +19,24 @@ STEP = np.array([(0, 1), (-1, 0), (0, -1), (1, 0)], dtype=np.int64)  # (d_row, d
 UNIT_VECTOR = np.array([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)])  # world (x, y)
 
 
+def heading_index(degrees: float, what: str = "--pose") -> int:
+    """The heading (0 east, 1 north, 2 west, 3 south) of ``degrees`` counter-clockwise from
+    east, as options and records give it; ``what`` names it in the error.
+
+    Raises:
+        CmnError: not one of the four headings.
+    """
+    from cmn_taichi.errors import CmnError
+
+    quarter = degrees / 90.0
+    if not np.isfinite(quarter) or abs(quarter - round(quarter)) > 1e-6:
+        raise CmnError(
+            f"the robot faces one of four headings (0, 90, 180 or 270 degrees); {what} gives "
+            f"{degrees:g}"
+        )
+    return int(round(quarter)) % 4
+
+
 def quarter_turns(actions) -> np.ndarray:
     """(B,) int64 quarter turns counter-clockwise of (B,) ``actions``: +1 turn_left, -1
     turn_right, 0 anything else (a step, or no action)."""

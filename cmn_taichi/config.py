@@ -87,6 +87,11 @@ ACTUATION_NOISES = ("none", "locobot", "locobot-lite")  # the models of cmn_taic
 HEADINGS = ("known", "unknown")
 CROP_AT = ("sample", "nearest-free")
 CELL_OFFSETS = ("sample", "authors")
+MAX_HORIZON = 100_000  # [steps]: 15 km of forward steps, more than any building asks
+# counts bounded where they are given (an option, a spec), so that a mistyped one fails at once
+MAX_SEED = 2**32 - 1  # as NumPy's and torch's own
+MAX_SAMPLES = 1_000_000  # a million panoramas take 77 GB to train on
+MAX_THREADS = 1024
 
 
 @dataclass(frozen=True)
@@ -117,6 +122,8 @@ class EnvConfig:
     heading: str = "known"
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.horizon, int) and 1 <= self.horizon <= MAX_HORIZON):
+            raise CmnError(f"the horizon must be 1 to {MAX_HORIZON:,} steps, got {self.horizon!r}")
         if self.actuation_noise not in ACTUATION_NOISES:
             raise CmnError(
                 f"unknown actuation noise {self.actuation_noise!r}; use "

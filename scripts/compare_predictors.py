@@ -1,8 +1,9 @@
 """A pretrained backbone against a small CNN trained from scratch, on the same data and budget:
 the authors' head on frozen EfficientNet-Lite0 ImageNet features, and the small CNN, each
-trained by ``python -m cmn_taichi train`` with the same samples, epochs and seed, scored on the
-validation houses (which choose the model; the test houses stay unseen), with each one's
-training time and prediction time per panorama at batch 32, side by side.
+trained as ``python -m cmn_taichi train`` trains (by a ``TrainingRun``) with the same samples,
+epochs and seed, scored on the validation houses (which choose the model; the test houses stay
+unseen), with each one's training time and prediction time per panorama at batch 32, side by
+side.
 
     python scripts/compare_predictors.py --data DIR --out DIR [--mpp 0.3] [--samples 4224]
         [--epochs 6] [--json]
@@ -62,27 +63,34 @@ def main() -> None:
 
     import torch
 
-    from cmn_taichi.cli import main as cli
+    from cmn_taichi.errors import CmnError
+    from cmn_taichi.perception.checkpoint import load
+    from cmn_taichi.perception.training_run import TrainingRun, TrainingSpec
 
     torch.set_num_threads(args.threads)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = {}
     for architecture in CONTENDERS:
         path = args.out / f"{architecture}_mpp{args.mpp:g}.pt"
-        argv = [
-            "train", "--mpp", str(args.mpp), "--data", str(args.data), "--samples",
-            str(args.samples), "--epochs", str(args.epochs), "--seed", str(args.seed),
-            "--architecture", architecture, "--out", str(path), "--threads", str(args.threads),
-        ]  # fmt: skip
         if not path.is_file():
             start = time.perf_counter()
-            if cli(argv) != 0:
-                raise SystemExit(f"training {architecture} failed")
+            try:
+                spec = TrainingSpec(
+                    out=path,
+                    mpp=args.mpp,
+                    seed=args.seed,
+                    data=args.data,
+                    samples=args.samples,
+                    architecture=architecture,
+                    epochs=args.epochs,
+                    threads=args.threads,
+                )
+                TrainingRun(spec).run()  # its progress bars on stderr, as before
+            except CmnError as exc:
+                raise SystemExit(f"training {architecture} failed: {exc}") from None
             wall = time.perf_counter() - start
         else:
             wall = None
-        from cmn_taichi.perception.checkpoint import load
-
         record = load(path).record
         rows[architecture] = {
             "val_accuracy": record["validation"]["accuracy"],

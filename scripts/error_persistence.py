@@ -202,13 +202,13 @@ def measure(args: argparse.Namespace, mpp: float) -> dict:
         world = load_world(name)
         episodes = episode_set(world, "CI", mpp, args.episodes, args.seed)
         run = build_run(
-            world, "CI", "cmn", mpp, episodes=episodes, seed=args.seed, models=args.models
+            world, "CI", "cmn", mpp, episodes=episodes, seed=args.seed, models=args.model
         )
         source = run.agent.occupancy
         if args.prediction == "mirror-average":
-            source = MirrorAverage(for_map(mpp, args.models).model)
+            source = MirrorAverage(for_map(mpp, args.model).model)
         elif args.prediction == "dropout-sample":
-            source = DropoutSample(for_map(mpp, args.models).model, args.seed)
+            source = DropoutSample(for_map(mpp, args.model).model, args.seed)
         recording = Recording(source, run)
         run.agent.occupancy = recording
         results = run.run([recording])
@@ -228,7 +228,9 @@ def main() -> None:
     parser.add_argument("--split", default="val", choices=("train", "val", "test"))
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--houses", type=int, default=3)
-    parser.add_argument("--models", default=None, help="a folder of checkpoints (default bundled)")
+    parser.add_argument(
+        "--model", default=None, help="a checkpoint or a folder of them (default bundled)"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--prediction",

@@ -277,7 +277,7 @@ MUTANTS = (
     ),
     Mutant(
         "floors running under the walls",
-        "cmn_taichi/scene/houses.py",
+        "cmn_taichi/scene/layout.py",
         "floor[k] += sign * (dims.inner_wall if shared else dims.outer_wall) / 2",
         "floor[k] += 0.0",
         ("tests/scene/test_house_connectivity.py", "tests/scene/test_houses.py"),

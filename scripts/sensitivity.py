@@ -4,7 +4,7 @@ house area, under the authors' protocol (point-sampled maps, their RMN and SPL).
     python scripts/sensitivity.py [--episodes 20] [--houses N] [--variants N] [--json]
 
 Each variant rebuilds the nine test houses from their seeds with other dimensions
-(:class:`cmn_taichi.scene.houses.HouseStyle`), one factor at a time, and runs the same seeded
+(:class:`cmn_taichi.scene.layout.HouseStyle`), one factor at a time, and runs the same seeded
 episodes per house and MPP; house area is read off the default variant, house by house. A
 reader sees which facts of a home move the table, which is what the houses should be calibrated
 to (facts of real homes, never the success rates).
@@ -25,7 +25,7 @@ METHODS = ("cmn", "rmn")
 
 
 def variants():
-    from cmn_taichi.scene.houses import HouseStyle
+    from cmn_taichi.scene.layout import HouseStyle
 
     return {
         "real homes (the fixed set)": HouseStyle(),

@@ -16,6 +16,9 @@ from cmn_taichi.config import (
     COARSE_METHODS,
     CROP_AT,
     HEADINGS,
+    MAX_SAMPLES,
+    MAX_SEED,
+    MAX_THREADS,
     PROTOCOLS,
     SKETCH_STYLES,
     AgentConfig,
@@ -79,11 +82,8 @@ length = number(0.0, low_open=True)
 
 # Counts bounded where they are parsed, so that a mistyped one fails at once, with its limit,
 # rather than after an allocation that cannot be made.
-MAX_SEED = 2**32 - 1
 seed_number = integer(0, MAX_SEED, "seeds are 32-bit, as NumPy's and torch's own")
-MAX_SAMPLES = 1_000_000
 sample_count = integer(1, MAX_SAMPLES, "a million panoramas take 77 GB to train on")
-MAX_THREADS = 1024
 thread_count = integer(1, MAX_THREADS, "CPU threads")
 MAX_WORKERS = 256
 worker_count = integer(1, MAX_WORKERS, "processes on one machine; beyond it, use --ray")
@@ -134,22 +134,89 @@ def add_seed_option(parser) -> None:
     )
 
 
-def add_force_flag(parser: argparse.ArgumentParser) -> None:
+def add_force_flag(
+    parser: argparse.ArgumentParser, help: str = "overwrite output files that already exist"
+) -> None:
+    parser.add_argument("--force", action="store_true", help=help)
+
+
+class OldSpelling(argparse.Action):
+    """An option's spelling before version 0.2, kept for that one version and hidden from
+    ``--help``: it sets what its new spelling ``new`` sets, after a line on stderr saying so.
+    ``flag``: it takes no value; ``append``: each use adds a value to a list."""
+
+    def __init__(self, option_strings, dest, new: str, flag=False, append=False, **kwargs):
+        super().__init__(option_strings, dest, nargs=0 if flag else None, **kwargs)
+        self.new, self.flag, self.append = new, flag, append
+        self.help = argparse.SUPPRESS
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(
+            f"warning: {option_string} is now spelt {self.new}; the old spelling goes in the "
+            "next version",
+            file=sys.stderr,
+        )
+        if self.flag:
+            values = True
+        elif self.append:
+            values = [*(getattr(namespace, self.dest, None) or []), values]
+        setattr(namespace, self.dest, values)
+
+
+def add_house_argument(parser, many: bool = False, old_mesh: bool = False) -> None:
+    """The positional HOUSE (``many``: HOUSE ...): any of the 45 houses by name, or a mesh
+    file; with ``old_mesh``, ``--mesh`` too, its old spelling (see :func:`house_of`)."""
     parser.add_argument(
-        "--force", action="store_true", help="overwrite output files that already exist"
+        "house",
+        metavar="HOUSE",
+        nargs="*" if many else "?",
+        default=[] if many else None,
+        help="a house by name (the bundled test_00, test_01, train_00, or any of the 45 "
+        "generated: train_00 .. train_32, val_00 .. val_02, test_00 .. test_08) or a "
+        ".glb/.gltf/.obj/.ply mesh file"
+        + (" (repeatable; default: the --split)" if many else " (default test_00)"),
+    )
+    if not old_mesh:
+        return
+    parser.add_argument(
+        "--mesh",
+        action=OldSpelling,
+        new="HOUSE (positional)",
+        append=many,
+        dest="mesh",
+        default=[] if many else None,
     )
 
 
-def add_mesh_argument(parser: argparse.ArgumentParser, required: bool = False) -> None:
-    """A positional MESH (a path, or the name of a bundled house) and its ``--up`` axis."""
+def house_of(args: argparse.Namespace):
+    """The house (or, for ``add_house_argument(many=True)``, the houses) the user named, in
+    either spelling."""
+    if not hasattr(args, "mesh"):
+        return args.house
+    if isinstance(args.house, list):
+        return [*args.house, *args.mesh]
+    if args.house is not None and args.mesh is not None:
+        raise CmnError("give the house once (as HOUSE, not also as --mesh)")
+    return args.house if args.house is not None else args.mesh
+
+
+def add_max_steps_option(parser) -> None:
+    """``--max-steps``, the horizon: an episode that has not stopped ends after this many
+    steps."""
+    from cmn_taichi.config import MAX_HORIZON
+
     parser.add_argument(
-        "mesh",
-        metavar="MESH",
-        nargs=None if required else "?",
-        default=None,
-        help="a .glb/.gltf/.obj/.ply file, or a bundled house name "
-        "(default: the bundled house test_00)",
+        "--max-steps",
+        type=integer(1, MAX_HORIZON, "15 km of forward steps"),
+        default=EnvConfig.horizon,
+        help="the horizon: an episode not stopped ends after this many steps (default "
+        "%(default)s, the paper's)",
     )
+
+
+def add_mesh_argument(parser: argparse.ArgumentParser) -> None:
+    """The positional HOUSE (see :func:`add_house_argument`) and its mesh's ``--up`` axis."""
+    add_house_argument(parser)
     add_up_flag(parser)
 
 
@@ -287,6 +354,7 @@ def add_method_options(parser) -> None:
         "authors measured it (default); geodesic, the geodesic distance (kept in every record "
         "either way)",
     )
+    add_max_steps_option(parser)
     add_protocol_options(parser)
     add_robot_options(parser)
 
@@ -296,7 +364,12 @@ def run_config(args: argparse.Namespace) -> RunConfig:
     env, agent = protocol_configs(
         args,
         robot_config(
-            args, EnvConfig(sliding=not args.no_sliding, spl_reference=args.spl_reference)
+            args,
+            EnvConfig(
+                sliding=not args.no_sliding,
+                spl_reference=args.spl_reference,
+                horizon=args.max_steps,
+            ),
         ),
         AgentConfig(
             tree_depth=args.tree_depth,
@@ -445,7 +518,7 @@ def parse_xy(text: str | None, option: str) -> tuple[float, float] | None:
 
 
 def parse_pose(text: str, option: str = "--pose") -> tuple[float, float, float]:
-    """``"X,Y,HEADING"`` -> (x [m], y [m], heading [rad]); HEADING is given in degrees."""
+    """``"X,Y,HEADING"`` -> (x [m], y [m], heading [deg])."""
     import math
 
     try:
@@ -456,24 +529,7 @@ def parse_pose(text: str, option: str = "--pose") -> tuple[float, float, float]:
         ) from None
     if not all(math.isfinite(v) for v in (x, y, heading_deg)):
         raise CmnError(f"{option} must be finite numbers, got {text!r}")
-    return x, y, math.radians(heading_deg)
-
-
-def heading_index(heading: float, option: str = "--pose") -> int:
-    """The robot's heading (0 east, 1 north, 2 west, 3 south) of ``heading`` [rad].
-
-    Raises:
-        CmnError: not one of the four headings.
-    """
-    import math
-
-    quarter = math.degrees(heading) / 90.0
-    if abs(quarter - round(quarter)) > 1e-6:
-        raise CmnError(
-            f"the robot faces one of four headings (0, 90, 180 or 270 degrees); {option} gives "
-            f"{math.degrees(heading):g}"
-        )
-    return int(round(quarter)) % 4
+    return x, y, heading_deg
 
 
 def load_world_arg(
@@ -485,7 +541,7 @@ def load_world_arg(
     from cmn_taichi.sim.world_spec import WorldSpec
 
     spec = WorldSpec(
-        args.mesh,
+        args.house,
         up=args.up,
         units=args.units,
         navigable=navigable,

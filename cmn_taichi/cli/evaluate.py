@@ -9,10 +9,12 @@ import sys
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
+    OldSpelling,
     add_coarse_options,
     add_executor_options,
     add_floor_height_option,
     add_force_flag,
+    add_house_argument,
     add_json_flag,
     add_method_options,
     add_metric_map_options,
@@ -24,6 +26,7 @@ from cmn_taichi.cli.common import (
     emit,
     episode_count,
     executor,
+    house_of,
     integer,
     mpp_list,
     parse_xy,
@@ -62,7 +65,7 @@ def register(subparsers) -> None:
         "(default CG)",
     )
     what.add_argument(
-        "--methods",
+        "--method",
         default="cmn,rmn,rnd",
         help="comma-separated, from: "
         + "; ".join(f"{name}: {spec.help}" for name, spec in METHODS.items())
@@ -82,20 +85,23 @@ def register(subparsers) -> None:
         help=f"episodes per house and MPP (default {EvaluationConfig.episodes}; with "
         "--episodes-file, every episode of each scene, or the first N)",
     )
+    what.add_argument("--methods", action=OldSpelling, new="--method", dest="method")
     add_seed_option(what)
     what.add_argument(
-        "--models",
+        "--model",
         type=Path,
         default=None,
-        help="Task CI: a folder of local-occupancy checkpoints named local_occupancy_mpp<M>.pt, "
-        "one per MPP (rmn-step-model's at the forward step, 0.15) (default: the bundled models)",
+        help="Tasks CI and HD: a folder of local-occupancy checkpoints named "
+        "local_occupancy_mpp<M>.pt, one per MPP (rmn-step-model's at the forward step, 0.15), "
+        "or with one MPP its checkpoint (default: the bundled models)",
     )
+    what.add_argument("--models", action=OldSpelling, new="--model", dest="model", type=Path)
     houses = parser.add_argument_group("the houses and their maps")
     houses.add_argument(
         "--split",
         choices=("train", "val", "test", "all"),
         default="test",
-        help="the houses, unless --mesh or --metric-map is given (default %(default)s)",
+        help="the houses, unless HOUSE or --metric-map is given (default %(default)s)",
     )
     houses.add_argument(
         "--houses",
@@ -103,13 +109,7 @@ def register(subparsers) -> None:
         default=None,
         help="only the split's first N houses (default: all of them)",
     )
-    houses.add_argument(
-        "--mesh",
-        action="append",
-        default=[],
-        help="evaluate on this mesh file or house name (any of the 45) instead of a split "
-        "(repeatable; default: the split)",
-    )
+    add_house_argument(houses, many=True, old_mesh=True)
     add_up_flag(houses)
     add_floor_height_option(houses)
     add_navmesh_options(houses)
@@ -126,7 +126,7 @@ def register(subparsers) -> None:
         "--coarse-map",
         type=Path,
         default=None,
-        help="your own coarse map (.npy/.png) of the one --mesh, at the one --mpp (default: "
+        help="your own coarse map (.npy/.png) of the one HOUSE, at the one --mpp (default: "
         "the map made from the house)",
     )
     houses.add_argument(
@@ -166,7 +166,12 @@ def register(subparsers) -> None:
     )
     add_method_options(parser.add_argument_group("the method and the robot"))
     run = parser.add_argument_group("running and output")
-    run.add_argument("--figures", action="store_true", help="a PNG per episode (Fig. 5)")
+    run.add_argument(
+        "--figures",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="a PNG per episode (Fig. 5) (default: none, as a run has many episodes)",
+    )
     run.add_argument(
         "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
     )
@@ -203,23 +208,23 @@ def main(args: argparse.Namespace) -> int:
 
 def spec_of(args: argparse.Namespace) -> EvaluationSpec:
     """The evaluation that ``args`` asks for, checked."""
-    methods = tuple(dict.fromkeys(m.strip().lower() for m in args.methods.split(",") if m.strip()))
+    methods = tuple(dict.fromkeys(m.strip().lower() for m in args.method.split(",") if m.strip()))
     if not methods:
-        raise CmnError(f"unknown method {args.methods!r}; choose from {', '.join(METHODS)}")
+        raise CmnError(f"unknown method {args.method!r}; choose from {', '.join(METHODS)}")
     return EvaluationSpec(
         task=args.task,
         methods=methods,
         mpps=args.mpp,
         split=args.split,
         houses=args.houses,
-        meshes=tuple(args.mesh),
+        meshes=tuple(house_of(args)),
         metric_maps=tuple(args.metric_map),
         episodes=args.episodes,
         episodes_file=args.episodes_file,
         scenes_dir=args.scenes_dir,
         seed=args.seed,
         run=run_config(args),
-        models=args.models,
+        models=args.model,
         figures=args.figures,
         up=args.up,
         units=args.units,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import hashlib
 import time
 from pathlib import Path
 
@@ -20,8 +19,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
-from cmn_taichi.files import read_json
-from cmn_taichi.folders import check_output_folder, check_writable, hold
+from cmn_taichi.folders import check_output_folder, check_writable
 from cmn_taichi.scene.mesh import mesh_frame
 
 SPLIT_CHOICES = ("train", "val", "test", "all")
@@ -114,27 +112,12 @@ def register(subparsers) -> None:
 
 
 def run_generate(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from cmn_taichi.scene.houses import generate_house, house_names, house_seed, write_house
+    from cmn_taichi.scene.houses import generate_houses, house_names
 
     names = house_names(args.split)
-    check_output_folder(args.out)
-    with hold(args.out):  # for the run's life: a second run into the folder is refused
-        todo = []
-        for name in names:
-            state = _written_state(args.out, name, house_seed(name))
-            if state == "foreign" and not args.force:
-                raise CmnError(
-                    f"{args.out / name}.* exist but are not house {name} (seed "
-                    f"{house_seed(name)}); pass --force to overwrite them"
-                )
-            if state != "done" or args.force:
-                todo.append(name)
-        start = time.perf_counter()
-        for name in tqdm(todo, desc="houses", unit="house", disable=args.json):
-            write_house(generate_house(house_seed(name), name), args.out)
-        seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    todo = generate_houses(names, args.out, args.force, progress=not args.json)
+    seconds = time.perf_counter() - start
     report = {
         "split": args.split,
         "out": str(args.out),
@@ -151,31 +134,6 @@ def run_generate(args: argparse.Namespace) -> int:
         ],
     )
     return 0
-
-
-def _written_state(folder: Path, name: str, seed: int) -> str:
-    """What ``folder`` holds of house ``name``: "absent"; "done" (both files, same seed, the
-    .glb the one its sidecar names by hash); "partial" (ours, from an interrupted run, or
-    damaged since: redone); or "foreign" (not ours: kept).
-
-    The .glb is written before its sidecar, so a run interrupted between the two leaves a .glb
-    alone: it is ours when its bytes are those the seed gives (generation is deterministic)."""
-    glb, sidecar = folder / f"{name}.glb", folder / f"{name}.json"
-    if not glb.exists() and not sidecar.exists():
-        return "absent"
-    if glb.is_file() and not sidecar.exists():
-        from cmn_taichi.scene.houses import generate_house, glb_bytes
-
-        ours = glb.read_bytes() == glb_bytes(generate_house(seed, name))
-        return "partial" if ours else "foreign"
-    try:
-        info = read_json(sidecar, "house sidecar")
-    except CmnError:
-        info = None
-    if not isinstance(info, dict) or info.get("seed") != seed:
-        return "foreign"
-    whole = glb.is_file() and hashlib.sha256(glb.read_bytes()).hexdigest() == info.get("glb_sha256")
-    return "done" if whole else "partial"
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -199,8 +157,6 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    from cmn_taichi.grid import GridSpec
-    from cmn_taichi.maps.figures import house_figure
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
     from cmn_taichi.scene.houses import generate_house, house_names, house_seed
@@ -218,59 +174,27 @@ def run_show(args: argparse.Namespace) -> int:
     world = load_world(
         source, up=args.up, units=args.units, navigable_config=navigable_config(args)
     )
-    mesh, space, metric = world.mesh, world.space, world.metric
-    assert mesh is not None  # load_world reads a mesh
-    coarse = {mpp: world.coarse_map(mpp) for mpp in DEFAULT_MPPS}
-    x0, x1, y0, y1 = metric.spec.extent
-    view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
-    cut = space.floor_height + _cut_height(info)
     init_taichi("cpu")  # before taichi is imported, so that its banner goes to stderr
-    from cmn_taichi.render.topdown import top_down_view
+    from cmn_taichi.render.topdown import house_overview
 
-    view = top_down_view(mesh, view_spec, cut_height=cut)
-    house_figure(view, view_spec.extent, metric, coarse, title=world.name, out=args.out)
-
-    frame, frame_text = mesh_frame(mesh)
-    report = {
-        "house": str(source),
-        "figure": str(args.out),
-        "triangles": mesh.num_faces,
-        **frame,
-        "floor_height": space.floor_height,
-        "largest_component_fraction": space.largest_component_fraction,
-        "metric_shape": list(metric.grid.shape),
-        "coarse_shapes": {f"{m:g}": list(c.grid.shape) for m, c in coarse.items()},
-    }
-    shapes = ", ".join(
-        f"MPP {m:g}: {c.grid.shape[0]} x {c.grid.shape[1]}" for m, c in coarse.items()
-    )
+    shown = house_overview(world, info, DEFAULT_MPPS, args.out)
+    report = {"house": str(source), "figure": str(args.out), **shown}
+    shapes = ", ".join(f"MPP {m}: {r} x {c}" for m, (r, c) in shown["coarse_shapes"].items())
+    rows, cols = shown["metric_shape"]
     emit(
         args,
         report,
         [
-            f"{world.name}: {mesh.num_faces} triangles, {frame_text}",
-            f"metric map {metric.grid.shape[0]} x {metric.grid.shape[1]}, coarse maps {shapes}",
+            f"{world.name}: {shown['triangles']} triangles, {mesh_frame(world.mesh)[1]}",
+            f"metric map {rows} x {cols}, coarse maps {shapes}",
             f"wrote {args.out}",
         ],
     )
     return 0
 
 
-def _cut_height(info: dict | None) -> float:
-    """Height above the floor [m] at which the top-down view cuts the house: below the ceiling."""
-    if info and isinstance(info.get("wall_height"), (int, float)):
-        return 0.9 * float(info["wall_height"])
-    return 2.0
-
-
 def run_sketch(args: argparse.Namespace) -> int:
-    import cv2
-    import numpy as np
-    from PIL import Image
-
-    from cmn_taichi.files import atomic_path
-    from cmn_taichi.maps.hand_drawn import preview_figure
-    from cmn_taichi.maps.sketch import imported_map, named_style, photographed_drawing
+    from cmn_taichi.maps.sketch import write_sketch
     from cmn_taichi.scene.houses import generate_house, house_names, house_seed
 
     if args.house not in house_names("all"):
@@ -279,46 +203,25 @@ def run_sketch(args: argparse.Namespace) -> int:
             "house's layout (train_00 .. test_08)"
         )
     check_output_folder(args.out)
-    stem = args.out / args.house
-    paths = {
-        "sheet": Path(f"{stem}_sheet.png"),
-        "photo": Path(f"{stem}_photo.jpg"),
-        "grid": Path(f"{stem}_drawn.npy"),
-        "preview": Path(f"{stem}_preview.png"),
-    }
-    for path in paths.values():
-        check_writable(path, args.force)
-    record = generate_house(house_seed(args.house), args.house).info
-    drawing = photographed_drawing(record, args.seed, named_style(args.style))
-    args.out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(paths["sheet"]) as partial:
-        Image.fromarray(drawing.sheet).save(partial)
-    with atomic_path(paths["photo"]) as partial:
-        cv2.imwrite(str(partial), cv2.cvtColor(drawing.photo, cv2.COLOR_RGB2BGR))
-    try:  # the drawing and its photo are kept to look at where the importer cannot read it
-        drawn = imported_map(drawing, args.cells)
-    except CmnError as exc:
-        raise CmnError(
-            f"wrote {paths['sheet']} and {paths['photo']}, but the photo does not import: {exc}"
-        ) from exc
-    with atomic_path(paths["grid"]) as partial:
-        np.save(partial, drawn.imported.grid)
-    preview_figure(drawn.photo, drawn.imported, paths["preview"])
-    rows, cols = drawn.imported.grid.shape
-    free = float((drawn.imported.grid == 0).mean())
+    info = generate_house(house_seed(args.house), args.house).info
+    imported, files = write_sketch(
+        info, args.seed, args.style, args.cells, args.out / args.house, args.force
+    )
+    rows, cols = imported.grid.shape
+    free = float((imported.grid == 0).mean())
     report = {
         "house": args.house,
         "seed": args.seed,
         "style": args.style,
         "shape": [rows, cols],
         "free_fraction": free,
-        "files": [str(p) for p in paths.values()],
+        "files": [str(p) for p in files],
     }
     styled = "" if args.style == "thin" else f", in the {args.style} style"
     lines = [
         f"{args.house}: drawn and photographed (seed {args.seed}{styled}), imported as {rows} x "
         f"{cols} cells, {100 * free:.1f}% free",
-        f"wrote {', '.join(str(p) for p in paths.values())}",
+        f"wrote {', '.join(str(p) for p in files)}",
     ]
     emit(args, report, lines)
     return 0

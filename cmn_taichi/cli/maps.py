@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
+    OldSpelling,
     add_coarse_options,
     add_force_flag,
     add_json_flag,
@@ -53,12 +54,13 @@ def register(subparsers) -> None:
         help="the map file is a metric map (e.g. a robot's ROS map): write coarse maps from it",
     )
     parser.add_argument(
-        "--origin",
+        "--map-origin",
         default=None,
         metavar="X,Y",
         help="--metric with a .npy or .png map: world position of its top-left corner [m] "
         "(default: its .json sidecar's, else 0,0; its cell size is --cell-size)",
     )
+    parser.add_argument("--origin", action=OldSpelling, new="--map-origin", dest="map_origin")
     parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default: none, inspect a map file)"
     )
@@ -73,15 +75,15 @@ def run(args: argparse.Namespace) -> int:
     from cmn_taichi.scene.loading import SUPPORTED_SUFFIXES
     from cmn_taichi.sim.world import NAVMESH_SUFFIX
 
-    suffix = Path(args.mesh).suffix.lower() if args.mesh is not None else ""
+    suffix = Path(args.house).suffix.lower() if args.house is not None else ""
     if suffix and suffix not in (*MAP_SUFFIXES, *SUPPORTED_SUFFIXES, NAVMESH_SUFFIX):
         raise CmnError(
-            f"cannot read {args.mesh}: maps reads meshes ({', '.join(SUPPORTED_SUFFIXES)}), "
+            f"cannot read {args.house}: maps reads meshes ({', '.join(SUPPORTED_SUFFIXES)}), "
             f"Habitat navmeshes ({NAVMESH_SUFFIX}) and maps ({', '.join(MAP_SUFFIXES)})"
         )
     is_map = suffix in MAP_SUFFIXES
     if args.metric and not is_map:
-        raise CmnError(f"--metric takes a map file ({', '.join(MAP_SUFFIXES)}), not {args.mesh}")
+        raise CmnError(f"--metric takes a map file ({', '.join(MAP_SUFFIXES)}), not {args.house}")
     if is_map and not args.metric:
         return _inspect(args)
     from cmn_taichi.maps.io import map_paths, save_map
@@ -104,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     for mpp, occupancy in coarse.items():
         files += [str(p) for p in save_map(world.map_in_file_frame(occupancy), stems[f"{mpp:g}"])]
 
-    source = str(args.mesh) if world.mesh is None else world.mesh.source
+    source = str(args.house) if world.mesh is None else world.mesh.source
     frame, frame_text = ({"up_axis": None}, "") if world.mesh is None else mesh_frame(world.mesh)
     report = {
         "mesh": source,
@@ -135,18 +137,15 @@ def _world(args: argparse.Namespace):
     """The world of the mesh, or with --metric of the metric map file."""
     if not args.metric:
         return load_world_arg(args, navigable_config(args), coarse_config(args))
-    from cmn_taichi.maps.io import load_map
-    from cmn_taichi.sim.world import World
+    from cmn_taichi.sim.world_spec import WorldSpec
 
-    ros = Path(args.mesh).suffix.lower() == ".yaml"
-    if ros and args.origin is not None:
-        raise CmnError("a ROS map says where it lies; --origin is for .npy and .png maps")
-    metric = load_map(
-        args.mesh,
-        meters_per_cell=None if ros else navigable_config(args).cell_size,
-        origin=parse_xy(args.origin, "--origin"),
-    )
-    return World.from_metric_map(Path(args.mesh).stem, metric, args.inflate, coarse_config(args))
+    return WorldSpec(
+        metric_map=Path(args.house),
+        coarse=coarse_config(args),
+        inflate=args.inflate,
+        metric_cell_size=navigable_config(args).cell_size,
+        metric_origin=parse_xy(args.map_origin, "--map-origin"),
+    ).build()
 
 
 def _inspect(args: argparse.Namespace) -> int:
@@ -154,8 +153,8 @@ def _inspect(args: argparse.Namespace) -> int:
 
     if args.mpp is not None and len(args.mpp) != 1:
         raise CmnError("a map file has one cell size; give a single --mpp")
-    occupancy = load_map(args.mesh, meters_per_cell=args.mpp[0] if args.mpp else None)
-    emit(args, {"map": args.mesh, **_summary(occupancy)}, [_line(args.mesh, occupancy)])
+    occupancy = load_map(args.house, meters_per_cell=args.mpp[0] if args.mpp else None)
+    emit(args, {"map": args.house, **_summary(occupancy)}, [_line(args.house, occupancy)])
     return 0
 
 

@@ -19,7 +19,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.folders import check_writable
-from cmn_taichi.perception.inputs import INPUT_SIZE, VIEWS
+from cmn_taichi.perception.inputs import VIEWS
 
 
 def register(subparsers) -> None:
@@ -67,11 +67,12 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from cmn_taichi.perception.checkpoint import for_map
+    from cmn_taichi.perception.inputs import read_panorama
 
     out = check_writable(args.out, args.force, (".png",))
     if (args.pose is None) == (args.panorama is None):
         raise CmnError("give --pose (a view rendered in the house) or --panorama IMAGE, not both")
-    if args.panorama is not None and args.mesh is not None:
+    if args.panorama is not None and args.house is not None:
         raise CmnError("--panorama is a photo: it takes no house")
     checkpoint = for_map(args.mpp, args.model)  # a wrong model is refused before any work
     if args.panorama is not None:
@@ -83,14 +84,14 @@ def run(args: argparse.Namespace) -> int:
 
     from cmn_taichi.filter.upsampling import upsample_labels
     from cmn_taichi.perception.figures import prediction_figure
-    from cmn_taichi.perception.labels import accuracy
+    from cmn_taichi.perception.labels import accuracy, cell_means
     from cmn_taichi.perception.model import predict
 
     prediction = predict(checkpoint.model, panorama[None])[0]
     target = None if label is None else upsample_labels(label)
     title = f"{where}, MPP {args.mpp:g}"
     prediction_figure(panorama, prediction, target, title, out)
-    cells = _cell_means(prediction)
+    cells = cell_means(prediction)
     data.update(
         {
             "mpp": args.mpp,
@@ -117,35 +118,10 @@ def _order(text: str) -> list[int]:
     return [names.index(view) for view in VIEWS]
 
 
-def read_panorama(path: Path, order: list[int] | None = None) -> np.ndarray:
-    """(4, 80, 80, 3) uint8 RGB views from an image of four views side by side; ``order[k]``
-    is the place, from the left, of view k (front, left, back, right).
-
-    Raises:
-        CmnError: the image is missing or unreadable, or too small to hold four views.
-    """
-    import cv2
-
-    from cmn_taichi.files import read_rgb
-
-    rgb = read_rgb(path)
-    height, width = rgb.shape[:2]
-    if width < 4 or height < 1:
-        raise CmnError(f"{path} is {width} x {height}: too small for four views side by side")
-    side = width // 4
-    places = order or list(range(4))
-    views = []
-    for place in places:
-        view = rgb[:, place * side : (place + 1) * side]
-        shrink = view.shape[0] > INPUT_SIZE or view.shape[1] > INPUT_SIZE
-        interpolation = cv2.INTER_AREA if shrink else cv2.INTER_LINEAR
-        views.append(cv2.resize(view, (INPUT_SIZE, INPUT_SIZE), interpolation=interpolation))
-    return np.stack(views)
-
-
 def _rendered(args):
     """The panorama at --pose in the house, its label and a description."""
-    from cmn_taichi.cli.common import heading_index, parse_pose
+    from cmn_taichi.actions import heading_index
+    from cmn_taichi.cli.common import parse_pose
     from cmn_taichi.config import PanoramaCamera
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.sim.sensors import GridSensor
@@ -167,15 +143,3 @@ def _rendered(args):
     heading_name = ("east", "north", "west", "south")[index]
     where = f"{world.name} at ({x:g}, {y:g}) facing {heading_name}"
     return panorama, label, where, {"mesh": world.name, "pose": [x, y, index * 90.0]}
-
-
-def _cell_means(prediction: np.ndarray) -> np.ndarray:
-    """(32, 32) -> (3, 3): each coarse cell's mean predicted occupancy, pixels taken by the
-    cell under their centres."""
-    size = prediction.shape[-1]
-    cell = np.floor((np.arange(size) + 0.5) * 3 / size).astype(int)
-    out = np.zeros((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = prediction[np.ix_(cell == i, cell == j)].mean()
-    return out

@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
     mesh = world.mesh
     load_s = time.perf_counter() - start
     given = pose
-    pose = (*world.from_file_frame(pose[0], pose[1]), pose[2])  # --pose is in the file's frame
+    # --pose is in the file's frame, its heading in degrees
+    pose = (*world.from_file_frame(pose[0], pose[1]), math.radians(pose[2]))
     if not world.space.is_navigable(pose[0], pose[1]):
         print(
             f"warning: the pose ({given[0]:g}, {given[1]:g}) is off the house's navigable space "
@@ -113,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         "mesh": mesh.source,
         **frame,
         "triangles": mesh.num_faces,
-        "pose": {"x": given[0], "y": given[1], "heading_deg": math.degrees(given[2])},
+        "pose": {"x": given[0], "y": given[1], "heading_deg": given[2]},
         "floor_height_m": floor,
         "camera": {
             "size": args.size,

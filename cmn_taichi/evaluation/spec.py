@@ -152,31 +152,28 @@ class EvaluationSpec:
                 f"{self.run.agent.tree_depth}"
             )
         if self.meshes and self.metric_maps:
-            raise CmnError("give --mesh or --metric-map, not both")
+            raise CmnError("give houses or --metric-map, not both")
         if self.episodes_file is not None:
             if self.meshes or self.metric_maps or self.houses is not None or self.task == "HD":
                 raise CmnError(
-                    "--episodes-file names its own scenes; drop --mesh, --metric-map, --houses "
+                    "--episodes-file names its own scenes; drop HOUSE, --metric-map, --houses "
                     "(and Task HD, whose drawings are of the generated houses)"
                 )
             if self.coarse_map is not None:
-                raise CmnError("--coarse-map needs one --mesh; give the episodes' scenes no map")
+                raise CmnError("--coarse-map needs one HOUSE; give the episodes' scenes no map")
         elif self.scenes_dir is not None:
             raise CmnError("--scenes-dir is where --episodes-file's scenes lie; give the file")
         if self.navmesh is not None and len(self.meshes) != 1:
             raise CmnError(
-                "--navmesh is one mesh's; give exactly one --mesh (a navmesh beside each mesh, "
+                "--navmesh is one mesh's; give exactly one HOUSE (a navmesh beside each mesh, "
                 "NAME.navmesh by NAME.glb, is taken without it)"
             )
         own = len(self.meshes) + len(self.metric_maps)
         if own and self.houses is not None:
-            raise CmnError(
-                "--houses counts the split's houses; drop it with --mesh or --metric-map"
-            )
+            raise CmnError("--houses counts the split's houses; drop it with HOUSE or --metric-map")
         if self.coarse_map is not None and (own != 1 or len(self.mpp_values) != 1):
             raise CmnError(
-                "--coarse-map needs exactly one --mesh or --metric-map and one --mpp (the map's "
-                "own)"
+                "--coarse-map needs exactly one HOUSE or --metric-map and one --mpp (the map's own)"
             )
         if self.map_origin is not None and self.coarse_map is None:
             raise CmnError("--map-origin places a --coarse-map; give the map too")
@@ -193,7 +190,7 @@ class EvaluationSpec:
         if self.task in IMAGE_TASKS and self.metric_maps:
             raise CmnError(f"Task {self.task} renders panoramas: it needs a mesh, not a metric map")
         if self.task not in IMAGE_TASKS and self.models is not None:
-            raise CmnError(f"--models serves the image tasks ({', '.join(IMAGE_TASKS)})")
+            raise CmnError(f"--model serves the image tasks ({', '.join(IMAGE_TASKS)})")
         check_methods(self.task, self.methods, self.run)
 
     def world(self, source: str | Path | None = None, metric_map: Path | None = None) -> WorldSpec:
@@ -246,6 +243,9 @@ class EvaluationSpec:
             "units": self.units,
             "metric_maps": [str(p) for p in self.metric_maps],
             "inflate": self.inflate if self.metric_maps else None,
+            # records before 0.2 gave the start heading as an index 0-3: such a folder is a run
+            # of other settings, so that one folder never holds both
+            "record_headings": "degrees",
         }
         optional = {
             "episodes_file": self.episodes_file,
@@ -253,6 +253,7 @@ class EvaluationSpec:
             "navmesh": self.navmesh,
             "no_navmesh": None if self.find_navmesh else True,
             "sketch_style": None if self.sketch_style == SKETCH_STYLES[0] else self.sketch_style,
+            "max_steps": None if env.horizon == EnvConfig.horizon else env.horizon,
             **{
                 name: getattr(config, name)
                 for config, defaults in ((env, EnvConfig()), (agent, AgentConfig()))
@@ -409,7 +410,7 @@ def input_digests(spec: EvaluationSpec, worlds: list[WorldSpec]) -> dict:
     ]
     if spec.task == "HD":  # how its drawings are made and read
         from cmn_taichi.maps.hand_drawn import IMPORTER_VERSION
-        from cmn_taichi.maps.sketch import named_style
+        from cmn_taichi.maps.sketch_styles import named_style
 
         defaults.append(dataclasses.asdict(named_style(spec.sketch_style)))
         defaults.append({"importer": IMPORTER_VERSION})

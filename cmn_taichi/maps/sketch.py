@@ -1,137 +1,42 @@
-"""Drawings of houses as a person makes them, and photos of them as a phone takes them: the
+"""Drawings of houses as a person makes them, and the map a photo of one gives the robot: the
 hand-drawn maps of Task HD, made where no person draws.
 
-Two styles (:data:`STYLES`):
+Two styles (:mod:`cmn_taichi.maps.sketch_styles`):
 
-* **thin** (:class:`SketchStyle`): :func:`sketch_house` draws a generated house from its layout
-  (the rooms, doors and furniture of its sidecar) with the errors people make: each stretch
-  between room walls drawn with its own scale along each axis (tens of percent off), walls
-  wobbly and of varying thickness, doors moved along their wall, small furniture left out, large
-  furniture as rough filled boxes. :func:`sheet_image` puts the ink on plain paper.
-* **filled** (:class:`FilledStyle`), as people draw with a marker on a notebook page:
-  :func:`sketch_house_filled` draws the walls as thick filled bands, furniture as hatched shapes
-  (an outline and parallel strokes with paper between them) and doorways to the outside as gaps
-  in the outer wall; :func:`notebook_sheet` puts the ink, in a dark purple marker, on a lined
-  notebook page (ruled lines, a printed header, a margin line, punched holes);
-  :func:`marker_sheet` puts it on plain paper.
+* **thin** (:class:`~cmn_taichi.maps.sketch_styles.SketchStyle`): :func:`sketch_house` draws a
+  generated house from its layout (the rooms, doors and furniture of its sidecar) with the
+  errors people make: each stretch between room walls drawn with its own scale along each axis
+  (tens of percent off), walls wobbly and of varying thickness, doors moved along their wall,
+  small furniture left out, large furniture as rough filled boxes.
+* **filled** (:class:`~cmn_taichi.maps.sketch_styles.FilledStyle`), as people draw with a marker
+  on a notebook page: :func:`sketch_house_filled` draws the walls as thick filled bands,
+  furniture as hatched shapes (an outline and parallel strokes with paper between them) and
+  doorways to the outside as gaps in the outer wall.
 
-:func:`photograph` takes a photo of the sheet lying on a table: perspective, paper colour, uneven
-light, a shadow, noise (for a notebook page, also its holes showing the table, a painted table
-rim and the sheet's shadow). The photo then goes through the importer
-(:mod:`cmn_taichi.maps.hand_drawn`), as a user's would.
+:func:`photographed_drawing` puts a drawing on its paper (:mod:`cmn_taichi.maps.paper`: the thin
+style's on plain paper, the filled style's on a lined notebook page) and photographs the sheet on
+a table (:mod:`cmn_taichi.maps.photo`). :func:`imported_map` puts the photo through the importer
+(:mod:`cmn_taichi.maps.hand_drawn`), as a user's would, and lays the grid it gives over the house
+as the drawing shows it.
 """
 
 from __future__ import annotations
 
-import colorsys
 import zlib
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import cv2
 import numpy as np
 
-from cmn_taichi.config import SKETCH_STYLES
+from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import WarpedGridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
-from cmn_taichi.maps.hand_drawn import PHONE_FOCAL, ImportedDrawing, import_drawing
-
-
-@dataclass(frozen=True)
-class SketchStyle:
-    """How a person's drawing departs from the house (each drawn per house from its seed).
-
-    Attributes:
-        scale_error: standard deviation of the scale of each stretch between walls, per axis
-            (0.15: a room drawn 15 % too long or short is common).
-        wobble: amplitude of a wall's wobble, as a fraction of the sheet's long side.
-        stroke: range of the pen's stroke width, as a fraction of the sheet's long side.
-        door_shift: standard deviation of a door's move along its wall [m].
-        min_furniture_area: furniture of a smaller footprint [m^2] is left out.
-        forget: probability that a large piece of furniture is left out anyway.
-        box_jitter: standard deviation of a drawn box's corners [m].
-        sheet_px: the sheet's long side [px].
-    """
-
-    scale_error: float = 0.15
-    wobble: float = 0.002
-    stroke: tuple[float, float] = (0.004, 0.008)
-    door_shift: float = 0.15
-    min_furniture_area: float = 0.6
-    forget: float = 0.15
-    box_jitter: float = 0.08
-    sheet_px: int = 1200
-
-
-@dataclass(frozen=True)
-class FilledStyle:
-    """How a person draws a house with a marker on a notebook page (each drawn per house from
-    its seed). Lengths on paper are in mm of an A4 sheet (:attr:`page_mm`), whatever the sheet's
-    size in pixels: a marker's band, a notebook's rules and holes have a size on paper, not a
-    share of the house.
-
-    Attributes:
-        scale_error, door_shift, min_furniture_area, forget, box_jitter: as
-            :class:`SketchStyle`'s.
-        band: range of a wall band's width [mm]: a marker's wall, drawn in one or two passes.
-            Each drawing draws its width; each wall varies it by ``band_vary`` (a share).
-        band_vary: how much a band's width varies from wall to wall (a share of it).
-        wobble: standard deviation of a band's drift across its wall, and of its edges' [mm].
-        hatch_stroke: range of a hatch stroke's width [mm] (the marker's tip, in one pass).
-        hatch_gap: range of the paper left between two hatch strokes [mm].
-        hatch_angle: range of the hatch's angle to the sheet's rows [degrees], either way; each
-            drawing draws one, each box turns it a few degrees.
-        marker_hue: range of the marker's hue [degrees]: a dark purple.
-        marker_saturation: range of its saturation (0-1): low, unlike a red goal mark's.
-        marker_value: range of its brightness (0-1): dark.
-        openings: least and most doorways drawn in the outer wall (a house has entrances;
-            people draw them as gaps), at least two on one side where they fit.
-        opening_width: range of such a doorway's width [m of the house].
-        page_mm: the sheet's long and short side [mm] (A4); the drawing's sheet is this page.
-        sheet_px: the sheet's long side [px].
-        rule: range of the ruled lines' spacing [mm] (7-8.5 mm: "college" to "wide" ruled).
-        first_rule: range of the first ruled line's distance from the top edge [mm]; the
-            header is printed above it.
-        margin_line: range of the margin line's distance from the left edge [mm].
-        holes: number of punched holes along the left edge.
-        hole_mm: their diameter, their centres' spacing, and their centres' distance from the
-            left edge [mm] (ISO 838: 6 mm holes 80 mm apart, 12 mm in).
-    """
-
-    scale_error: float = 0.15
-    door_shift: float = 0.15
-    min_furniture_area: float = 0.6
-    forget: float = 0.15
-    box_jitter: float = 0.08
-    band: tuple[float, float] = (3.0, 8.0)
-    band_vary: float = 0.12
-    wobble: float = 0.35
-    hatch_stroke: tuple[float, float] = (1.5, 2.5)
-    hatch_gap: tuple[float, float] = (2.0, 3.5)
-    hatch_angle: tuple[float, float] = (30.0, 60.0)
-    marker_hue: tuple[float, float] = (290.0, 310.0)
-    marker_saturation: tuple[float, float] = (0.3, 0.42)
-    marker_value: tuple[float, float] = (0.28, 0.36)
-    openings: tuple[int, int] = (2, 4)
-    opening_width: tuple[float, float] = (0.8, 1.0)
-    page_mm: tuple[float, float] = (297.0, 210.0)
-    sheet_px: int = 1200
-    rule: tuple[float, float] = (7.0, 8.5)
-    first_rule: tuple[float, float] = (18.0, 24.0)
-    margin_line: tuple[float, float] = (26.0, 32.0)
-    holes: int = 3
-    hole_mm: tuple[float, float, float] = (6.0, 80.0, 12.0)
-
-
-STYLES = SKETCH_STYLES  # the drawing styles, by name: SketchStyle and FilledStyle
-
-
-def named_style(name: str) -> SketchStyle | FilledStyle:
-    """The default style named ``name`` (one of :data:`STYLES`)."""
-    if name not in STYLES:
-        raise ValueError(f"no drawing style {name!r}; styles are {', '.join(STYLES)}")
-    return SketchStyle() if name == "thin" else FilledStyle()
-
+from cmn_taichi.maps.hand_drawn import ImportedDrawing, import_drawing
+from cmn_taichi.maps.paper import marker_sheet, notebook_sheet, punched_holes, sheet_image
+from cmn_taichi.maps.photo import photograph
+from cmn_taichi.maps.sketch_styles import FilledStyle, SketchStyle
 
 NOT_DRAWN = ("rug", "wall_cabinet")  # not in the way, or above the robot
 
@@ -568,260 +473,6 @@ def _hatch(canvas, polygon: np.ndarray, angle: float, stroke: float, gap: float,
     canvas[y0:y1, x0:x1] |= strokes
 
 
-def _paper_colour(rng: np.random.Generator) -> np.ndarray:
-    """An off-white paper's RGB, a little yellowish, as plain sheets vary."""
-    return np.array([rng.uniform(225, 250), rng.uniform(220, 245), rng.uniform(200, 235)])
-
-
-def sheet_image(
-    ink: np.ndarray,
-    rng: np.random.Generator,
-    marks: dict[str, tuple[float, float]] | None = None,
-) -> np.ndarray:
-    """The drawing on paper: (H, W, 3) uint8 RGB, the ink in a dark pen colour on off-white
-    paper, with anti-aliased edges; ``marks`` (x, y) [px] drawn as a red (goal) or green
-    (start) dot."""
-    paper = _paper_colour(rng)
-    pen = rng.choice([[25, 25, 30], [20, 30, 90], [40, 40, 40]]).astype(float)
-    soft = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 0.8)[..., None]
-    sheet = paper * (1 - soft) + pen * soft
-    _dots(sheet, marks)
-    return np.clip(sheet, 0, 255).astype(np.uint8)
-
-
-MARK_RGB = {"goal": (200, 30, 30), "start": (30, 150, 40)}  # the marks' dots, red and green
-
-
-def _dots(sheet: np.ndarray, marks: dict[str, tuple[float, float]] | None) -> None:
-    """Draw ``marks`` (x, y) [px] on ``sheet`` (float RGB) as a red (goal) or green (start)
-    dot of about a hundredth of the sheet's long side."""
-    radius = max(int(0.012 * max(sheet.shape[:2])), 4)
-    for name, (x, y) in (marks or {}).items():
-        cv2.circle(sheet, (int(round(x)), int(round(y))), radius, MARK_RGB[name], -1, cv2.LINE_AA)
-
-
-def marker_colour(rng: np.random.Generator, style: FilledStyle = FilledStyle()) -> np.ndarray:
-    """A dark, greyish purple marker's colour, RGB (0-255), drawn within ``style``'s hue,
-    saturation and brightness: the colour users' markers have, dark like a pen's but not
-    black, and far from the saturated red of a goal mark."""
-    hue = rng.uniform(*style.marker_hue) / 360.0
-    saturation = rng.uniform(*style.marker_saturation)
-    value = rng.uniform(*style.marker_value)
-    return 255.0 * np.array(colorsys.hsv_to_rgb(hue, saturation, value))
-
-
-def _marker_on(
-    paper: np.ndarray, ink: np.ndarray, colour: np.ndarray, rng: np.random.Generator
-) -> np.ndarray:
-    """``ink`` in a marker of ``colour`` over ``paper`` (float RGB): a marker's dye filters the
-    light (what is printed beneath shows through, faintly), a little unevenly; anti-aliased
-    edges."""
-    h, w = ink.shape
-    soft = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 0.8)[..., None]
-    blotch = cv2.resize(rng.normal(0, 0.05, (h // 16 + 1, w // 16 + 1)), (w, h))
-    dye = np.clip(colour / 255.0 * (1 + blotch[..., None]), 0, 1)
-    return paper * (1 - soft * (1 - dye))
-
-
-def marker_sheet(
-    ink: np.ndarray,
-    rng: np.random.Generator,
-    marks: dict[str, tuple[float, float]] | None = None,
-    style: FilledStyle = FilledStyle(),
-) -> np.ndarray:
-    """The drawing in marker on plain paper, as a clean scan shows it: (H, W, 3) uint8 RGB,
-    off-white paper, the ink in a colour of :func:`marker_colour`; ``marks`` (x, y) [px] as
-    :func:`sheet_image` draws them. The notebook page's drawing without the notebook."""
-    paper = _paper_colour(rng)
-    sheet = _marker_on(np.broadcast_to(paper, (*ink.shape, 3)), ink, marker_colour(rng, style), rng)
-    _dots(sheet, marks)
-    return np.clip(sheet, 0, 255).astype(np.uint8)
-
-
-HEADER = "Date ______  No. ____"  # printed at the top of a notebook page
-TABLE_RGB = (120, 80, 50)  # the wooden table a sheet is photographed on, before its grain
-HOLE_RGB = TABLE_RGB  # what a punched hole shows on a clean sheet: the table's brown
-
-
-def notebook_sheet(
-    ink: np.ndarray,
-    rng: np.random.Generator,
-    marks: dict[str, tuple[float, float]] | None = None,
-    style: FilledStyle = FilledStyle(),
-) -> np.ndarray:
-    """The drawing in marker on a notebook page, as a clean scan shows it: (H, W, 3) uint8
-    RGB, ``ink`` (the whole page) in a colour of :func:`marker_colour` over the page's print
-    (:func:`notebook_paper`), ``marks`` (x, y) [px] as :func:`sheet_image` draws them, and the
-    page's punched holes (:func:`punched_holes`) through it all."""
-    paper = notebook_paper(ink.shape, rng, style)
-    sheet = _marker_on(paper, ink, marker_colour(rng, style), rng)
-    _dots(sheet, marks)
-    holes = punched_holes(ink.shape, style)[..., None]
-    sheet = sheet * (1 - holes) + np.array(HOLE_RGB, float) * holes
-    return np.clip(sheet, 0, 255).astype(np.uint8)
-
-
-def notebook_paper(
-    shape: tuple[int, int], rng: np.random.Generator, style: FilledStyle = FilledStyle()
-) -> np.ndarray:
-    """A blank notebook page of ``shape`` (H, W) [px], its long side ``style.page_mm[0]`` mm:
-    (H, W, 3) float RGB, white paper with faint light blue-grey ruled lines (``style.rule``
-    apart, from ``style.first_rule`` down), a faint red margin line ``style.margin_line`` from
-    the left edge, and a small header printed in dark grey above the first line, at the
-    right."""
-    h, w = shape
-    mm = max(shape) / style.page_mm[0]
-    white = rng.uniform(238, 250)
-    tint = np.array([white, white - rng.uniform(0, 3), white - rng.uniform(2, 8)])
-    page = np.broadcast_to(tint, (h, w, 3)) + rng.normal(0, 1.5, (h, w, 1))
-    first = rng.uniform(*style.first_rule) * mm
-    spacing = rng.uniform(*style.rule) * mm
-    rules = np.zeros(shape, np.float32)
-    for y in np.arange(first, h - 6 * mm, spacing):  # sub-pixel places: shift 4 (1/16 px)
-        row = int(round(y * 16))
-        cv2.line(rules, (0, row), ((w - 1) * 16, row), 1.0, 1, cv2.LINE_AA, shift=4)
-    blue = np.array([rng.uniform(140, 165), rng.uniform(165, 185), rng.uniform(195, 215)])
-    page = _printed(page, rules, blue, rng.uniform(0.4, 0.6))
-    margin = np.zeros(shape, np.float32)
-    column = int(round(rng.uniform(*style.margin_line) * mm * 16))
-    cv2.line(margin, (column, 0), (column, (h - 1) * 16), 1.0, 1, cv2.LINE_AA, shift=4)
-    red = np.array([rng.uniform(215, 235), rng.uniform(80, 150), rng.uniform(100, 160)])
-    page = _printed(page, margin, red, rng.uniform(0.5, 0.85))
-    header = np.zeros(shape, np.uint8)  # putText draws on 8-bit images only
-    scale = 2.6 * mm / 22  # FONT_HERSHEY_SIMPLEX's capitals are 22 px high at scale 1
-    (text_w, _), _ = cv2.getTextSize(HEADER, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-    origin = (int(w - 12 * mm - text_w), int(first - 3 * mm))
-    cv2.putText(header, HEADER, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, 255, 1, cv2.LINE_AA)
-    grey = rng.uniform(70, 100)
-    return _printed(page, header / 255.0, np.array([grey, grey, grey + 4]), 0.9)
-
-
-def _printed(page: np.ndarray, mask: np.ndarray, colour: np.ndarray, alpha: float) -> np.ndarray:
-    """``page`` (float RGB) with ``colour`` printed where ``mask`` (0-1) is, at ``alpha``."""
-    cover = alpha * mask[..., None]
-    return page * (1 - cover) + colour * cover
-
-
-def punched_holes(shape: tuple[int, int], style: FilledStyle = FilledStyle()) -> np.ndarray:
-    """Where a notebook page of ``shape`` (H, W) [px], its long side ``style.page_mm[0]`` mm,
-    is punched: (H, W) float32, 1 in a hole (anti-aliased): ``style.holes`` round holes along
-    the left edge, centred on it, of ``style.hole_mm`` diameter, spacing and inset. The same
-    for every page of a style, as a punch makes them."""
-    h, _ = shape
-    mm = max(shape) / style.page_mm[0]
-    diameter, spacing, inset = style.hole_mm
-    holes = np.zeros(shape, np.float32)
-    for k in range(style.holes):
-        y = h / 2 + (k - (style.holes - 1) / 2) * spacing * mm
-        centre = (int(round(inset * mm * 16)), int(round(y * 16)))
-        cv2.circle(holes, centre, int(round(diameter / 2 * mm * 16)), 1.0, -1, cv2.LINE_AA, 4)
-    return holes
-
-
-def photograph(
-    sheet: np.ndarray,
-    rng: np.random.Generator,
-    tilt: float = 20.0,
-    *,
-    holes: np.ndarray | None = None,
-    rim: bool = False,
-    drop_shadow: bool = False,
-) -> np.ndarray:
-    """A phone photo of ``sheet`` lying on a wooden table: a pinhole camera (a phone's main
-    camera, :data:`~cmn_taichi.maps.hand_drawn.PHONE_FOCAL` photo long sides of focal length,
-    square pixels, centred) looking down at it from up to ``tilt`` degrees off vertical, turned
-    a little; a light falling off across the sheet, a soft shadow, sensor noise and a little
-    blur. (H, W, 3) uint8 RGB.
-
-    For a notebook page: ``holes`` (H, W) (1 where the sheet is punched through,
-    :func:`punched_holes`) show the table; ``rim`` paints a band of the table's edge across one
-    side of the photo in another colour; ``drop_shadow`` casts the sheet's shadow on the table
-    around it (a page that does not lie quite flat). Without them, the photo is the one the
-    thin style has always had, draw for draw."""
-    h, w = sheet.shape[:2]
-    out_w, out_h = int(w * 1.3), int(h * 1.3)
-    warp = _camera_warp(w, h, out_w, out_h, rng, tilt)
-    grain = cv2.resize(rng.normal(0, 1, (out_h // 8 + 1, 4)), (out_w, out_h))
-    table = np.array(TABLE_RGB) + 18 * grain[..., None] + rng.normal(0, 4, (out_h, out_w, 1))
-    if rim:
-        table = _painted_rim(table, rng)
-    flat = cv2.warpPerspective(sheet.astype(np.float32), warp, (out_w, out_h))
-    paper = np.ones((h, w), np.float32) if holes is None else 1 - holes.astype(np.float32)
-    covered = cv2.warpPerspective(paper, warp, (out_w, out_h))[..., None]
-    if drop_shadow:
-        table = table * _shadow_around(covered[..., 0], rng)[..., None]
-    photo = table * (1 - covered) + flat * covered
-    yy, xx = np.mgrid[0:out_h, 0:out_w] / max(out_h, out_w)
-    angle = rng.uniform(0, 2 * np.pi)
-    light = 1.0 - 0.35 * (np.cos(angle) * xx + np.sin(angle) * yy)  # falls off across
-    sx, sy = rng.uniform(0.2, 0.8, 2)
-    shadow = 1.0 - 0.3 * np.exp(-(((xx - sx) ** 2 + (yy - sy) ** 2) / 0.02))
-    photo = photo * (light * shadow)[..., None] + rng.normal(0, 4, photo.shape)
-    return cv2.GaussianBlur(np.clip(photo, 0, 255).astype(np.uint8), (3, 3), 0.7)
-
-
-def _camera_warp(
-    w: int, h: int, out_w: int, out_h: int, rng: np.random.Generator, tilt: float
-) -> np.ndarray:
-    """The perspective warp (3, 3) of a sheet ``w`` by ``h`` [px] into a photo ``out_w`` by
-    ``out_h``: a pinhole camera of :data:`~cmn_taichi.maps.hand_drawn.PHONE_FOCAL` 1.4 sheet
-    long sides above its centre, up to ``tilt`` degrees off vertical each way and turned up to
-    8 degrees."""
-    focal = PHONE_FOCAL * max(out_w, out_h)
-    pitch, yaw = np.radians(rng.uniform(-tilt, tilt, 2))
-    roll = np.radians(rng.uniform(-8, 8))
-    rotation = _rotation(pitch, yaw, roll)
-    # the sheet in its plane, centred, in units of its long side; the camera 1.4 long sides off
-    corners = np.array([[0, 0], [w, 0], [w, h], [0, h]], float)
-    plane = np.column_stack([(corners - [w / 2, h / 2]) / max(w, h), np.zeros(4)])
-    camera = plane @ rotation.T + [0.0, 0.0, 1.4]
-    projected = focal * camera[:, :2] / camera[:, 2:] + [out_w / 2, out_h / 2]
-    return cv2.getPerspectiveTransform(corners.astype(np.float32), projected.astype(np.float32))
-
-
-RIM_RGB = ((40, 40, 45), (55, 105, 70), (45, 65, 115), (170, 45, 40), (190, 150, 50))
-
-
-def _painted_rim(table: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """``table`` (H, W, 3 float) with its painted edge across one side of the photo: a band of
-    4-9 % of the photo, a little askew, in one of :data:`RIM_RGB` (black, green, blue, red,
-    ochre: coloured or dark, unlike paper), its paint a little uneven."""
-    h, w = table.shape[:2]
-    side = int(rng.integers(4))
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    depth = (yy, h - 1 - yy, xx, w - 1 - xx)[side]  # distance from that side of the photo
-    across = (xx - w / 2, xx - w / 2, yy - h / 2, yy - h / 2)[side]
-    size = h if side < 2 else w
-    edge = rng.uniform(0.04, 0.09) * size + np.tan(np.radians(rng.uniform(-3, 3))) * across
-    band = np.clip(edge - depth + 0.5, 0, 1)[..., None]  # a one-pixel soft edge
-    paint = np.array(RIM_RGB[int(rng.integers(len(RIM_RGB)))], float) + rng.normal(0, 8, 3)
-    return table * (1 - band) + (paint + rng.normal(0, 3, (h, w, 1))) * band
-
-
-def _shadow_around(covered: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """The light left on the table by a sheet covering ``covered`` (H, W, 0-1) that casts a
-    soft shadow: 1 far from it, 0.8-0.9 at its edge, 0.55-0.75 under it (where its holes show
-    the table), the shadow offset a little towards one side (the light comes from the
-    other)."""
-    h, w = covered.shape
-    size = max(h, w)
-    dx, dy = rng.uniform(-0.006, 0.006, 2) * size
-    shift = np.array([[1, 0, dx], [0, 1, dy]], np.float32)
-    moved = cv2.warpAffine(covered, shift, (w, h))
-    soft = cv2.GaussianBlur(moved, (0, 0), rng.uniform(0.004, 0.01) * size)
-    return 1.0 - rng.uniform(0.25, 0.45) * soft
-
-
-def _rotation(pitch: float, yaw: float, roll: float) -> np.ndarray:
-    cx, sx = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    cz, sz = np.cos(roll), np.sin(roll)
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
 @dataclass
 class HandDrawnMap:
     """A house's drawing as Task HD hands it to the robot.
@@ -903,6 +554,48 @@ def imported_map(drawing: PhotographedDrawing, cells: int = 40) -> HandDrawnMap:
     imported = import_drawing(drawing.photo, cells)
     occupancy = _laid_over(drawing.sketch, drawing.plain, imported, cells)
     return HandDrawnMap(drawing.sketch, drawing.sheet, drawing.photo, imported, occupancy)
+
+
+def write_sketch(info: dict, seed: int, style: str, cells: int, stem: Path, force: bool):
+    """Draw the generated house of ``info`` in ``style`` from ``seed``, photograph and import
+    it, and write ``<stem>_sheet.png``, ``_photo.jpg``, ``_drawn.npy`` (the imported grid, 1 =
+    occupied) and ``_preview.png``; the import and the files written.
+
+    Raises:
+        CmnError: a file exists (and not ``force``), or the photo does not import (the sheet
+            and the photo are written first, to look at).
+    """
+    from PIL import Image
+
+    from cmn_taichi.files import atomic_path
+    from cmn_taichi.folders import check_writable
+    from cmn_taichi.maps.hand_drawn import preview_figure
+    from cmn_taichi.maps.sketch_styles import named_style
+
+    paths = {
+        "sheet": Path(f"{stem}_sheet.png"),
+        "photo": Path(f"{stem}_photo.jpg"),
+        "grid": Path(f"{stem}_drawn.npy"),
+        "preview": Path(f"{stem}_preview.png"),
+    }
+    for path in paths.values():
+        check_writable(path, force)
+    drawing = photographed_drawing(info, seed, named_style(style))
+    Path(stem).parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(paths["sheet"]) as partial:
+        Image.fromarray(drawing.sheet).save(partial)
+    with atomic_path(paths["photo"]) as partial:
+        cv2.imwrite(str(partial), cv2.cvtColor(drawing.photo, cv2.COLOR_RGB2BGR))
+    try:  # the drawing and its photo are kept to look at where the importer cannot read it
+        drawn = imported_map(drawing, cells)
+    except CmnError as exc:
+        raise CmnError(
+            f"wrote {paths['sheet']} and {paths['photo']}, but the photo does not import: {exc}"
+        ) from exc
+    with atomic_path(paths["grid"]) as partial:
+        np.save(partial, drawn.imported.grid)
+    preview_figure(drawn.photo, drawn.imported, paths["preview"])
+    return drawn.imported, list(paths.values())
 
 
 def _laid_over(

@@ -34,3 +34,15 @@ def trivial_predictors(train_labels: np.ndarray) -> dict[str, np.ndarray]:
     upsampled label (the same map for every sample)."""
     mean = upsample_labels(train_labels).mean(axis=0)
     return {"all free": np.zeros_like(mean), "training mean": mean}
+
+
+def cell_means(prediction: np.ndarray) -> np.ndarray:
+    """(32, 32) -> (3, 3): each coarse cell's mean predicted occupancy, pixels taken by the
+    cell under their centres."""
+    size = prediction.shape[-1]
+    cell = np.floor((np.arange(size) + 0.5) * 3 / size).astype(int)
+    out = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = prediction[np.ix_(cell == i, cell == j)].mean()
+    return out

@@ -55,3 +55,32 @@ def top_down_view(mesh: TriangleMesh, spec: GridSpec, cut_height: float) -> np.n
         if pending.size == 0:
             break
     return (image.reshape(*spec.shape, 3) * 255).round().astype(np.uint8)
+
+
+def house_overview(world, info: dict | None, mpps, out) -> dict:
+    """The figure of ``world`` that ``houses show`` writes to ``out``: its top-down view cut
+    below the ceiling (0.9 of the wall height its ``info`` gives, else 2 m above the floor),
+    its metric map and its coarse maps at ``mpps``; what the figure shows, as a report.
+
+    Taichi must be initialised (:func:`cmn_taichi.runtime.init_taichi`).
+    """
+    from cmn_taichi.maps.figures import house_figure
+    from cmn_taichi.scene.mesh import mesh_frame
+
+    mesh, space, metric = world.mesh, world.space, world.metric
+    coarse = {mpp: world.coarse_map(mpp) for mpp in mpps}
+    x0, x1, y0, y1 = metric.spec.extent
+    view_spec = GridSpec.covering(x0, x1, y0, y1, cell_size=0.02)
+    wall = info.get("wall_height") if info else None
+    cut = space.floor_height + (0.9 * float(wall) if isinstance(wall, (int, float)) else 2.0)
+    view = top_down_view(mesh, view_spec, cut_height=cut)
+    house_figure(view, view_spec.extent, metric, coarse, title=world.name, out=out)
+    frame, _ = mesh_frame(mesh)
+    return {
+        "triangles": mesh.num_faces,
+        **frame,
+        "floor_height": space.floor_height,
+        "largest_component_fraction": space.largest_component_fraction,
+        "metric_shape": list(metric.grid.shape),
+        "coarse_shapes": {f"{m:g}": list(c.grid.shape) for m, c in coarse.items()},
+    }

@@ -25,9 +25,10 @@ def drawing_cells(width: float, depth: float) -> int:
 
 def use_sketch(world, seed: int, style: str = "thin"):
     """``world`` (a generated house) handed its hand-drawn map (:meth:`World.use_drawing`),
-    drawn in ``style`` (one of :data:`cmn_taichi.maps.sketch.STYLES`) from ``seed``,
+    drawn in ``style`` (one of :data:`cmn_taichi.maps.sketch_styles.STYLES`) from ``seed``,
     photographed and imported at cells of about HD_MPP; the world."""
-    from cmn_taichi.maps.sketch import hand_drawn_map, named_style
+    from cmn_taichi.maps.sketch import hand_drawn_map
+    from cmn_taichi.maps.sketch_styles import named_style
     from cmn_taichi.scene.houses import generate_house, house_seed
 
     info = generate_house(house_seed(world.name), world.name).info
@@ -61,6 +62,23 @@ def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
     placed = OccupancyMap(np.asarray(grid, dtype=np.uint8), spec)
     world.use_drawing(world.map_in_file_frame(placed))
     return world.drawing
+
+
+def use_photo(world, path, cells: int | None = None):
+    """Hand ``world``'s robot the drawing in the photo or scan ``path``, imported (as ``maps
+    import`` does) at ``cells`` on its long side (None: cells of about HD_MPP over the house)
+    and placed by :func:`use_drawing`; the import, with its marks and warnings.
+
+    Raises:
+        CmnError: the image cannot be read, or holds no drawing.
+    """
+    from cmn_taichi.maps.hand_drawn import import_drawing, read_image
+
+    photo = read_image(path)
+    x_min, x_max, y_min, y_max = world.space.navigable_bounds()
+    imported = import_drawing(photo, cells or drawing_cells(x_max - x_min, y_max - y_min))
+    use_drawing(world, imported.grid)
+    return imported
 
 
 def resized_for_rmn(world, drawing: OccupancyMap) -> OccupancyMap:

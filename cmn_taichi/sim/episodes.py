@@ -39,8 +39,10 @@ class Episode:
     geodesic_distance: float  # [m]
 
     def to_dict(self) -> dict:
+        """The episode as records write it: the start heading in degrees counter-clockwise from
+        east (0, 90, 180, 270), as ``navigate --start`` takes it."""
         return {
-            "start": [self.start.x, self.start.y, self.start.heading],
+            "start": [self.start.x, self.start.y, 90 * self.start.heading],
             "goal": list(self.goal),
             "shortest_path_length": self.shortest_path_length,
             "geodesic_distance": self.geodesic_distance,

@@ -154,7 +154,7 @@ def to_episodes(
 
 
 def to_pointnav(episode_id: str, scene_id: str, record: dict, heights: tuple) -> dict:
-    """A PointNav episode of an episode record (start [x, y, heading index], goal [x, y] in the
+    """A PointNav episode of an episode record (start [x, y, heading in degrees], goal [x, y] in the
     file's frame, its geodesic distance), its start and goal at Habitat heights ``heights``."""
     x, y, heading = record["start"]
     gx, gy = record["goal"]
@@ -164,7 +164,7 @@ def to_pointnav(episode_id: str, scene_id: str, record: dict, heights: tuple) ->
         "episode_id": episode_id,
         "scene_id": scene_id,
         "start_position": [float(v) for v in start],
-        "start_rotation": rotation_from_heading(int(heading) * math.pi / 2),
+        "start_rotation": rotation_from_heading(round(heading / 90) * math.pi / 2),
         "info": {"geodesic_distance": float(record["geodesic_distance"])},
         "goals": [{"position": [float(v) for v in goal], "radius": None}],
         "shortest_paths": None,

@@ -1,8 +1,10 @@
 """One house ready for episodes: its mesh, navigable space, geodesic distance, metric and coarse
 maps, and a panorama renderer, each computed when first needed and then kept.
 
-:func:`load_world` is the one loader every command uses, for bundled houses, the fixed set of
-generated houses (built in memory from their seeds) and users' own meshes alike.
+:func:`load_world` reads a mesh world: a bundled house, one of the fixed set of generated
+houses (built in memory from its seed) or a user's own mesh or navmesh;
+:meth:`World.from_metric_map` makes a 2-D world of a metric map. Commands and experiments build
+worlds through :class:`~cmn_taichi.sim.world_spec.WorldSpec`, which calls one or the other.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cmn_taichi.config import CoarseMapConfig, NavigableConfig, RobotConfig
+from cmn_taichi.errors import CmnError
 from cmn_taichi.sim.world import World
 
 
@@ -31,6 +32,8 @@ class WorldSpec:
         navmesh: a Habitat .navmesh of the mesh, whose navigable space the world then takes.
         find_navmesh: take NAME.navmesh beside NAME.glb where there is one.
         inflate: metric maps: their obstacles grown by this [m].
+        metric_cell_size: a .npy/.png metric map without a sidecar: its cell size [m].
+        metric_origin: such a map's top-left corner (x, y) [m]; None: its sidecar's, else 0, 0.
         coarse_map: the user's own coarse map (.npy/.png/ROS .yaml), handed to the robot.
         coarse_map_mpp: its cell size [m]; None: as its sidecar or yaml says.
         map_origin: world (x, y) [m] of its top-left corner, in the file's frame; None: as its
@@ -47,6 +50,8 @@ class WorldSpec:
     navmesh: Path | None = None
     find_navmesh: bool = True
     inflate: float = RobotConfig.radius
+    metric_cell_size: float | None = None
+    metric_origin: tuple[float, float] | None = None
     coarse_map: Path | None = None
     coarse_map_mpp: float | None = None
     map_origin: tuple[float, float] | None = None
@@ -89,9 +94,17 @@ class WorldSpec:
         if self.metric_map is not None:
             from cmn_taichi.maps.io import load_map
 
-            world = World.from_metric_map(
-                self.name, load_map(self.metric_map), self.inflate, self.coarse
+            ros = Path(self.metric_map).suffix.lower() == ".yaml"
+            if ros and self.metric_origin is not None:
+                raise CmnError(
+                    "a ROS map says where it lies; --map-origin is for .npy and .png maps"
+                )
+            metric = load_map(
+                self.metric_map,
+                meters_per_cell=None if ros else self.metric_cell_size,
+                origin=self.metric_origin,
             )
+            world = World.from_metric_map(self.name, metric, self.inflate, self.coarse)
         else:
             world = load_world(
                 self.source,

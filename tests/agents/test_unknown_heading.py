@@ -60,7 +60,7 @@ def test_evaluate_runs_blind_and_records_it(tmp_path, capsys):
     base = ["evaluate", "--task", "CG", "--houses", "1", "--mpp", "0.3", "--episodes", "4"]
     out = tmp_path / "blind"
     assert (
-        main([*base, "--methods", "cmn", "--heading", "unknown", "--out", str(out), "--json"]) == 0
+        main([*base, "--method", "cmn", "--heading", "unknown", "--out", str(out), "--json"]) == 0
     )
     run = json.loads((out / "run.json").read_text())
     assert run["heading"] == "unknown"
@@ -68,7 +68,7 @@ def test_evaluate_runs_blind_and_records_it(tmp_path, capsys):
     assert len(records) == 4 and all(0 < r["steps"] <= 500 for r in records)
     capsys.readouterr()
     refused = tmp_path / "refused"
-    code = main([*base, "--methods", "rmn", "--heading", "unknown", "--out", str(refused)])
+    code = main([*base, "--method", "rmn", "--heading", "unknown", "--out", str(refused)])
     err = capsys.readouterr().err
     assert code == 2 and err.count("error:") == 1 and "Traceback" not in err
     assert "rmn needs the robot's heading" in err

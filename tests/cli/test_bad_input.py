@@ -13,6 +13,7 @@ banner kept off stdout.
 
 from __future__ import annotations
 
+import argparse
 import gzip
 import hashlib
 import json
@@ -33,7 +34,7 @@ from cmn_taichi.cli import main
 from cmn_taichi.perception.checkpoint import BUNDLED
 
 HOUSE = str(Path(__file__).resolve().parents[2] / "meshes" / "test_01.glb")
-QUICK = ["--episodes", "1", "--mpp", "0.5", "--methods", "rnd"]
+QUICK = ["--episodes", "1", "--mpp", "0.5", "--method", "rnd"]
 MODEL_03 = str(BUNDLED / "local_occupancy_mpp0.3.pt")
 
 # (id, arguments after `python -m cmn_taichi`, the words the error line must hold)
@@ -71,12 +72,12 @@ CASES = [
     ),
     (
         "evaluate a missing mesh",
-        ["evaluate", "--mesh", "missing.glb", *QUICK, "--out", "e"],
+        ["evaluate", "missing.glb", *QUICK, "--out", "e"],
         "not found",
     ),
     (
         "evaluate a corrupt mesh",
-        ["evaluate", "--mesh", "empty.glb", *QUICK, "--out", "e"],
+        ["evaluate", "empty.glb", *QUICK, "--out", "e"],
         "cannot read mesh",
     ),
     # --- coarse-map options
@@ -138,10 +139,10 @@ CASES = [
         ["render", "--pose", "1,1,0", "--out", "afile/r.png"],
         "afile is a file",
     ),
-    ("evaluate into a file", ["evaluate", "--mesh", HOUSE, *QUICK, "--out", "afile"], "is a file"),
+    ("evaluate into a file", ["evaluate", HOUSE, *QUICK, "--out", "afile"], "is a file"),
     (
         "evaluate into a foreign folder",
-        ["evaluate", "--mesh", HOUSE, *QUICK, "--out", "folder"],
+        ["evaluate", HOUSE, *QUICK, "--out", "folder"],
         "not empty",
     ),
     # --- map files
@@ -193,17 +194,17 @@ CASES = [
         "invalid choice",
     ),
     # --- evaluate options
-    ("unknown method", ["evaluate", "--methods", "cmn,slam", "--out", "e"], "unknown method"),
+    ("unknown method", ["evaluate", "--method", "cmn,slam", "--out", "e"], "unknown method"),
     ("episodes zero", ["evaluate", "--episodes", "0", "--out", "e"], "at least 1"),
     (
         "mcse lagged",
-        ["evaluate", "--methods", "mcse", "--lagged-update", *QUICK[:2], "--out", "e"],
+        ["evaluate", "--method", "mcse", "--lagged-update", *QUICK[:2], "--out", "e"],
         "lagged update",
     ),
     (
         "navmesh without one mesh",
         ["evaluate", "--navmesh", "junk.navmesh", *QUICK, "--out", "e"],
-        "exactly one --mesh",
+        "exactly one HOUSE",
     ),
     (
         "missing episodes file",
@@ -222,7 +223,7 @@ CASES = [
     ),
     (
         "episodes file and a mesh",
-        ["evaluate", "--episodes-file", "lost.json.gz", "--mesh", HOUSE, *QUICK, "--out", "e"],
+        ["evaluate", "--episodes-file", "lost.json.gz", HOUSE, *QUICK, "--out", "e"],
         "names its own scenes",
     ),
     ("episodes negative", ["evaluate", "--episodes", "-3", "--out", "e"], "at least 1"),
@@ -242,7 +243,6 @@ CASES = [
         "map origin nan",
         [
             "evaluate",
-            "--mesh",
             HOUSE,
             "--mpp",
             "0.4",
@@ -257,7 +257,7 @@ CASES = [
     ),
     (
         "coarse map at another mpp",
-        ["evaluate", "--mesh", HOUSE, *QUICK, "--coarse-map", "placed.npy", "--out", "e"],
+        ["evaluate", HOUSE, *QUICK, "--coarse-map", "placed.npy", "--out", "e"],
         "--mpp 0.4",
     ),
     ("evaluate without --out", ["evaluate"], "--out"),
@@ -327,12 +327,11 @@ CASES = [
             "evaluate",
             "--task",
             "CI",
-            "--mesh",
             HOUSE,
             *QUICK[:4],
-            "--methods",
+            "--method",
             "cmn",
-            "--models",
+            "--model",
             "wrongmodels",
             "--out",
             "e",
@@ -345,12 +344,11 @@ CASES = [
             "evaluate",
             "--task",
             "CI",
-            "--mesh",
             HOUSE,
             *QUICK[:4],
-            "--methods",
+            "--method",
             "cmn",
-            "--models",
+            "--model",
             "folder",
             "--out",
             "e",
@@ -368,10 +366,9 @@ CASES = [
             "evaluate",
             "--task",
             "CI",
-            "--mesh",
             HOUSE,
             *QUICK[:4],
-            "--methods",
+            "--method",
             "rmn-matched",
             "--out",
             "e",
@@ -384,10 +381,9 @@ CASES = [
             "evaluate",
             "--task",
             "CI",
-            "--mesh",
             HOUSE,
             *QUICK[:4],
-            "--methods",
+            "--method",
             "cmn",
             "--likelihood",
             "exact",
@@ -398,35 +394,34 @@ CASES = [
     ),  # fmt: skip
     (
         "models for Task CG",
-        ["evaluate", "--mesh", HOUSE, *QUICK, "--models", "folder", "--out", "e"],
+        ["evaluate", HOUSE, *QUICK, "--model", "folder", "--out", "e"],
         "serves the image tasks",
     ),
     # --- navigate (on test_01, whose MPP 0.5 map has a wall along row 7 but for column 7)
-    ("navigate a missing mesh", ["navigate", "--mesh", "missing.glb"], "not found"),
-    ("navigate a corrupt mesh", ["navigate", "--mesh", "empty.glb"], "cannot read mesh"),
-    ("navigate an unsupported mesh", ["navigate", "--mesh", "room.stl"], "unsupported mesh"),
-    ("navigate a mesh of no triangles", ["navigate", "--mesh", "points.obj"], "no triangles"),
-    ("navigate a mesh with no floor", ["navigate", "--mesh", "walls.obj", "--up", "z"], "no floor"),
+    ("navigate a missing mesh", ["navigate", "missing.glb"], "not found"),
+    ("navigate a corrupt mesh", ["navigate", "empty.glb"], "cannot read mesh"),
+    ("navigate an unsupported mesh", ["navigate", "room.stl"], "unsupported mesh"),
+    ("navigate a mesh of no triangles", ["navigate", "points.obj"], "no triangles"),
+    ("navigate a mesh with no floor", ["navigate", "walls.obj", "--up", "z"], "no floor"),
     (
         "navigate a map with no free cell",
-        ["navigate", "--mesh", HOUSE, "--coarse-map", "full.npy", "--mpp", "0.5"],
+        ["navigate", HOUSE, "--coarse-map", "full.npy", "--mpp", "0.5"],
         "no free cell",
     ),
     (
         "navigate a missing coarse map",
-        ["navigate", "--mesh", HOUSE, "--coarse-map", "missing.npy", "--mpp", "0.5"],
+        ["navigate", HOUSE, "--coarse-map", "missing.npy", "--mpp", "0.5"],
         "not found",
     ),
     (
         "navigate a corrupt coarse map",
-        ["navigate", "--mesh", HOUSE, "--coarse-map", "fake.npy", "--mpp", "0.5"],
+        ["navigate", HOUSE, "--coarse-map", "fake.npy", "--mpp", "0.5"],
         "fake.npy",
     ),
     (
         "navigate with no way to the goal",
         [
             "navigate",
-            "--mesh",
             HOUSE,
             "--coarse-map",
             "split.npy",
@@ -443,7 +438,6 @@ CASES = [
         "navigate to a goal the map cuts off",
         [
             "navigate",
-            "--mesh",
             HOUSE,
             "--coarse-map",
             "split.npy",
@@ -458,32 +452,32 @@ CASES = [
     ),  # fmt: skip
     (
         "navigate from inside a wall",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--start", "1.2675,6.5725,0"],
+        ["navigate", HOUSE, "--mpp", "0.5", "--start", "1.2675,6.5725,0"],
         "start (1.2675, 6.5725) is not on navigable space",
     ),
     (
         "navigate from off the map",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--start", "-40,100,90"],
+        ["navigate", HOUSE, "--mpp", "0.5", "--start", "-40,100,90"],
         "not on navigable space",
     ),
     (
         "navigate to a goal inside a wall",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal", "3.0,6.6"],
+        ["navigate", HOUSE, "--mpp", "0.5", "--goal", "3.0,6.6"],
         "goal (3, 6.6) is not on navigable space",
     ),
     (
         "navigate to a goal cell off the map",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal-cell", "40,2"],
+        ["navigate", HOUSE, "--mpp", "0.5", "--goal-cell", "40,2"],
         "off the map (22 rows x 15 columns)",
     ),
     (
         "navigate to an occupied goal cell",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--goal-cell", "7,3"],
+        ["navigate", HOUSE, "--mpp", "0.5", "--goal-cell", "7,3"],
         "occupied",
     ),
     (
         "navigate facing between headings",
-        ["navigate", "--mesh", HOUSE, "--start", "4.2675,7.5725,45"],
+        ["navigate", HOUSE, "--start", "4.2675,7.5725,45"],
         "0, 90, 180 or 270",
     ),
     ("navigate at MPP 0", ["navigate", "--mpp", "0"], "at least 0.05"),
@@ -491,7 +485,7 @@ CASES = [
     ("navigate at an absurd MPP", ["navigate", "--mpp", "50"], "at most 2"),
     (
         "navigate with another MPP's model",
-        ["navigate", "--mesh", HOUSE, "--mpp", "0.5", "--model", MODEL_03],
+        ["navigate", HOUSE, "--mpp", "0.5", "--model", MODEL_03],
         "predicts the local occupancy of MPP 0.3",
     ),
     ("navigate with a corrupt model", ["navigate", "--model", "exists.pt"], "exists.pt"),
@@ -505,8 +499,8 @@ CASES = [
     ("navigate into a file", ["navigate", "--out", "afile"], "is a file"),
     (
         "navigate over earlier outputs",
-        ["navigate", "--mesh", HOUSE, "--out", "earlier", "--task", "CG"],
-        "earlier/episode_000.json exists (and 1 more); pass --overwrite",
+        ["navigate", HOUSE, "--out", "earlier", "--task", "CG"],
+        "earlier/episode_000.json exists (and 1 more); pass --force",
     ),
     # --- maps import (hand-drawn maps)
     ("import a missing image", ["maps", "import", "missing.jpg", "--out", "g.npy"], "not found"),
@@ -533,7 +527,7 @@ CASES = [
     ("sketch a house with no layout", ["houses", "sketch", "nosuch", "--out", "s"], "no generated"),
     # --- Task HD
     ("HD with an MPP", ["evaluate", "--task", "HD", "--mpp", "0.4", "--out", "e"], "drop --mpp"),
-    ("HD on a mesh file", ["evaluate", "--task", "HD", "--mesh", HOUSE, "--out", "e"], "generated"),
+    ("HD on a mesh file", ["evaluate", "--task", "HD", HOUSE, "--out", "e"], "generated"),
     (
         "HD with a map of ones own",
         ["evaluate", "--task", "HD", "--metric-map", "placed.npy", "--out", "e"],
@@ -554,7 +548,7 @@ CASES = [
         ["navigate", "--task", "HD", "--coarse-method", "area"],
         "do not apply",
     ),
-    ("navigate HD on a mesh file", ["navigate", "--task", "HD", "--mesh", HOUSE], "--hand-drawn"),
+    ("navigate HD on a mesh file", ["navigate", "--task", "HD", HOUSE], "--hand-drawn"),
     # --- commands
     ("no command", [], "required"),
     ("unknown command", ["navigate-to-mars"], "invalid choice"),
@@ -852,7 +846,8 @@ def test_every_option_has_help_that_gives_its_default():
     missing = [
         f"{command} {action.option_strings[0]}"
         for command, action in _options(build_parser())
-        if not action.help or (not action.required and "default" not in action.help)
+        if action.help != argparse.SUPPRESS  # an old spelling, hidden
+        and (not action.help or (not action.required and "default" not in action.help))
     ]
     assert not missing, missing
 

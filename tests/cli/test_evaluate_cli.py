@@ -8,7 +8,7 @@ import pytest
 from cmn_taichi.cli import main
 from cmn_taichi.scene.catalog import resolve_house
 
-SMALL = ["--episodes", "3", "--mpp", "0.5", "--methods", "cmn,rnd", "--seed", "4"]
+SMALL = ["--episodes", "3", "--mpp", "0.5", "--method", "cmn,rnd", "--seed", "4"]
 
 
 @pytest.fixture()
@@ -18,7 +18,7 @@ def house():
 
 def test_evaluate_writes_records_results_and_table(tmp_path, house, capsys, taichi_cpu):
     out = tmp_path / "run"
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out), "--json"]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     entry = report["results"]["CG"]["cmn"]["0.5"]
     assert entry["episodes"] == 3 and entry["houses"] == 1 and 0.0 <= entry["sr"] <= 1.0
@@ -35,14 +35,14 @@ def test_evaluate_writes_records_results_and_table(tmp_path, house, capsys, taic
     # interrupted in the middle of a batch: the cut batch is run again, to the same numbers
     lines = (out / "episodes.jsonl").read_text().splitlines()
     (out / "episodes.jsonl").write_text("\n".join(lines[:4]) + "\n" + lines[4][:20])
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out), "--json"]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["results"] == report["results"]
     again = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert sorted(map(json.dumps, again)) == sorted(map(json.dumps, records))
 
     # another seed in the same folder is refused unless --force
     other = [*SMALL[:-1], "5"]
-    assert main(["evaluate", "--mesh", house, *other, "--out", str(out)]) == 2
+    assert main(["evaluate", house, *other, "--out", str(out)]) == 2
     assert "--force" in capsys.readouterr().err
 
 
@@ -56,10 +56,10 @@ def test_a_users_coarse_map_without_metadata(tmp_path, house, capsys, taichi_cpu
     np.save(theirs, np.load(tmp_path / "maps" / "coarse_0.5.npy").astype(float))
     sidecar = json.loads((tmp_path / "maps" / "coarse_0.5.json").read_text())["grid"]
     origin = f"{sidecar['origin_x']},{sidecar['origin_y']}"
-    args = ["evaluate", "--mesh", house, *SMALL, "--coarse-map", str(theirs), "--json"]
+    args = ["evaluate", house, *SMALL, "--coarse-map", str(theirs), "--json"]
     assert main([*args, f"--map-origin={origin}", "--out", str(tmp_path / "a")]) == 0
     placed = json.loads(capsys.readouterr().out)["results"]
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(tmp_path / "b"), "--json"]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(tmp_path / "b"), "--json"]) == 0
     ours = json.loads(capsys.readouterr().out)["results"]
     assert placed == ours  # the same map at the same place: the same episodes and numbers
 
@@ -67,13 +67,13 @@ def test_a_users_coarse_map_without_metadata(tmp_path, house, capsys, taichi_cpu
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--methods", "cmn,slam"], "unknown method"),
+        (["--method", "cmn,slam"], "unknown method"),
         (["--episodes", "0"], "at least 1"),
         (["--map-origin", "1,2"], "give the map too"),
-        (["--coarse-map", "x.npy"], "exactly one --mesh"),
-        (["--mesh", "missing.glb"], "not found"),
+        (["--coarse-map", "x.npy"], "exactly one HOUSE"),
+        (["missing.glb"], "not found"),
         (["--metric-map", "missing.yaml"], "map file not found"),
-        (["--mesh", "a.glb", "--metric-map", "b.yaml"], "not both"),
+        (["a.glb", "--metric-map", "b.yaml"], "not both"),
         (["--inflate", "-1", "--metric-map", "missing.yaml"], "--inflate"),
     ],
 )
@@ -86,8 +86,8 @@ def test_bad_options_are_one_error_line(tmp_path, capsys, extra, message):
 
 @pytest.mark.slow  # 9-10 s: four methods, then CMN's exact likelihood
 def test_every_method_and_the_protocol_options(tmp_path, house, capsys, taichi_cpu):
-    base = ["evaluate", "--mesh", house, "--episodes", "3", "--mpp", "0.5", "--seed", "2"]
-    methods = ["--methods", "cmn,rmn,rmn-matched,rnd"]
+    base = ["evaluate", house, "--episodes", "3", "--mpp", "0.5", "--seed", "2"]
+    methods = ["--method", "cmn,rmn,rmn-matched,rnd"]
     assert main([*base, *methods, "--out", str(tmp_path / "a"), "--json"]) == 0
     results = json.loads(capsys.readouterr().out)["results"]["CG"]
     assert set(results) == {"cmn", "rmn", "rmn-matched", "rnd"}
@@ -97,7 +97,7 @@ def test_every_method_and_the_protocol_options(tmp_path, house, capsys, taichi_c
             round(r["shortest_path_length"] / 0.15)
         )
         assert r["geodesic_distance"] > 0.4
-    geodesic = ["--spl-reference", "geodesic", "--likelihood", "exact", "--methods", "cmn"]
+    geodesic = ["--spl-reference", "geodesic", "--likelihood", "exact", "--method", "cmn"]
     assert main([*base, *geodesic, "--out", str(tmp_path / "b"), "--json"]) == 0
     capsys.readouterr()
     for line in (tmp_path / "b" / "episodes.jsonl").open():
@@ -112,21 +112,21 @@ def test_a_changed_mesh_of_the_same_name_is_another_run(tmp_path, house, capsys,
     mesh = tmp_path / "home.glb"
     shutil.copy(house, mesh)
     out = tmp_path / "run"
-    assert main(["evaluate", "--mesh", str(mesh), *SMALL, "--out", str(out)]) == 0
+    assert main(["evaluate", str(mesh), *SMALL, "--out", str(out)]) == 0
     run = json.loads((out / "run.json").read_text())
     assert set(run["inputs"]) == {"home", "code"} and len(run["inputs"]["home"]) == 64
     records = (out / "episodes.jsonl").read_text()
     shutil.copy(resolve_house("train_00"), mesh)  # another house under the same name
     capsys.readouterr()
-    assert main(["evaluate", "--mesh", str(mesh), *SMALL, "--out", str(out)]) == 2
+    assert main(["evaluate", str(mesh), *SMALL, "--out", str(out)]) == 2
     assert "other inputs" in capsys.readouterr().err
     assert (out / "episodes.jsonl").read_text() == records  # refused, nothing touched
 
 
 def test_repeated_methods_and_mpps_run_once(tmp_path, house, capsys, taichi_cpu):
     out = tmp_path / "run"
-    args = ["--episodes", "2", "--mpp", "0.5,0.5", "--methods", "rnd,RND, rnd", "--seed", "1"]
-    assert main(["evaluate", "--mesh", house, *args, "--out", str(out), "--json"]) == 0
+    args = ["--episodes", "2", "--mpp", "0.5,0.5", "--method", "rnd,RND, rnd", "--seed", "1"]
+    assert main(["evaluate", house, *args, "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert list(report["results"]["CG"]) == ["rnd"]
     assert report["results"]["CG"]["rnd"]["0.5"]["episodes"] == 2
@@ -139,33 +139,33 @@ def test_a_failed_start_leaves_nothing_and_force_keeps_old_results_until_new_one
     broken = tmp_path / "broken.glb"
     broken.write_bytes(b"glTF not really")
     out = tmp_path / "run"
-    assert main(["evaluate", "--mesh", str(broken), *SMALL, "--out", str(out)]) == 2
+    assert main(["evaluate", str(broken), *SMALL, "--out", str(out)]) == 2
     assert not out.exists() or not any(out.iterdir())
     # the corrected command is not refused
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(out)]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     # --force with an input that fails: the old run stays whole
     other = tmp_path / "test_01.glb"
     other.write_bytes(b"")
     capsys.readouterr()
-    assert main(["evaluate", "--mesh", str(other), *SMALL, "--out", str(out), "--force"]) == 2
+    assert main(["evaluate", str(other), *SMALL, "--out", str(out), "--force"]) == 2
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
 
 
 @pytest.mark.slow  # 4-5 s: two runs of evaluate
 def test_a_bundled_house_is_named_as_every_command_names_it(tmp_path, house, capsys, taichi_cpu):
     by_name, by_path = tmp_path / "name", tmp_path / "path"
-    assert main(["evaluate", "--mesh", "test_01", *SMALL, "--out", str(by_name), "--json"]) == 0
+    assert main(["evaluate", "test_01", *SMALL, "--out", str(by_name), "--json"]) == 0
     named = json.loads(capsys.readouterr().out)["results"]
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(by_path), "--json"]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(by_path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["results"] == named
 
 
 def test_task_hd_writes_its_results_table_and_figures(tmp_path, capsys, taichi_cpu):
     """Task HD on one house, one episode of RND (blind, and quick): the quick form of
     test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map, whose methods see."""
-    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "1"]
-    args += ["--methods", "rnd", "--out", str(tmp_path / "hd"), "--json"]
+    args = ["evaluate", "--task", "HD", "test_01", "--episodes", "1"]
+    args += ["--method", "rnd", "--out", str(tmp_path / "hd"), "--json"]
     assert main([*args, "--figures"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["results"]["HD"]) == {"rnd"}
@@ -205,8 +205,8 @@ def test_task_hd_maps_the_drawing_for_cmn_and_resized_for_rmn():
 def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
     """Task HD on one house, its episodes run: CMN, RMN and MCSE, each handed its map (the test
     above), face the same episodes, whose goals the drawing marks."""
-    args = ["evaluate", "--task", "HD", "--mesh", "test_01", "--episodes", "2"]
-    args += ["--methods", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
+    args = ["evaluate", "--task", "HD", "test_01", "--episodes", "2"]
+    args += ["--method", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
     assert main([*args, "--figures"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["results"]["HD"]) == {"cmn", "rmn", "mcse"}
@@ -222,12 +222,12 @@ def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys,
 @pytest.mark.slow  # 5-7 s: four runs of evaluate
 def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, capsys, taichi_cpu):
     out = tmp_path / "run"
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0
+    assert main(["evaluate", house, *SMALL, "--out", str(out)]) == 0
     records = (out / "episodes.jsonl").read_text()
     assert "methods" not in json.loads((out / "run.json").read_text())
     capsys.readouterr()
-    joined = [*SMALL[:4], "--methods", "cmn,mcse,rnd", *SMALL[6:]]
-    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out), "--json"]) == 0
+    joined = [*SMALL[:4], "--method", "cmn,mcse,rnd", *SMALL[6:]]
+    assert main(["evaluate", house, *joined, "--out", str(out), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["results"]["CG"]) == {"cmn", "mcse", "rnd"}
     lines = (out / "episodes.jsonl").read_text().splitlines()
@@ -241,21 +241,21 @@ def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, caps
     # rerun as it is, it resumes: its parameters compare equal as they read back from run.json
     # (a tuple, MCSE's scale range, reads back as a list)
     finished = (out / "episodes.jsonl").read_text()
-    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out)]) == 0
+    assert main(["evaluate", house, *joined, "--out", str(out)]) == 0
     assert (out / "episodes.jsonl").read_text() == finished
     # the same folder with MCSE's parameters changed (here, by editing what it recorded)
     run["methods"]["mcse"]["particles"] = 10
     (out / "run.json").write_text(json.dumps(run))
-    assert main(["evaluate", "--mesh", house, *joined, "--out", str(out)]) == 2
+    assert main(["evaluate", house, *joined, "--out", str(out)]) == 2
     assert "mcse episodes run with other parameters" in capsys.readouterr().err
-    assert main(["evaluate", "--mesh", house, *SMALL, "--out", str(out)]) == 0  # without MCSE
+    assert main(["evaluate", house, *SMALL, "--out", str(out)]) == 0  # without MCSE
 
 
 @pytest.mark.slow  # 60-90 s: one run here, one in two processes, on Ray with 2 and 1 workers
 def test_processes_and_ray_give_the_same_files_as_a_run_here(tmp_path, house, capsys, taichi_cpu):
     ray = pytest.importorskip("ray")
-    args = ["evaluate", "--mesh", house, "--episodes", "3", "--mpp", "0.3,0.5"]
-    args += ["--methods", "cmn,rmn,mcse,rnd", "--seed", "2"]
+    args = ["evaluate", house, "--episodes", "3", "--mpp", "0.3,0.5"]
+    args += ["--method", "cmn,rmn,mcse,rnd", "--seed", "2"]
     assert main([*args, "--out", str(tmp_path / "here")]) == 0
     assert main([*args, "--workers", "2", "--out", str(tmp_path / "processes")]) == 0
     for workers in (2, 1):
@@ -278,7 +278,7 @@ def test_the_authors_code_choices_are_recorded_only_where_taken(
     """--protocol authors-code takes all four of the authors' code's choices, and run.json says
     so; a run without them records none (so that a run made before the options resumes); one
     given alone is recorded alone."""
-    base = ["evaluate", "--mesh", house, *SMALL, "--json"]
+    base = ["evaluate", house, *SMALL, "--json"]
     runs = {
         "ours": [],
         "authors": ["--protocol", "authors-code"],
@@ -311,14 +311,14 @@ def test_rmn_reads_the_coarse_maps_model_and_the_step_model_variant_its_own(
     models = tmp_path / "models"
     models.mkdir()
     (models / bundled_name(0.5)).write_bytes((BUNDLED / bundled_name(0.5)).read_bytes())
-    common = ["evaluate", "--task", "CI", "--mesh", house, "--mpp", "0.5", "--episodes", "1"]
+    common = ["evaluate", "--task", "CI", house, "--mpp", "0.5", "--episodes", "1"]
     out = tmp_path / "rmn"
-    args = [*common, "--methods", "rmn", "--models", str(models), "--out", str(out)]
+    args = [*common, "--method", "rmn", "--model", str(models), "--out", str(out)]
     assert main(args) == 0
     inputs = json.loads((out / "run.json").read_text())["inputs"]
     assert [k for k in inputs if k.startswith("model_")] == ["model_0.5"]
     capsys.readouterr()
-    step = [*common, "--methods", "rmn-step-model", "--models", str(models)]
+    step = [*common, "--method", "rmn-step-model", "--model", str(models)]
     assert main([*step, "--out", str(tmp_path / "step")]) == 2
     assert "no local-occupancy model for MPP 0.15" in capsys.readouterr().err
     assert not (tmp_path / "step").exists()
@@ -339,11 +339,11 @@ def test_a_method_with_a_model_of_its_own_joins_a_finished_run(tmp_path, house, 
     for mpp in (0.5, 0.15):
         (models / bundled_name(mpp)).write_bytes((BUNDLED / bundled_name(mpp)).read_bytes())
     out = tmp_path / "run"
-    common = ["evaluate", "--task", "CI", "--mesh", house, "--mpp", "0.5", "--episodes", "1"]
-    common += ["--models", str(models), "--out", str(out)]
-    assert main([*common, "--methods", "rmn"]) == 0
+    common = ["evaluate", "--task", "CI", house, "--mpp", "0.5", "--episodes", "1"]
+    common += ["--model", str(models), "--out", str(out)]
+    assert main([*common, "--method", "rmn"]) == 0
     first = (out / "episodes.jsonl").read_text()
-    assert main([*common, "--methods", "rmn,rmn-step-model"]) == 0
+    assert main([*common, "--method", "rmn,rmn-step-model"]) == 0
     lines = (out / "episodes.jsonl").read_text().splitlines()
     assert first.splitlines() == [line for line in lines if '"method": "rmn"' in line]
     assert [json.loads(line)["method"] for line in lines] == ["rmn", "rmn-step-model"]
@@ -353,6 +353,6 @@ def test_a_method_with_a_model_of_its_own_joins_a_finished_run(tmp_path, house, 
     checkpoint = torch.load(models / bundled_name(0.5), weights_only=False)
     torch.save({**checkpoint, "seed": checkpoint["seed"] + 1}, models / bundled_name(0.5))
     capsys.readouterr()
-    assert main([*common, "--methods", "rmn,rmn-step-model"]) == 2
+    assert main([*common, "--method", "rmn,rmn-step-model"]) == 2
     assert "other inputs" in capsys.readouterr().err
     assert (out / "episodes.jsonl").read_bytes() == joined

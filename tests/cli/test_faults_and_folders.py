@@ -24,7 +24,7 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.folders import LOCK, hold
 
 HOUSE = str(Path(__file__).resolve().parents[2] / "meshes" / "test_01.glb")
-CG = ["evaluate", "--task", "CG", "--mesh", HOUSE, "--mpp", "0.5", "--episodes", "2"]
+CG = ["evaluate", "--task", "CG", HOUSE, "--mpp", "0.5", "--episodes", "2"]
 
 
 def _one_error_line(capsys, *words: str) -> str:
@@ -73,14 +73,14 @@ def test_a_record_naming_a_file_elsewhere_is_refused(tmp_path, name):
 
 def test_records_are_never_written_through_a_symbolic_link(tmp_path, capsys, taichi_cpu):
     out = tmp_path / "run"
-    assert main([*CG, "--methods", "rnd", "--out", str(out), "--json"]) == 0
+    assert main([*CG, "--method", "rnd", "--out", str(out), "--json"]) == 0
     capsys.readouterr()
     victim = tmp_path / "victim.jsonl"
     victim.write_text("someone's file\n")
     (out / "episodes.jsonl").unlink()
     (out / "episodes.jsonl").symlink_to(victim)
     for extra in ([], ["--force"]):  # joining the run, or replacing it
-        assert main([*CG, "--methods", "rnd,cmn", "--out", str(out), *extra]) == 2
+        assert main([*CG, "--method", "rnd,cmn", "--out", str(out), *extra]) == 2
         _one_error_line(capsys, "symbolic link")
     assert victim.read_text() == "someone's file\n"
 
@@ -108,7 +108,7 @@ def test_every_method_resumes_and_a_rerun_changes_nothing(tmp_path, capsys, taic
     in one form. A job lost to an interruption (its records cut off) is run again to the same
     records, byte for byte."""
     out = tmp_path / "run"
-    methods = ["--methods", "cmn,rmn,mcse,rnd"]
+    methods = ["--method", "cmn,rmn,mcse,rnd"]
     assert main([*CG, *methods, "--out", str(out), "--json"]) == 0
     first = (out / "episodes.jsonl").read_bytes()
     results = json.loads((out / "results.json").read_text())["results"]
@@ -129,7 +129,7 @@ def test_every_method_resumes_and_a_rerun_changes_nothing(tmp_path, capsys, taic
 def test_a_held_folder_is_refused_to_a_second_run_with_its_holder_named(tmp_path, capsys):
     out = tmp_path / "run"
     with hold(out):
-        assert main([*CG, "--methods", "rnd", "--out", str(out)]) == 2
+        assert main([*CG, "--method", "rnd", "--out", str(out)]) == 2
         _one_error_line(capsys, "in use by process", str(os.getpid()))
         with pytest.raises(CmnError, match="in use"):
             with hold(out):
@@ -197,7 +197,7 @@ def test_two_evaluations_into_one_folder_do_not_mix_their_records(tmp_path):
     env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
     runs = [
         subprocess.Popen(
-            [sys.executable, "-m", "cmn_taichi", *CG, "--methods", "rnd", "--seed", str(seed)]
+            [sys.executable, "-m", "cmn_taichi", *CG, "--method", "rnd", "--seed", str(seed)]
             + ["--out", str(out)],
             env=env,
             stdout=subprocess.DEVNULL,
@@ -223,23 +223,23 @@ def test_two_evaluations_into_one_folder_do_not_mix_their_records(tmp_path):
 @pytest.mark.parametrize("garbage", [b"42\n", b"{}\n", b"null\n", b"\xff\xfe\x00garbage\n"])
 def test_damaged_record_lines_are_run_again(tmp_path, capsys, taichi_cpu, garbage):
     out = tmp_path / "run"
-    assert main([*CG, "--methods", "rnd,cmn", "--out", str(out), "--json"]) == 0
+    assert main([*CG, "--method", "rnd,cmn", "--out", str(out), "--json"]) == 0
     clean = (out / "episodes.jsonl").read_bytes()
     lines = clean.splitlines(keepends=True)
     (out / "episodes.jsonl").write_bytes(b"".join([lines[0], garbage, *lines[2:]]))
     capsys.readouterr()
-    assert main([*CG, "--methods", "rnd,cmn", "--out", str(out), "--json"]) == 0
+    assert main([*CG, "--method", "rnd,cmn", "--out", str(out), "--json"]) == 0
     assert "1 damaged lines" in capsys.readouterr().err
     assert (out / "episodes.jsonl").read_bytes() == clean
 
 
 def test_a_damaged_run_file_is_refused_in_one_line(tmp_path, capsys, taichi_cpu):
     out = tmp_path / "run"
-    assert main([*CG, "--methods", "rnd", "--out", str(out)]) == 0
+    assert main([*CG, "--method", "rnd", "--out", str(out)]) == 0
     for garbage in (os.urandom(64), b"[1, 2]", b'{"methods": 5}'):
         (out / "run.json").write_bytes(garbage)
         capsys.readouterr()
-        assert main([*CG, "--methods", "rnd", "--out", str(out)]) == 2
+        assert main([*CG, "--method", "rnd", "--out", str(out)]) == 2
         _one_error_line(capsys, "other settings", "--force")
 
 
@@ -276,8 +276,8 @@ def test_a_damaged_shard_is_rendered_again(tmp_path, capsys, taichi_cpu):
 
 
 def test_a_damaged_house_is_generated_again_and_a_damaged_sidecar_is_not_ours(tmp_path):
-    from cmn_taichi.cli.houses import _written_state
     from cmn_taichi.scene.houses import generate_house, house_seed, write_house
+    from cmn_taichi.scene.houses import written_state as _written_state
 
     seed = house_seed("val_00")
     glb, sidecar = write_house(generate_house(seed, "val_00"), tmp_path)

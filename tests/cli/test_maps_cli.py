@@ -136,7 +136,7 @@ def test_maps_from_a_metric_ros_map_and_evaluate_on_it(tmp_path, room_file, caps
     )
     assert report["up_axis"] is None
     run = ["evaluate", "--metric-map", str(ros), "--inflate", "0", "--episodes", "2"]
-    run += ["--mpp", "0.3", "--methods", "cmn", "--out", str(tmp_path / "e"), "--json"]
+    run += ["--mpp", "0.3", "--method", "cmn", "--out", str(tmp_path / "e"), "--json"]
     assert main(run) == 0
     assert json.loads(capsys.readouterr().out)["results"]["CG"]["cmn"]["0.3"]["episodes"] == 2
     assert main(["maps", str(room_file), "--metric", "--out", str(tmp_path / "c")]) == 2
@@ -175,8 +175,8 @@ def test_a_house_at_surveyed_coordinates_keeps_the_file_s_frame_outside(
         images.append(np.asarray(Image.open(out), dtype=np.float64))
     assert np.abs(images[0] - images[1]).mean() < 2.0  # the same view, to float32 rounding
     run = tmp_path / "run"
-    assert main(["evaluate", "--mesh", str(tmp_path / "far.obj"), "--episodes", "2", "--mpp",
-                 "0.5", "--methods", "rnd", "--out", str(run)]) == 0  # fmt: skip
+    assert main(["evaluate", str(tmp_path / "far.obj"), "--episodes", "2", "--mpp",
+                 "0.5", "--method", "rnd", "--out", str(run)]) == 0  # fmt: skip
     for line in (run / "episodes.jsonl").read_text().splitlines():
         record = json.loads(line)
         for x, y in (record["start"][:2], record["goal"]):

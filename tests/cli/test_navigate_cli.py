@@ -39,11 +39,11 @@ def _replayed(record: dict, world) -> None:
     for step, after in zip(record["trajectory"], poses[1:], strict=True):
         xy, heading = motion.apply(
             np.array([step["pose"][:2]]),
-            np.array([step["pose"][2]]),
+            np.array([step["pose"][2] // 90]),  # records give headings in degrees
             np.array([ACTION_NAMES.index(step["action"])]),
         )
         np.testing.assert_allclose(xy[0], after[:2], atol=1e-9)
-        assert heading[0] == after[2]
+        assert 90 * heading[0] == after[2]
         assert step["distance_to_goal"] == pytest.approx(
             np.hypot(*np.subtract(after[:2], record["goal"]))
         )
@@ -108,9 +108,9 @@ def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, tai
 @pytest.mark.slow  # 10-11 s: three runs of navigate and three of evaluate
 def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, taichi_cpu):
     house = str(resolve_house("test_01"))
-    common = ["--mesh", house, "--mpp", "0.5", "--episodes", "3", "--seed", "2"]
+    common = [house, "--mpp", "0.5", "--episodes", "3", "--seed", "2"]
     navigated = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "n"))["episodes"]
-    assert main(["evaluate", *common, "--methods", "cmn", "--out", str(tmp_path / "e")]) == 0
+    assert main(["evaluate", *common, "--method", "cmn", "--out", str(tmp_path / "e")]) == 0
     capsys.readouterr()
     evaluated = [
         json.loads(line) for line in (tmp_path / "e" / "episodes.jsonl").read_text().splitlines()
@@ -123,10 +123,10 @@ def test_episodes_are_those_of_evaluate_with_the_same_seed(tmp_path, capsys, tai
     assert again == navigated  # the same episodes, step by step, from the same seed
 
     # Task HD: the same drawing and the same episodes as evaluate's (RND: blind, and quick)
-    hd = ["--task", "HD", "--mesh", "test_01", "--episodes", "2", "--seed", "2"]
+    hd = ["--task", "HD", "test_01", "--episodes", "2", "--seed", "2"]
     quick = ["--method", "rnd", "--no-figures", "--json", "--out", str(tmp_path / "hd_n")]
     navigated = _navigate(capsys, *hd, *quick)["episodes"]
-    assert main(["evaluate", *hd, "--methods", "rnd", "--out", str(tmp_path / "hd_e")]) == 0
+    assert main(["evaluate", *hd, "--method", "rnd", "--out", str(tmp_path / "hd_e")]) == 0
     capsys.readouterr()
     evaluated = [json.loads(line) for line in (tmp_path / "hd_e" / "episodes.jsonl").open()]
     assert [{k: r[k] for k in keys} for r in navigated] == [
@@ -139,9 +139,9 @@ def test_navigate_replays_an_evaluate_episode_of_other_settings(tmp_path, capsys
     same options: the same episodes, step for step. Under the soft likelihood they go
     otherwise (test_01's first two take 52 and 86 steps, not 44 and 75), so the option is
     read, not ignored."""
-    common = ["--task", "CG", "--mesh", "test_01", "--mpp", "0.4", "--episodes", "2"]
+    common = ["--task", "CG", "test_01", "--mpp", "0.4", "--episodes", "2"]
     exact = [*common, "--likelihood", "exact"]
-    assert main(["evaluate", *exact, "--methods", "cmn", "--out", str(tmp_path / "e")]) == 0
+    assert main(["evaluate", *exact, "--method", "cmn", "--out", str(tmp_path / "e")]) == 0
     capsys.readouterr()
     evaluated = [json.loads(line) for line in (tmp_path / "e" / "episodes.jsonl").open()]
     keys = ("start", "goal", "success", "steps", "spl", "path_length", "final_distance")
@@ -151,6 +151,13 @@ def test_navigate_replays_an_evaluate_episode_of_other_settings(tmp_path, capsys
     ]
     soft = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "s"))["episodes"]
     assert [r["steps"] for r in soft] != [r["steps"] for r in evaluated]
+    # a record's start and goal paste back as --start and --goal (headings in degrees in both)
+    last = evaluated[-1]
+    pasted = [f"--{k}={','.join(map(str, last[k]))}" for k in ("start", "goal")]
+    args = ["--task", "CG", "test_01", "--mpp", "0.4", *pasted, *QUICK, "--out", str(tmp_path)]
+    (given,) = _navigate(capsys, *args)["episodes"]
+    for key in ("start", "goal", "shortest_path_length", "geodesic_distance"):
+        assert given[key] == last[key]
 
 
 def _write_flat(folder, suffix: str, up: str):
@@ -178,7 +185,7 @@ def test_own_meshes_from_other_tools_in_either_up_axis(tmp_path, capsys, taichi_
     for suffix in (".glb", ".obj", ".ply"):
         for up in ("y", "z"):
             path = _write_flat(tmp_path / f"{suffix[1:]}_{up}", suffix, up)
-            args = ["--mesh", str(path), "--episodes", "2", *QUICK]
+            args = [str(path), "--episodes", "2", *QUICK]
             summary = _navigate(capsys, *args, "--out", str(path.parent / "out"))
             assert summary["mesh"]["up_axis"] == up, summary["mesh"]
             records[suffix, up] = summary["episodes"]
@@ -196,7 +203,7 @@ def test_task_ci_with_pictures_on_an_own_mesh(tmp_path, capsys, taichi_cpu):
 
     path = _write_flat(tmp_path / "flat", ".glb", "y")
     out = tmp_path / "out"
-    summary = _navigate(capsys, "--mesh", str(path), "--task", "CI", "--json", "--out", str(out))
+    summary = _navigate(capsys, str(path), "--task", "CI", "--json", "--out", str(out))
     (record,) = summary["episodes"]
     _replayed(record, load_world(path))
     with Image.open(out / "animation_000.gif") as gif:
@@ -238,7 +245,7 @@ def test_a_ros_metric_map_and_a_ros_coarse_map(tmp_path, capsys, taichi_cpu):
     assert main(["maps", house, "--mpp", "0.4", "--out", str(tmp_path / "maps")]) == 0
     capsys.readouterr()
     ros = tmp_path / "maps" / "coarse_0.4.yaml"
-    args = ["--mesh", house, "--episodes", "2", *QUICK]
+    args = [house, "--episodes", "2", *QUICK]
     given = _navigate(capsys, *args, "--coarse-map", str(ros), "--out", str(tmp_path / "a"))
     made = _navigate(capsys, *args, "--mpp", "0.4", "--out", str(tmp_path / "b"))
     assert given["episodes"][0]["mpp"] == 0.4
@@ -253,9 +260,9 @@ def test_a_given_start_and_goal_cell_and_outputs_replaced_only_when_asked(
     out = tmp_path / "out"
     out.mkdir()
     (out / "notes.txt").write_text("mine\n")
-    args = ["--mesh", house, "--mpp", "0.5", "--start", "4.2675,7.5725,90", "--goal-cell", "10,5"]
+    args = [house, "--mpp", "0.5", "--start", "4.2675,7.5725,90", "--goal-cell", "10,5"]
     (record,) = _navigate(capsys, *args, *QUICK, "--out", str(out))["episodes"]
-    assert record["start"] == [4.2675, 7.5725, 1]  # 90 degrees: facing north
+    assert record["start"] == [4.2675, 7.5725, 90]  # facing north, as --start gave it
     assert record["goal_cell"] == [10, 5]
     world = load_world(house)
     spec = world.coarse_map(0.5).spec
@@ -269,12 +276,12 @@ def test_a_given_start_and_goal_cell_and_outputs_replaced_only_when_asked(
     ]
     assert same == record
 
-    # run again into the same folder: refused, then replaced with --overwrite
+    # run again into the same folder: refused, then replaced with --force
     before = (out / "episode_000.json").read_text()
     assert main(["navigate", *args, *QUICK, "--seed", "1", "--out", str(out)]) == 2
-    assert "--overwrite" in capsys.readouterr().err
+    assert "--force" in capsys.readouterr().err
     assert (out / "episode_000.json").read_text() == before
-    _navigate(capsys, *args, *QUICK, "--seed", "1", "--overwrite", "--out", str(out))
+    _navigate(capsys, *args, *QUICK, "--seed", "1", "--force", "--out", str(out))
     assert json.loads((out / "episode_000.json").read_text())["seed"] == 1
     assert (out / "notes.txt").read_text() == "mine\n"  # what is not ours stays
 
@@ -285,7 +292,7 @@ def test_a_hand_drawn_map_with_its_goal_marked(tmp_path, capsys, taichi_cpu):
     cell is. (RND, which is blind, runs the episode quickly.)"""
     import cv2
 
-    from cmn_taichi.maps.sketch import sheet_image
+    from cmn_taichi.maps.paper import sheet_image
 
     world = load_world("test_01")
     coarse = world.coarse_map(0.3)
@@ -300,7 +307,7 @@ def test_a_hand_drawn_map_with_its_goal_marked(tmp_path, capsys, taichi_cpu):
     cv2.imwrite(str(drawing), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
     x, y = coarse.spec.cell_to_world(row, col)  # free at its centre: a point-sampled map
     cells = str(max(coarse.grid.shape))
-    args = ["--mesh", "test_01", "--hand-drawn", str(drawing), "--cells", cells]
+    args = ["test_01", "--hand-drawn", str(drawing), "--cells", cells]
     args += ["--method", "rnd", "--no-figures", "--json", "--out", str(tmp_path)]
     (record,) = _navigate(capsys, *args)["episodes"]
     assert record["task"] == "HD" and record["hand_drawn"] == str(drawing)

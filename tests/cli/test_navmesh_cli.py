@@ -122,7 +122,7 @@ def test_a_navmesh_off_the_mesh_is_refused_in_one_line(tmp_path, room):
 @pytest.mark.slow
 def test_evaluate_runs_on_the_navmesh(tmp_path, room, capsys):
     out = tmp_path / "run"
-    args = ["evaluate", "--mesh", str(room), "--task", "CG", "--methods", "cmn,rnd"]
+    args = ["evaluate", str(room), "--task", "CG", "--method", "cmn,rnd"]
     args += ["--mpp", "0.3", "--episodes", "3", "--out", str(out), "--json"]
     assert main(args) == 0
     captured = capsys.readouterr()
@@ -136,7 +136,7 @@ def test_evaluate_runs_on_the_navmesh(tmp_path, room, capsys):
 
 
 def test_navigate_runs_on_the_navmesh(tmp_path, room, capsys):
-    args = ["navigate", "--mesh", str(room), "--task", "CG", "--mpp", "0.5", "--no-figures"]
+    args = ["navigate", str(room), "--task", "CG", "--mpp", "0.5", "--no-figures"]
     assert main([*args, "--json", "--out", str(tmp_path / "nav")]) == 0
     captured = capsys.readouterr()
     assert "room.navmesh (found beside room.glb)" in captured.err

@@ -120,8 +120,8 @@ def test_predict_reads_a_photo_panorama_in_any_order_and_size(tmp_path, capsys, 
     views rendered and given in the model's order."""
     import cv2
 
-    from cmn_taichi.cli.predict import read_panorama
     from cmn_taichi.config import PanoramaCamera
+    from cmn_taichi.perception.inputs import read_panorama
     from cmn_taichi.sim.world import load_world
 
     world = load_world("test_00")

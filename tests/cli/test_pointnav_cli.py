@@ -15,7 +15,7 @@ from navmesh_files import Tile, square, write_navmesh
 from cmn_taichi.cli import main
 from cmn_taichi.scene.catalog import resolve_house
 
-QUICK = ["--task", "CG", "--methods", "cmn,rnd", "--mpp", "0.5", "--json"]
+QUICK = ["--task", "CG", "--method", "cmn,rnd", "--mpp", "0.5", "--json"]
 
 
 def _records(folder) -> list[dict]:
@@ -84,9 +84,9 @@ def test_a_habitat_episodes_file_runs_on_its_scenes(tmp_path, scenes, capsys):
     assert [r["episode_id"] for r in records] == ["ep0", "ep1", "ep2", "ep3"]
     assert "off navigable space" in records[2]["dropped"]
     assert "within the goal radius" in records[3]["dropped"]
-    np.testing.assert_allclose(records[0]["start"], [0.5, 0.5, 2])
+    np.testing.assert_allclose(records[0]["start"], [0.5, 0.5, 180])
     np.testing.assert_allclose(records[0]["goal"], [3.5, 2.5])
-    np.testing.assert_allclose(records[1]["start"], [3.0, 0.4, 1])
+    np.testing.assert_allclose(records[1]["start"], [3.0, 0.4, 90])
     assert records[0]["geodesic_distance"] == pytest.approx(4.47)  # the file's, kept
     assert "Dropped from the episodes file" in (out / "table.md").read_text()
 
@@ -100,7 +100,7 @@ def test_our_episodes_survive_export_and_import(tmp_path, capsys):
     exported = tmp_path / "episodes.json.gz"
     first, second = tmp_path / "a", tmp_path / "b"
     base = ["evaluate", *QUICK]
-    args = [*base, "--mesh", str(scenes / "test_00.glb"), "--episodes", "4"]
+    args = [*base, str(scenes / "test_00.glb"), "--episodes", "4"]
     assert main([*args, "--export-episodes", str(exported), "--out", str(first)]) == 0
     assert json.loads(capsys.readouterr().out)["exported"]["episodes"] == 4
     written = json.loads(gzip.decompress(exported.read_bytes()))["episodes"]

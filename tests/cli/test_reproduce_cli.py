@@ -6,7 +6,7 @@ import json
 import pytest
 
 from cmn_taichi.cli import main
-from cmn_taichi.cli import reproduce as reproduce_module
+from cmn_taichi.evaluation import reproduction as reproduce_module
 from cmn_taichi.evaluation.paper import PAPER_TABLES
 
 
@@ -40,7 +40,7 @@ def test_table_iii_beside_the_papers_and_as_evaluate_gives_it(tmp_path, tiny, ca
 
     # the same numbers, byte for byte, as evaluate's own run of the table
     alone = tmp_path / "alone"
-    evaluate = ["evaluate", "--task", "CG", "--methods", "rmn,cmn", "--split", "test"]
+    evaluate = ["evaluate", "--task", "CG", "--method", "rmn,cmn", "--split", "test"]
     evaluate += ["--houses", "1", "--episodes", "2", "--seed", "3", "--out", str(alone)]
     assert main(evaluate) == 0
     for name in ("episodes.jsonl", "results.json"):

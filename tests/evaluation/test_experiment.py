@@ -20,7 +20,7 @@ from cmn_taichi.config import AgentConfig, EnvConfig, RunConfig
 from cmn_taichi.errors import CmnError
 
 SMALL = {"task": "CG", "methods": ("cmn", "rmn"), "mpps": (0.4, 0.5), "houses": 2, "episodes": 2}
-ARGV = ["evaluate", "--task", "CG", "--methods", "cmn,rmn", "--mpp", "0.4,0.5", "--houses", "2"]
+ARGV = ["evaluate", "--task", "CG", "--method", "cmn,rmn", "--mpp", "0.4,0.5", "--houses", "2"]
 ARGV += ["--episodes", "2", "--json"]
 
 
@@ -82,7 +82,7 @@ def test_a_method_of_ones_own_is_registered_and_evaluated(tmp_path, taichi_cpu):
         ),
         (
             {"methods": ("mcse",), "run": RunConfig(agent=AgentConfig(lagged_update=True))},
-            ["--methods", "mcse", "--lagged-update"],
+            ["--method", "mcse", "--lagged-update"],
             "the lagged update is the authors' CMN code's; drop it or MCSE",
         ),
         (
@@ -92,7 +92,7 @@ def test_a_method_of_ones_own_is_registered_and_evaluated(tmp_path, taichi_cpu):
         ),
         (
             {"methods": ("rmn",), "run": RunConfig(env=EnvConfig(heading="unknown"))},
-            ["--methods", "rmn", "--heading", "unknown"],
+            ["--method", "rmn", "--heading", "unknown"],
             "rmn needs the robot's heading",
         ),
         (
@@ -166,6 +166,23 @@ def test_a_resumed_run_with_a_changed_tree_depth_is_refused_naming_both_values(
         cmn.Experiment(deeper, tmp_path).run(progress=False)
     again = cmn.Experiment(spec, tmp_path)
     assert again.run(progress=False).records == first.records and again.resumed
+
+
+def test_a_folder_of_records_with_heading_indices_is_not_resumed(tmp_path, taichi_cpu):
+    """Records before 0.2 gave the start heading as an index (2 for west, now 180): a folder
+    of them (its run.json without ``record_headings``) is refused, not filled with records of
+    the other unit."""
+    import json
+
+    spec = cmn.EvaluationSpec(methods=("rnd",), mpps=(0.5,), houses=1, episodes=1)
+    cmn.Experiment(spec, tmp_path).run(progress=False)
+    record = json.loads((tmp_path / "episodes.jsonl").read_text())
+    assert record["start"][2] in (0, 90, 180, 270)
+    run = json.loads((tmp_path / "run.json").read_text())
+    del run["record_headings"]
+    (tmp_path / "run.json").write_text(json.dumps(run))
+    with pytest.raises(CmnError, match=r'record_headings: null there, "degrees" now'):
+        cmn.Experiment(spec, tmp_path).run(progress=False)
 
 
 def test_importing_the_package_loads_neither_torch_nor_taichi():

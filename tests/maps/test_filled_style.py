@@ -17,20 +17,21 @@ import numpy as np
 import pytest
 
 from cmn_taichi.maps.hand_drawn import import_drawing, read_image
-from cmn_taichi.maps.sketch import (
+from cmn_taichi.maps.paper import (
     HOLE_RGB,
-    FilledStyle,
-    SketchStyle,
-    hand_drawn_map,
-    imported_map,
     marker_colour,
     marker_sheet,
     notebook_sheet,
-    photograph,
-    photographed_drawing,
     punched_holes,
+)
+from cmn_taichi.maps.photo import photograph
+from cmn_taichi.maps.sketch import (
+    hand_drawn_map,
+    imported_map,
+    photographed_drawing,
     sketch_house_filled,
 )
+from cmn_taichi.maps.sketch_styles import FilledStyle, SketchStyle
 from cmn_taichi.scene.catalog import BUNDLED_DIR
 
 CELL_PX = 32  # each cell of the known grid a 32 px square: 7.9 mm on the page
@@ -545,7 +546,7 @@ def test_houses_sketch_filled_imports_its_photo(tmp_path, capsys):
 
 
 def test_every_style_name_has_its_style():
-    from cmn_taichi.maps.sketch import STYLES, named_style
+    from cmn_taichi.maps.sketch_styles import STYLES, named_style
 
     assert [type(named_style(name)) for name in STYLES] == [SketchStyle, FilledStyle]
 
@@ -591,7 +592,7 @@ def test_evaluate_records_the_filled_style_and_draws_with_it(tmp_path):
     from the thin style's (another drawing, so other cells and goals)."""
     from cmn_taichi.cli import main
 
-    base = ["evaluate", "--task", "HD", "--methods", "cmn", "--houses", "1", "--episodes", "2"]
+    base = ["evaluate", "--task", "HD", "--method", "cmn", "--houses", "1", "--episodes", "2"]
     filled, thin = tmp_path / "filled", tmp_path / "thin"
     assert main([*base, "--sketch-style", "filled", "--out", str(filled), "--json"]) == 0
     assert main([*base, "--out", str(thin), "--json"]) == 0

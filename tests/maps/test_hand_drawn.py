@@ -10,7 +10,9 @@ import pytest
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.maps.hand_drawn import import_drawing, read_image, sheet_aspect
-from cmn_taichi.maps.sketch import photograph, sheet_image, sketch_house
+from cmn_taichi.maps.paper import sheet_image
+from cmn_taichi.maps.photo import photograph
+from cmn_taichi.maps.sketch import sketch_house
 from cmn_taichi.scene.catalog import BUNDLED_DIR
 
 CELL_PX = 40  # each cell of the known grid drawn as a 40 px square

@@ -21,13 +21,13 @@ from scipy import ndimage
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.scene.houses import (
-    ROOM_KINDS,
     SPLITS,
     generate_house,
     house_names,
     house_seed,
     write_house,
 )
+from cmn_taichi.scene.layout import ROOM_KINDS
 
 ROBOT_RADIUS = 0.1  # [m]
 OBSTACLE_BAND = (0.1, 1.5)  # [m]
@@ -443,7 +443,7 @@ def test_each_door_is_as_wide_as_its_info_says_on_the_mesh(houses):
 
 
 def test_a_style_rebuilds_the_same_layout_to_other_dimensions():
-    from cmn_taichi.scene.houses import HouseStyle
+    from cmn_taichi.scene.layout import HouseStyle
 
     # equal ends fix a dimension; the corridors keep their centre lines when the clear width
     # is shifted by the change of the thickest interior wall

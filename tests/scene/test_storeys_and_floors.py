@@ -100,7 +100,7 @@ def test_evaluate_and_navigate_take_the_storey_asked_for(
     path = tmp_path / "stacked" / "test_01.ply"  # its name seeds the episodes
     path.parent.mkdir()
     _stacked(z_up).export(path)
-    args = ["--task", "CG", "--methods" if command == "evaluate" else "--method", "cmn"]
+    args = ["--task", "CG", "--method" if command == "evaluate" else "--method", "cmn"]
     args += ["--mpp", "0.5", "--episodes", "2", "--json"]
     if command == "navigate":
         args.append("--no-figures")
@@ -108,11 +108,11 @@ def test_evaluate_and_navigate_take_the_storey_asked_for(
     for name, mesh in (("alone", BUNDLED_DIR / "test_01.glb"), ("upper", path)):
         extra = ["--up", "z", "--floor-height", "2.8"] if name == "upper" else []
         out = tmp_path / name
-        assert main([command, "--mesh", str(mesh), *extra, *args, "--out", str(out)]) == 0
+        assert main([command, str(mesh), *extra, *args, "--out", str(out)]) == 0
         runs[name] = json.loads(capsys.readouterr().out)
     key = "results" if command == "evaluate" else "episodes"
     assert runs["upper"][key] == runs["alone"][key]
-    refused = [command, "--mesh", str(path), "--up", "z", *args, "--out", str(tmp_path / "r")]
+    refused = [command, str(path), "--up", "z", *args, "--out", str(tmp_path / "r")]
     assert main(refused) == 2
     assert "choose one with --floor-height" in capsys.readouterr().err
 

@@ -1,0 +1,165 @@
+"""The paper a drawing is on and the ink it is drawn in: a drawing's ink (a mask) as a clean scan
+of its sheet shows it. A pen on plain off-white paper (:func:`sheet_image`, the thin style's), a
+dark purple marker on plain paper (:func:`marker_sheet`) or on a lined notebook page
+(:func:`notebook_sheet`: ruled lines, a printed header, a margin line, punched holes), and the
+marks (a red goal, a green start) as dots.
+"""
+
+from __future__ import annotations
+
+import colorsys
+
+import cv2
+import numpy as np
+
+from cmn_taichi.maps.photo import TABLE_RGB
+from cmn_taichi.maps.sketch_styles import FilledStyle
+
+
+def _paper_colour(rng: np.random.Generator) -> np.ndarray:
+    """An off-white paper's RGB, a little yellowish, as plain sheets vary."""
+    return np.array([rng.uniform(225, 250), rng.uniform(220, 245), rng.uniform(200, 235)])
+
+
+def sheet_image(
+    ink: np.ndarray,
+    rng: np.random.Generator,
+    marks: dict[str, tuple[float, float]] | None = None,
+) -> np.ndarray:
+    """The drawing on paper: (H, W, 3) uint8 RGB, the ink in a dark pen colour on off-white
+    paper, with anti-aliased edges; ``marks`` (x, y) [px] drawn as a red (goal) or green
+    (start) dot."""
+    paper = _paper_colour(rng)
+    pen = rng.choice([[25, 25, 30], [20, 30, 90], [40, 40, 40]]).astype(float)
+    soft = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 0.8)[..., None]
+    sheet = paper * (1 - soft) + pen * soft
+    _dots(sheet, marks)
+    return np.clip(sheet, 0, 255).astype(np.uint8)
+
+
+MARK_RGB = {"goal": (200, 30, 30), "start": (30, 150, 40)}  # the marks' dots, red and green
+
+
+def _dots(sheet: np.ndarray, marks: dict[str, tuple[float, float]] | None) -> None:
+    """Draw ``marks`` (x, y) [px] on ``sheet`` (float RGB) as a red (goal) or green (start)
+    dot of about a hundredth of the sheet's long side."""
+    radius = max(int(0.012 * max(sheet.shape[:2])), 4)
+    for name, (x, y) in (marks or {}).items():
+        cv2.circle(sheet, (int(round(x)), int(round(y))), radius, MARK_RGB[name], -1, cv2.LINE_AA)
+
+
+def marker_colour(rng: np.random.Generator, style: FilledStyle = FilledStyle()) -> np.ndarray:
+    """A dark, greyish purple marker's colour, RGB (0-255), drawn within ``style``'s hue,
+    saturation and brightness: the colour users' markers have, dark like a pen's but not
+    black, and far from the saturated red of a goal mark."""
+    hue = rng.uniform(*style.marker_hue) / 360.0
+    saturation = rng.uniform(*style.marker_saturation)
+    value = rng.uniform(*style.marker_value)
+    return 255.0 * np.array(colorsys.hsv_to_rgb(hue, saturation, value))
+
+
+def _marker_on(
+    paper: np.ndarray, ink: np.ndarray, colour: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """``ink`` in a marker of ``colour`` over ``paper`` (float RGB): a marker's dye filters the
+    light (what is printed beneath shows through, faintly), a little unevenly; anti-aliased
+    edges."""
+    h, w = ink.shape
+    soft = cv2.GaussianBlur(ink.astype(np.float32), (0, 0), 0.8)[..., None]
+    blotch = cv2.resize(rng.normal(0, 0.05, (h // 16 + 1, w // 16 + 1)), (w, h))
+    dye = np.clip(colour / 255.0 * (1 + blotch[..., None]), 0, 1)
+    return paper * (1 - soft * (1 - dye))
+
+
+def marker_sheet(
+    ink: np.ndarray,
+    rng: np.random.Generator,
+    marks: dict[str, tuple[float, float]] | None = None,
+    style: FilledStyle = FilledStyle(),
+) -> np.ndarray:
+    """The drawing in marker on plain paper, as a clean scan shows it: (H, W, 3) uint8 RGB,
+    off-white paper, the ink in a colour of :func:`marker_colour`; ``marks`` (x, y) [px] as
+    :func:`sheet_image` draws them. The notebook page's drawing without the notebook."""
+    paper = _paper_colour(rng)
+    sheet = _marker_on(np.broadcast_to(paper, (*ink.shape, 3)), ink, marker_colour(rng, style), rng)
+    _dots(sheet, marks)
+    return np.clip(sheet, 0, 255).astype(np.uint8)
+
+
+HEADER = "Date ______  No. ____"  # printed at the top of a notebook page
+HOLE_RGB = TABLE_RGB  # what a punched hole shows on a clean sheet: the table's brown
+
+
+def notebook_sheet(
+    ink: np.ndarray,
+    rng: np.random.Generator,
+    marks: dict[str, tuple[float, float]] | None = None,
+    style: FilledStyle = FilledStyle(),
+) -> np.ndarray:
+    """The drawing in marker on a notebook page, as a clean scan shows it: (H, W, 3) uint8
+    RGB, ``ink`` (the whole page) in a colour of :func:`marker_colour` over the page's print
+    (:func:`notebook_paper`), ``marks`` (x, y) [px] as :func:`sheet_image` draws them, and the
+    page's punched holes (:func:`punched_holes`) through it all."""
+    paper = notebook_paper(ink.shape, rng, style)
+    sheet = _marker_on(paper, ink, marker_colour(rng, style), rng)
+    _dots(sheet, marks)
+    holes = punched_holes(ink.shape, style)[..., None]
+    sheet = sheet * (1 - holes) + np.array(HOLE_RGB, float) * holes
+    return np.clip(sheet, 0, 255).astype(np.uint8)
+
+
+def notebook_paper(
+    shape: tuple[int, int], rng: np.random.Generator, style: FilledStyle = FilledStyle()
+) -> np.ndarray:
+    """A blank notebook page of ``shape`` (H, W) [px], its long side ``style.page_mm[0]`` mm:
+    (H, W, 3) float RGB, white paper with faint light blue-grey ruled lines (``style.rule``
+    apart, from ``style.first_rule`` down), a faint red margin line ``style.margin_line`` from
+    the left edge, and a small header printed in dark grey above the first line, at the
+    right."""
+    h, w = shape
+    mm = max(shape) / style.page_mm[0]
+    white = rng.uniform(238, 250)
+    tint = np.array([white, white - rng.uniform(0, 3), white - rng.uniform(2, 8)])
+    page = np.broadcast_to(tint, (h, w, 3)) + rng.normal(0, 1.5, (h, w, 1))
+    first = rng.uniform(*style.first_rule) * mm
+    spacing = rng.uniform(*style.rule) * mm
+    rules = np.zeros(shape, np.float32)
+    for y in np.arange(first, h - 6 * mm, spacing):  # sub-pixel places: shift 4 (1/16 px)
+        row = int(round(y * 16))
+        cv2.line(rules, (0, row), ((w - 1) * 16, row), 1.0, 1, cv2.LINE_AA, shift=4)
+    blue = np.array([rng.uniform(140, 165), rng.uniform(165, 185), rng.uniform(195, 215)])
+    page = _printed(page, rules, blue, rng.uniform(0.4, 0.6))
+    margin = np.zeros(shape, np.float32)
+    column = int(round(rng.uniform(*style.margin_line) * mm * 16))
+    cv2.line(margin, (column, 0), (column, (h - 1) * 16), 1.0, 1, cv2.LINE_AA, shift=4)
+    red = np.array([rng.uniform(215, 235), rng.uniform(80, 150), rng.uniform(100, 160)])
+    page = _printed(page, margin, red, rng.uniform(0.5, 0.85))
+    header = np.zeros(shape, np.uint8)  # putText draws on 8-bit images only
+    scale = 2.6 * mm / 22  # FONT_HERSHEY_SIMPLEX's capitals are 22 px high at scale 1
+    (text_w, _), _ = cv2.getTextSize(HEADER, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    origin = (int(w - 12 * mm - text_w), int(first - 3 * mm))
+    cv2.putText(header, HEADER, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, 255, 1, cv2.LINE_AA)
+    grey = rng.uniform(70, 100)
+    return _printed(page, header / 255.0, np.array([grey, grey, grey + 4]), 0.9)
+
+
+def _printed(page: np.ndarray, mask: np.ndarray, colour: np.ndarray, alpha: float) -> np.ndarray:
+    """``page`` (float RGB) with ``colour`` printed where ``mask`` (0-1) is, at ``alpha``."""
+    cover = alpha * mask[..., None]
+    return page * (1 - cover) + colour * cover
+
+
+def punched_holes(shape: tuple[int, int], style: FilledStyle = FilledStyle()) -> np.ndarray:
+    """Where a notebook page of ``shape`` (H, W) [px], its long side ``style.page_mm[0]`` mm,
+    is punched: (H, W) float32, 1 in a hole (anti-aliased): ``style.holes`` round holes along
+    the left edge, centred on it, of ``style.hole_mm`` diameter, spacing and inset. The same
+    for every page of a style, as a punch makes them."""
+    h, _ = shape
+    mm = max(shape) / style.page_mm[0]
+    diameter, spacing, inset = style.hole_mm
+    holes = np.zeros(shape, np.float32)
+    for k in range(style.holes):
+        y = h / 2 + (k - (style.holes - 1) / 2) * spacing * mm
+        centre = (int(round(inset * mm * 16)), int(round(y * 16)))
+        cv2.circle(holes, centre, int(round(diameter / 2 * mm * 16)), 1.0, -1, cv2.LINE_AA, 4)
+    return holes

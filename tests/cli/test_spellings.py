@@ -1,0 +1,70 @@
+"""One spelling per concept across the commands: the old spellings of version 0.1 still work,
+each with a warning line naming its new spelling; the horizon (``--max-steps``) wherever
+episodes run, kept in run.json where it is not the paper's."""
+
+import json
+
+import pytest
+
+from cmn_taichi.cli import main
+from cmn_taichi.config import EnvConfig
+from cmn_taichi.errors import CmnError
+
+CG = ["--task", "CG", "--mpp", "0.5", "--no-figures", "--json"]
+
+
+def _json(capsys, argv) -> tuple[dict, str]:
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    return json.loads(captured.out), captured.err
+
+
+def test_old_spellings_work_with_a_warning(tmp_path, capsys, taichi_cpu):
+    """``navigate --mesh H --overwrite`` runs the episode that ``navigate H --force`` runs."""
+    new, err = _json(capsys, ["navigate", "test_00", *CG, "--out", str(tmp_path / "n")])
+    assert "warning" not in err
+    old = ["navigate", "--mesh", "test_00", *CG, "--out", str(tmp_path / "n"), "--overwrite"]
+    again, err = _json(capsys, old)
+    assert "--mesh is now spelt HOUSE" in err and "--overwrite is now spelt --force" in err
+    keys = ("start", "goal", "steps", "success", "spl")
+    assert [{k: r[k] for k in keys} for r in again["episodes"]] == [
+        {k: r[k] for k in keys} for r in new["episodes"]
+    ]
+
+
+def test_a_house_given_twice_is_refused(tmp_path, capsys):
+    assert main(["navigate", "test_00", "--mesh", "test_01", "--out", str(tmp_path)]) == 2
+    assert "give the house once" in capsys.readouterr().err
+
+
+def test_evaluate_takes_the_old_method_and_model_spellings(tmp_path, capsys, taichi_cpu):
+    argv = ["evaluate", "--task", "CG", "--mesh", "test_00", "--mpp", "0.5", "--episodes", "1"]
+    summary, err = _json(capsys, [*argv, "--methods", "rnd", "--json", "--out", str(tmp_path)])
+    assert "--methods is now spelt --method" in err
+    assert list(summary["results"]["CG"]) == ["rnd"]
+    assert summary["houses"] == ["test_00"]
+
+
+def test_max_steps_ends_an_episode_and_is_recorded(tmp_path, capsys, taichi_cpu):
+    """test_00's first episode at MPP 0.5 takes 106 steps; with --max-steps 90 it is the same
+    episode (its greedy follower's 79 forward steps fit the horizon, so it is still drawn),
+    cut after step 90; run.json keeps a horizon that is not the paper's."""
+    summary, _ = _json(capsys, ["navigate", "test_00", *CG, "--out", str(tmp_path / "a")])
+    (full,) = summary["episodes"]
+    assert full["shortest_path_length"] / 0.15 < 90 < full["steps"]
+    short = ["navigate", "test_00", *CG, "--max-steps", "90", "--out", str(tmp_path / "b")]
+    (cut,) = _json(capsys, short)[0]["episodes"]
+    assert cut["steps"] == 90 and not cut["success"]
+    assert cut["trajectory"] == full["trajectory"][:90]
+    run = ["evaluate", "--task", "CG", "test_00", "--mpp", "0.5", "--episodes", "1"]
+    _json(
+        capsys,
+        [*run, "--method", "rnd", "--max-steps", "7", "--json", "--out", str(tmp_path / "e")],
+    )
+    assert json.loads((tmp_path / "e" / "run.json").read_text())["max_steps"] == 7
+
+
+def test_the_horizon_is_refused_where_it_means_nothing():
+    for horizon in (0, -1, 10**6, 2.5):
+        with pytest.raises(CmnError, match="horizon"):
+            EnvConfig(horizon=horizon)

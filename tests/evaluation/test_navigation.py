@@ -1,0 +1,41 @@
+"""Episodes watched one by one through the library (``NavigationSpec``, ``Navigation``): the
+records ``navigate`` writes, and the refusals it gives, in the same words."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+import cmn_taichi as cmn
+from cmn_taichi.cli import main
+
+
+def test_the_library_runs_what_navigate_runs(tmp_path, capsys, taichi_cpu):
+    argv = ["navigate", "test_01", "--task", "CG", "--mpp", "0.4", "--episodes", "2"]
+    assert main([*argv, "--seed", "3", "--no-figures", "--json", "--out", str(tmp_path)]) == 0
+    by_command = json.loads(capsys.readouterr().out)["episodes"]
+    spec = cmn.NavigationSpec(cmn.WorldSpec("test_01"), task="CG", mpp=0.4, episodes=2, seed=3)
+    navigation = cmn.Navigation(spec)
+    navigation.prepare()
+    records = navigation.records(navigation.run(pictures=False))
+    # the command's JSON is the records' JSON
+    assert json.loads(json.dumps(records)) == by_command
+
+
+@pytest.mark.parametrize(
+    ("fields", "cli", "words"),
+    [
+        ({"task": "CG", "model": Path("m.pt")}, ["--task", "CG", "--model", "m.pt"], "--model"),
+        ({"goal": (1.0, 1.0), "goal_cell": (2, 2)}, ["--goal=1,1", "--goal-cell=2,2"], "both"),
+        (
+            {"task": "CG", "method": "rmn-step-model"},
+            ["--task", "CG", "--method", "rmn-step-model"],
+            "Task CG form",
+        ),
+    ],
+)
+def test_the_library_refuses_what_navigate_refuses(tmp_path, capsys, fields, cli, words):
+    with pytest.raises(cmn.CmnError, match=words) as refused:
+        cmn.NavigationSpec(**fields)
+    assert main(["navigate", *cli, "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {refused.value}"

@@ -493,6 +493,43 @@ def coarse_config(args: argparse.Namespace) -> CoarseMapConfig:
     )
 
 
+def add_arch_option(parser) -> None:
+    from cmn_taichi.runtime import ARCHS
+
+    parser.add_argument(
+        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
+    )
+
+
+def add_own_map_options(parser, many: bool = False) -> None:
+    """``--metric-map`` (``many``: repeatable), its options, ``--coarse-map`` and
+    ``--map-origin``: the user's own maps, as navigate and evaluate take them."""
+    parser.add_argument(
+        "--metric-map",
+        type=Path,
+        action="append" if many else "store",
+        default=[] if many else None,
+        help="a metric map instead of a mesh (a ROS map_server .yaml, or a .npy/.png with its "
+        ".json sidecar): a 2-D world, Task CG only"
+        + (" (repeatable; default: none)" if many else " (default: none)"),
+    )
+    add_metric_map_options(parser)
+    parser.add_argument(
+        "--coarse-map",
+        type=Path,
+        default=None,
+        help="your own coarse map (.npy / .png / ROS .yaml; 1 or black = occupied) of the one "
+        "house, at the one --mpp (default: the one made from the house)",
+    )
+    parser.add_argument(
+        "--map-origin",
+        default=None,
+        metavar="X,Y",
+        help="world position [m] of --coarse-map's top-left corner (default: its sidecar's, "
+        "else the north-west corner of the house's navigable bounds)",
+    )
+
+
 def add_metric_map_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--inflate",

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from cmn_taichi.cli.common import (
     OldSpelling,
+    add_arch_option,
     add_coarse_options,
     add_executor_options,
     add_floor_height_option,
@@ -17,8 +18,8 @@ from cmn_taichi.cli.common import (
     add_house_argument,
     add_json_flag,
     add_method_options,
-    add_metric_map_options,
     add_navmesh_options,
+    add_own_map_options,
     add_seed_option,
     add_sketch_style_option,
     add_up_flag,
@@ -41,7 +42,6 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.evaluation.spec import EvaluationSpec
 from cmn_taichi.folders import check_writable
-from cmn_taichi.runtime import ARCHS
 
 
 def register(subparsers) -> None:
@@ -113,30 +113,7 @@ def register(subparsers) -> None:
     add_up_flag(houses)
     add_floor_height_option(houses)
     add_navmesh_options(houses)
-    houses.add_argument(
-        "--metric-map",
-        type=Path,
-        action="append",
-        default=[],
-        help="evaluate on this metric map instead (a ROS map_server .yaml, or a .npy/.png with "
-        "its .json sidecar): a 2-D world without a mesh (repeatable; default: none)",
-    )
-    add_metric_map_options(houses)
-    houses.add_argument(
-        "--coarse-map",
-        type=Path,
-        default=None,
-        help="your own coarse map (.npy/.png) of the one HOUSE, at the one --mpp (default: "
-        "the map made from the house)",
-    )
-    houses.add_argument(
-        "--map-origin",
-        default=None,
-        metavar="X,Y",
-        help="world position of the coarse map's top-left corner [m] (default: from the map's "
-        ".json sidecar if it has one, else the north-west corner of the house's navigable "
-        "bounds)",
-    )
+    add_own_map_options(houses, many=True)
     add_coarse_options(houses)
     add_sketch_style_option(houses)
     episodes = parser.add_argument_group("habitat-lab episodes")
@@ -172,9 +149,7 @@ def register(subparsers) -> None:
         default=False,
         help="a PNG per episode (Fig. 5) (default: none, as a run has many episodes)",
     )
-    run.add_argument(
-        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
-    )
+    add_arch_option(run)
     add_executor_options(run, "the (house, MPP, method) jobs")
     run.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(run)

@@ -14,14 +14,15 @@ import numpy as np
 from cmn_taichi.actions import ACTION_NAMES
 from cmn_taichi.cli.common import (
     OldSpelling,
+    add_arch_option,
     add_coarse_options,
     add_floor_height_option,
     add_force_flag,
     add_house_argument,
     add_json_flag,
     add_method_options,
-    add_metric_map_options,
     add_navmesh_options,
+    add_own_map_options,
     add_sketch_style_option,
     add_up_flag,
     coarse_config,
@@ -43,8 +44,8 @@ from cmn_taichi.config import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
+from cmn_taichi.evaluation.navigation import MAX_FIRST
 from cmn_taichi.folders import check_output_folder
-from cmn_taichi.runtime import ARCHS
 from cmn_taichi.scene.mesh import mesh_frame
 
 DEFAULT_MPP = 0.3
@@ -72,28 +73,7 @@ def register(subparsers) -> None:
     add_up_flag(where)
     add_floor_height_option(where)
     add_navmesh_options(where)
-    where.add_argument(
-        "--metric-map",
-        type=Path,
-        default=None,
-        help="a metric map instead of a mesh (a ROS map_server .yaml, or a .npy/.png with its "
-        ".json sidecar): a 2-D world, Task CG only (default: none)",
-    )
-    add_metric_map_options(where)
-    where.add_argument(
-        "--coarse-map",
-        type=Path,
-        default=None,
-        help="your own coarse map (.npy / .png / ROS .yaml; 1 or black = occupied) (default: "
-        "the one made from the house)",
-    )
-    where.add_argument(
-        "--map-origin",
-        default=None,
-        metavar="X,Y",
-        help="world position [m] of --coarse-map's top-left corner (default: its sidecar's, "
-        "else the north-west corner of the house's navigable bounds)",
-    )
+    add_own_map_options(where)
     where.add_argument(
         "--mpp",
         type=number(NavigableConfig.cell_size, MAX_MPP),
@@ -169,15 +149,21 @@ def register(subparsers) -> None:
         help="episodes, run in lockstep (default %(default)s)",
     )
     what.add_argument(
+        "--episode",
+        type=integer(0, MAX_FIRST),
+        default=0,
+        metavar="K",
+        help="the first episode's index: episodes K .. K + --episodes - 1 of `evaluate` with "
+        "the same seed and settings, step for step (default %(default)s)",
+    )
+    what.add_argument(
         "--seed",
         type=seed_number,
         default=0,
         help="seed of the episodes and of the method's draws; episode i is episode i of "
         "`evaluate` with this seed (default %(default)s)",
     )
-    what.add_argument(
-        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
-    )
+    add_arch_option(what)
     add_method_options(parser.add_argument_group("the method and the robot"))
 
     out = parser.add_argument_group("output")
@@ -269,6 +255,7 @@ def spec_of(args: argparse.Namespace):
         args.method,
         args.mpp,
         episodes=args.episodes,
+        first=args.episode,
         seed=args.seed,
         run=run_config(args),
         model=args.model,
@@ -285,7 +272,7 @@ def _output_files(args: argparse.Namespace) -> list[dict[str, Path]]:
     """Each episode's output files, none of which may exist unless --force."""
     check_output_folder(args.out)
     files = []
-    for i in range(args.episodes):
+    for i in range(args.episode, args.episode + args.episodes):
         paths = {"record": args.out / f"episode_{i:03d}.json"}
         if args.figures:
             paths["figure"] = args.out / f"trajectory_{i:03d}.png"

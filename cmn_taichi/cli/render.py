@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from cmn_taichi.cli.common import (
+    add_arch_option,
     add_force_flag,
     add_json_flag,
     add_mesh_argument,
@@ -22,7 +23,6 @@ from cmn_taichi.cli.common import (
 from cmn_taichi.config import PanoramaCamera
 from cmn_taichi.files import atomic_path
 from cmn_taichi.folders import check_writable
-from cmn_taichi.runtime import ARCHS
 from cmn_taichi.scene.mesh import mesh_frame
 
 
@@ -59,9 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=PanoramaCamera.fov_deg,
         help="horizontal field of view [deg] (default %(default)s)",
     )
-    parser.add_argument(
-        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
-    )
+    add_arch_option(parser)
     parser.add_argument(
         "--threads", type=thread_count, default=None, help="CPU threads (default all)"
     )

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from cmn_taichi.cli.common import (
     OldSpelling,
+    add_arch_option,
     add_executor_options,
     add_force_flag,
     add_json_flag,
@@ -18,7 +19,6 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES
 from cmn_taichi.evaluation.reproduction import QUICK_EPISODES, QUICK_HOUSES, paper_tables
-from cmn_taichi.runtime import ARCHS
 
 
 def register(subparsers) -> None:
@@ -54,9 +54,7 @@ def register(subparsers) -> None:
         "it (default: the bundled models)",
     )
     parser.add_argument("--models", action=OldSpelling, new="--model", dest="model", type=Path)
-    parser.add_argument(
-        "--arch", choices=ARCHS, default="cpu", help="Taichi backend (default %(default)s)"
-    )
+    add_arch_option(parser)
     add_executor_options(parser, "the tables' (house, MPP, method) jobs")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(parser)

@@ -23,6 +23,7 @@ from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.sim.world_spec import WorldSpec
 
 DEFAULT_MPP = 0.3
+MAX_FIRST = 100_000  # an evaluation's episodes per house and MPP, at most
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -44,6 +45,8 @@ class NavigationSpec:
         mpp: the coarse map's cell [m]; None: the user's coarse map's own, else DEFAULT_MPP
             (Task HD: its drawing's, HD_MPP on average).
         episodes: how many, run in lockstep; seed: theirs and the method's.
+        first: the first one's index in the seed's set: episodes ``first`` ..
+            ``first + episodes - 1`` of an evaluation of the same seed and settings.
         run: the method's and the robot's settings.
         model: the local-occupancy checkpoint, or a folder of them (None: the bundled one).
         start: (x [m], y [m], heading [deg]) in the file's frame; goal: (x, y) [m];
@@ -58,6 +61,7 @@ class NavigationSpec:
     method: str = "cmn"
     mpp: float | None = None
     episodes: int = 1
+    first: int = 0
     seed: int = 0
     run: RunConfig = RunConfig()
     model: Path | None = None
@@ -84,6 +88,8 @@ class NavigationSpec:
 
         task, world = self.task, self.world
         assert task is not None
+        if not 0 <= self.first <= MAX_FIRST:
+            raise CmnError(f"--episode must be 0 to {MAX_FIRST:,}, got {self.first}")
         if self.method not in METHODS:
             raise CmnError(f"unknown method {self.method!r}; choose from {', '.join(METHODS)}")
         if task in IMAGE_TASKS and world.metric_map is not None:
@@ -218,9 +224,17 @@ class Navigation:
             goal = world.from_file_frame(*spec.goal)
         elif goal_cell is not None:
             goal = goal_in_cell(world, self.coarse_map, *goal_cell)
-        self.episodes = draw_episodes(
-            world, self.coarse_map, spec.run.env, spec.seed, self.mpp, spec.episodes, start, goal
+        drawn = draw_episodes(
+            world,
+            self.coarse_map,
+            spec.run.env,
+            spec.seed,
+            self.mpp,
+            spec.first + spec.episodes,
+            start,
+            goal,
         )
+        self.episodes = drawn[spec.first :]
         self.env, runs = navigate(
             world,
             self.task,
@@ -229,6 +243,7 @@ class Navigation:
             spec.run,
             self.episodes,
             seed=spec.seed,
+            indices=range(spec.first, spec.first + spec.episodes),
             models=spec.model,
             pictures=pictures,
             watch=watch,
@@ -246,7 +261,7 @@ class Navigation:
             episode_record(
                 self.world,
                 self.env,
-                i,
+                spec.first + i,
                 run,
                 task=self.task,
                 method=spec.method,
@@ -326,6 +341,7 @@ def navigate(
     episodes: list[Episode],
     *,
     seed: int = 0,
+    indices: range | None = None,
     models: Path | None = None,
     pictures: bool = True,
     watch: Callable[[StepRecorder], Recorder] | None = None,
@@ -333,7 +349,9 @@ def navigate(
     """Run ``episodes`` in lockstep with every step recorded (its belief and arrays too where
     ``pictures``, and the panoramas where the world has a mesh to render); ``watch`` makes a
     recorder told of each step after the step recorder that it is handed (a progress display
-    that reads the last step). The env they ran in, and each episode as it ran."""
+    that reads the last step); ``indices``: each episode's index in its set, which keys its
+    stream of the method's draws (default 0, 1, ...). The env they ran in, and each episode as
+    it ran."""
     from cmn_taichi.evaluation.recorders import FrameRecorder, StepRecorder, TrajectoryRecorder
     from cmn_taichi.evaluation.runs import build_run
 
@@ -346,6 +364,7 @@ def navigate(
         configs,
         episodes=episodes,
         seed=seed,
+        indices=indices,
         models=models,
         panoramas=with_panoramas,
     )

@@ -149,6 +149,11 @@ def test_navigate_replays_an_evaluate_episode_of_other_settings(tmp_path, capsys
     assert [{k: r[k] for k in keys} for r in replayed] == [
         {k: r[k] for k in keys} for r in evaluated
     ]
+    # evaluate's episode 1 alone, by its index
+    one = ["--task", "CG", "test_01", "--mpp", "0.4", "--likelihood", "exact", "--episode", "1"]
+    (second,) = _navigate(capsys, *one, *QUICK, "--out", str(tmp_path / "k"))["episodes"]
+    assert {k: second[k] for k in keys} == {k: evaluated[1][k] for k in keys}
+    assert second["episode"] == 1 and (tmp_path / "k" / "episode_001.json").is_file()
     soft = _navigate(capsys, *common, *QUICK, "--out", str(tmp_path / "s"))["episodes"]
     assert [r["steps"] for r in soft] != [r["steps"] for r in evaluated]
     # a record's start and goal paste back as --start and --goal (headings in degrees in both)

@@ -22,7 +22,7 @@ os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 from gymnasium.envs.registration import register  # noqa: E402
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 ENV_ID = "cmn_taichi/CoarseMapNav-v0"
 

@@ -23,6 +23,7 @@ BASE = {
     "runtime",
     "open3d_loader",
     "meshes",
+    "provenance",
 }
 LAYERS = [
     BASE,

@@ -592,9 +592,12 @@ def load_world_arg(
 
 
 def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
-    """Print ``data`` as JSON with ``--json``, otherwise the human-readable ``lines``."""
+    """Print ``data`` as JSON with ``--json`` (with ``made_by``: the package's version, commit
+    and the date), otherwise the human-readable ``lines``."""
     if getattr(args, "json", False):
-        print(json.dumps(data, indent=2, sort_keys=True))
+        from cmn_taichi.provenance import made_by
+
+        print(json.dumps({**data, "made_by": made_by()}, indent=2, sort_keys=True))
     else:
         print("\n".join(lines))
 

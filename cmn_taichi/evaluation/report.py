@@ -1,4 +1,5 @@
-"""Results of an evaluation: per-episode records, the results object, the Markdown table."""
+"""Results of an evaluation: per-episode records, the results object, the Markdown table; each
+SR and SPL with its episode count and a 95 % interval."""
 
 from __future__ import annotations
 
@@ -26,8 +27,41 @@ def house_averaged(records: list[dict], key: str) -> float:
     return float(np.mean([np.mean([r[key] for r in records if r["house"] == h]) for h in houses]))
 
 
+BOOTSTRAP_RESAMPLES = 2000
+Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
+
+
+def wilson(successes: int, n: int) -> list[float]:
+    """Wilson's score interval (95 %) of a success rate of ``successes`` in ``n``."""
+    p, z2 = successes / n, Z_95**2
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = Z_95 * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return [float(max(0.0, centre - half)), float(min(1.0, centre + half))]
+
+
+def interval(records: list[dict], key: str) -> list[float] | None:
+    """A 95 % interval of the house-averaged mean of ``key`` (:func:`house_averaged`): over
+    several houses, a percentile bootstrap over the houses (a resampled house keeps its own
+    mean), since houses differ more than episodes do; in one house, Wilson's interval for a
+    success rate, and a percentile bootstrap over the episodes for SPL. The resamples are drawn
+    from a fixed seed, so that a table is the same every time. None without records."""
+    if not records:
+        return None
+    houses = sorted({r["house"] for r in records})
+    if len(houses) == 1 and key == "success":
+        return wilson(sum(bool(r["success"]) for r in records), len(records))
+    if len(houses) > 1:
+        values = np.array([np.mean([r[key] for r in records if r["house"] == h]) for h in houses])
+    else:
+        values = np.array([float(r[key]) for r in records])
+    draws = np.random.default_rng(0).integers(0, len(values), (BOOTSTRAP_RESAMPLES, len(values)))
+    low, high = np.quantile(values[draws].mean(axis=1), [0.025, 0.975])
+    return [float(low), float(high)]
+
+
 def summarise(records: list[dict]) -> dict:
-    """``results[task][method][mpp]`` = {sr, spl, episodes, houses}: house-averaged means, and
+    """``results[task][method][mpp]`` = {sr, spl, sr_interval, spl_interval, episodes,
+    houses}: house-averaged means with their 95 % intervals (:func:`interval`), and
     ``dropped``, where episodes of an episodes file were dropped (records with ``dropped``,
     which count in no mean)."""
     results: dict = {}
@@ -39,6 +73,8 @@ def summarise(records: list[dict]) -> dict:
             "sr": house_averaged(chosen, "success"),
             "spl": house_averaged(chosen, "spl"),
             "spl_geodesic": house_averaged([_geodesic_spl(r) for r in chosen], "spl"),
+            "sr_interval": interval(chosen, "success"),
+            "spl_interval": interval(chosen, "spl"),
             "episodes": len(chosen),
             "houses": len({r["house"] for r in chosen}),
         }
@@ -57,21 +93,34 @@ def _geodesic_spl(record: dict) -> dict:
 
 def markdown_table(results: dict, task: str, methods: list[str], mpps: list[str]) -> str:
     """SR and SPL per method per MPP, laid out like the paper's Tables II and III (and, for
-    Task HD, whose drawings have no one MPP, like Table IV)."""
-    header = "| Method | " + " | ".join(f"MPP = {m} SR | MPP = {m} SPL" for m in mpps) + " |"
+    Task HD, whose drawings have no one MPP, like Table IV), each with its 95 % interval in
+    brackets, and the episodes (houses) behind each MPP's pair."""
+    header = "| Method | " + " | ".join(f"MPP = {m} SR | MPP = {m} SPL | n" for m in mpps) + " |"
     if task == "HD":
-        header = "| Method | " + " | ".join("SR | SPL" for _ in mpps) + " |"
-    rule = "|---|" + "---:|" * (2 * len(mpps))
+        header = "| Method | " + " | ".join("SR | SPL | n" for _ in mpps) + " |"
+    rule = "|---|" + "---:|" * (3 * len(mpps))
     lines = [f"**{TASK_TITLES.get(task, task)}**", "", header, rule]
     for method in methods:
         cells = []
         for mpp in mpps:
             entry = results.get(task, {}).get(method, {}).get(mpp)
-            cells += (
-                ["-", "-"]
-                if entry is None
-                else [f"{100 * entry['sr']:.1f}%", f"{100 * entry['spl']:.1f}%"]
-            )
+            if entry is None:
+                cells += ["-", "-", "0"]
+                continue
+            cells += [
+                with_interval(entry["sr"], entry.get("sr_interval"), "%"),
+                with_interval(entry["spl"], entry.get("spl_interval"), "%"),
+                f"{entry['episodes']} ({entry['houses']})",
+            ]
         label = METHODS[method].label if method in METHODS else method
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "95 % intervals in brackets; n: the episodes (houses) behind each pair."]
     return "\n".join(lines) + "\n"
+
+
+def with_interval(value: float, bounds: list[float] | None, unit: str = "") -> str:
+    """``value`` in percent with its interval: "95.3% [91.2, 97.6]"."""
+    text = f"{100 * value:.1f}{unit}"
+    if bounds is None:
+        return text
+    return f"{text} [{100 * bounds[0]:.1f}, {100 * bounds[1]:.1f}]"

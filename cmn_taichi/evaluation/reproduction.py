@@ -116,9 +116,10 @@ class Reproduction:
             previous = {}  # its time so far is lost; the tables themselves are in their folders
         same = previous.get("settings") == settings
         total = round(float(previous["seconds"]) + seconds if same else seconds, 1)
-        write_atomically(
-            self.out / RUN, json.dumps({"settings": settings, "seconds": total}) + "\n"
-        )
+        from cmn_taichi.provenance import made_by
+
+        record = {"settings": settings, "seconds": total, "made_by": made_by()}
+        write_atomically(self.out / RUN, json.dumps(record) + "\n")
         return total
 
 
@@ -156,6 +157,11 @@ def table_rows(table: PaperTable, summary: dict, folder: Path) -> dict:
                     "spl": round(100 * ours["spl"], 1),
                     "episodes": ours["episodes"],
                     "houses": ours["houses"],
+                    **{
+                        f"{k}_interval": [round(100 * v, 1) for v in ours[f"{k}_interval"]]
+                        for k in ("sr", "spl")
+                        if ours.get(f"{k}_interval") is not None
+                    },
                 }
             rows.append(row)
     job_seconds = sum(read_times(folder).values())
@@ -183,15 +189,17 @@ def tables_markdown(parts: list[dict], seconds: float, quick: bool) -> str:
         "# The paper's tables, reproduced",
         "",
         f"Generated houses ({size}) against the paper's Gibson test houses; SR and SPL in "
-        "percent, averaged over houses; difference = ours - paper.",
+        "percent, averaged over houses; difference = ours - paper; 95 % intervals: a bootstrap "
+        "over the houses (in one house, Wilson's for SR and a bootstrap over episodes for SPL).",
         "",
     ]
     for part in parts:
         lines += [
             f"## Table {part['table']}: {part['title']}",
             "",
-            "| Method | MPP | SR | paper | diff | SPL | paper | diff | episodes (houses) |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "| Method | MPP | SR | paper | diff | SPL | paper | diff | episodes (houses) | "
+            "SR 95 % | SPL 95 % |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for row in part["rows"]:
             label = METHODS[row["method"]].label
@@ -199,13 +207,14 @@ def tables_markdown(parts: list[dict], seconds: float, quick: bool) -> str:
             if "sr" not in row:
                 lines.append(
                     f"| {label} | {mpp} | - | {row['paper_sr']:.1f} | - | - | "
-                    f"{row['paper_spl']:.1f} | - | 0 |"
+                    f"{row['paper_spl']:.1f} | - | 0 | - | - |"
                 )
                 continue
             lines.append(
                 f"| {label} | {mpp} | {row['sr']:.1f} | {row['paper_sr']:.1f} | "
                 f"{row['sr'] - row['paper_sr']:+.1f} | {row['spl']:.1f} | {row['paper_spl']:.1f} | "
-                f"{row['spl'] - row['paper_spl']:+.1f} | {row['episodes']} ({row['houses']}) |"
+                f"{row['spl'] - row['paper_spl']:+.1f} | {row['episodes']} ({row['houses']}) | "
+                f"{_bounds(row.get('sr_interval'))} | {_bounds(row.get('spl_interval'))} |"
             )
         lines += ["", f"Its jobs took {_duration(part['job_seconds'])} ({part['folder']}).", ""]
     lines.append(
@@ -213,6 +222,10 @@ def tables_markdown(parts: list[dict], seconds: float, quick: bool) -> str:
         "to more where workers ran them side by side)."
     )
     return "\n".join(lines) + "\n"
+
+
+def _bounds(interval: list[float] | None) -> str:
+    return "-" if interval is None else f"{interval[0]:.1f}-{interval[1]:.1f}"
 
 
 def _duration(seconds: float) -> str:

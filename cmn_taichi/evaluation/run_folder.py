@@ -54,6 +54,7 @@ class RunFolder:
         self.replace = False
         self.resumed = False
         self.records: list[dict] = []
+        self.made_by: dict | None = None  # the version, commit and date of the run's start
         run_file = out / RUN
         check_output_folder(out)
         refuse_links(out, (RECORDS, RUN, RESULTS, TABLE, TIMES, FIGURES))
@@ -63,6 +64,8 @@ class RunFolder:
             except CmnError:
                 previous = None  # refused below as a run with other settings, or replaced
             earlier = previous.pop("methods", {}) if isinstance(previous, dict) else {}
+            if isinstance(previous, dict):  # who made the run is kept, never compared
+                self.made_by = previous.pop("made_by", None)
             if not isinstance(earlier, dict):
                 previous, earlier = None, {}
             changed = [m for m, p in methods.items() if earlier.get(m, p) != p]
@@ -124,7 +127,14 @@ class RunFolder:
         return records
 
     def _write_run(self) -> None:
-        run = {**self.settings, "methods": self.methods} if self.methods else self.settings
+        """run.json: the settings, the methods' parameters, and the version, commit and date
+        of the run's first start (a method joining later keeps them)."""
+        from cmn_taichi.provenance import made_by
+
+        if self.made_by is None or self.replace:
+            self.made_by = made_by()
+        run = {**self.settings, "methods": self.methods} if self.methods else dict(self.settings)
+        run["made_by"] = self.made_by
         write_atomically(self.out / RUN, json.dumps(run, indent=2) + "\n")
 
 

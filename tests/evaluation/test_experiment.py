@@ -25,13 +25,18 @@ ARGV += ["--episodes", "2", "--json"]
 
 
 def test_an_experiment_writes_the_bytes_evaluate_writes(tmp_path, taichi_cpu, capsys):
-    """2 houses, 2 methods, 2 MPPs: results.json, episodes.jsonl, run.json and table.md are
-    the same bytes from Python as from the command line."""
+    """2 houses, 2 methods, 2 MPPs: results.json, episodes.jsonl and table.md are the same
+    bytes from Python as from the command line, and run.json but for its date."""
     results = cmn.Experiment(cmn.EvaluationSpec(**SMALL), tmp_path / "api").run(progress=False)
     assert main([*ARGV, "--out", str(tmp_path / "cli")]) == 0
     capsys.readouterr()
-    for name in ("results.json", "episodes.jsonl", "run.json", "table.md"):
+    for name in ("results.json", "episodes.jsonl", "table.md"):
         assert (tmp_path / "api" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    # run.json: the same but for when each run was made
+    runs = [json.loads((tmp_path / f / "run.json").read_text()) for f in ("api", "cli")]
+    made = [run.pop("made_by") for run in runs]
+    assert runs[0] == runs[1] and made[0]["version"] == made[1]["version"] == cmn.__version__
+    assert all(m["date"].endswith("+00:00") for m in made)
     assert len(results.records) == 2 * 2 * 2 * 2
     # the table's cells, against the records by hand: the mean over houses of each's mean
     for method in ("cmn", "rmn"):

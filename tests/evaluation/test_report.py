@@ -34,6 +34,8 @@ def test_results_average_the_per_house_means():
     assert entry["episodes"] == 4 and entry["houses"] == 2
     table = markdown_table(results, "CG", ["rnd", "cmn"], ["0.3", "0.4"])
     lines = table.splitlines()
-    assert lines[2].startswith("| Method | MPP = 0.3 SR | MPP = 0.3 SPL | MPP = 0.4 SR")
-    assert lines[4] == "| RND | 0.0% | 0.0% | - | - |"
-    assert lines[5] == "| CMN | 66.7% | 40.0% | - | - |"
+    assert lines[2].startswith("| Method | MPP = 0.3 SR | MPP = 0.3 SPL | n | MPP = 0.4 SR")
+    # RND: 0 of 1 in one house, Wilson's [0, 0.793]; CMN: a bootstrap over two houses of SR
+    # 1 and 1/3 (SPL 0.5 and 0.3) resamples means of 1/3, 2/3 or 1 (0.3, 0.4 or 0.5)
+    assert lines[4] == "| RND | 0.0% [0.0, 79.3] | 0.0% [0.0, 0.0] | 1 (1) | - | - | 0 |"
+    assert lines[5] == "| CMN | 66.7% [33.3, 100.0] | 40.0% [30.0, 50.0] | 4 (2) | - | - | 0 |"

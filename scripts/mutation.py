@@ -370,8 +370,8 @@ MUTANTS = (
     Mutant(
         "a given goal cell taken as (column, row)",
         "cmn_taichi/cli/navigate.py",
-        'row, col = (int(v) for v in text.split(","))',
-        'col, row = (int(v) for v in text.split(","))',
+        'row, col = (int(v) for v in args.goal_cell.split(","))',
+        'col, row = (int(v) for v in args.goal_cell.split(","))',
         ("tests/cli/test_navigate_cli.py",),
     ),
     # --- issue 20: episodes that do not depend on their batch

@@ -44,7 +44,7 @@ from cmn_taichi.config import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
-from cmn_taichi.evaluation.navigation import MAX_FIRST
+from cmn_taichi.evaluation.navigation import MAX_FIRST, TYPICAL_EPISODE
 from cmn_taichi.folders import check_output_folder
 from cmn_taichi.scene.mesh import mesh_frame
 
@@ -151,10 +151,12 @@ def register(subparsers) -> None:
     what.add_argument(
         "--episode",
         type=integer(0, MAX_FIRST),
-        default=0,
+        default=None,
         metavar="K",
         help="the first episode's index: episodes K .. K + --episodes - 1 of `evaluate` with "
-        "the same seed and settings, step for step (default %(default)s)",
+        f"the same seed and settings, step for step (default 0; with no house, map, task, MPP, "
+        f"seed, start, goal or --episodes given, {TYPICAL_EPISODE}: the default house's typical "
+        "episode)",
     )
     what.add_argument(
         "--seed",
@@ -255,7 +257,7 @@ def spec_of(args: argparse.Namespace):
         args.method,
         args.mpp,
         episodes=args.episodes,
-        first=args.episode,
+        first=_first_episode(args),
         seed=args.seed,
         run=run_config(args),
         model=args.model,
@@ -268,11 +270,22 @@ def spec_of(args: argparse.Namespace):
     )
 
 
+def _first_episode(args: argparse.Namespace) -> int:
+    """--episode, or where the user chose nothing of the episode, the typical one."""
+    if args.episode is not None:
+        return args.episode
+    given = [args.house, args.mesh, args.metric_map, args.coarse_map, args.hand_drawn, args.task]
+    given += [args.mpp, args.start, args.goal, args.goal_cell]
+    untouched = all(v is None for v in given) and args.seed == 0 and args.episodes == 1
+    return TYPICAL_EPISODE if untouched else 0
+
+
 def _output_files(args: argparse.Namespace) -> list[dict[str, Path]]:
     """Each episode's output files, none of which may exist unless --force."""
     check_output_folder(args.out)
     files = []
-    for i in range(args.episode, args.episode + args.episodes):
+    first = _first_episode(args)
+    for i in range(first, first + args.episodes):
         paths = {"record": args.out / f"episode_{i:03d}.json"}
         if args.figures:
             paths["figure"] = args.out / f"trajectory_{i:03d}.png"

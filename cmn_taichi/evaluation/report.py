@@ -40,23 +40,34 @@ def wilson(successes: int, n: int) -> list[float]:
 
 
 def interval(records: list[dict], key: str) -> list[float] | None:
-    """A 95 % interval of the house-averaged mean of ``key`` (:func:`house_averaged`): over
-    several houses, a percentile bootstrap over the houses (a resampled house keeps its own
-    mean), since houses differ more than episodes do; in one house, Wilson's interval for a
-    success rate, and a percentile bootstrap over the episodes for SPL. The resamples are drawn
-    from a fixed seed, so that a table is the same every time. None without records."""
+    """A 95 % interval of the house-averaged mean of ``key`` (:func:`house_averaged`).
+
+    Over several houses, a two-level percentile bootstrap: the houses resampled, and the
+    episodes within each resampled house, so that both how houses differ and how few episodes
+    each has widen it; for a success rate it is never narrower than Wilson's interval over the
+    cell's episodes taken together (a bootstrap of all failures, or of houses that happen to
+    agree, would shrink to a point). In one house, Wilson's interval for a success rate, and a
+    bootstrap over the episodes for SPL. The resamples come from a fixed seed, so that a table
+    is the same every time. None without records.
+    """
     if not records:
         return None
     houses = sorted({r["house"] for r in records})
-    if len(houses) == 1 and key == "success":
-        return wilson(sum(bool(r["success"]) for r in records), len(records))
-    if len(houses) > 1:
-        values = np.array([np.mean([r[key] for r in records if r["house"] == h]) for h in houses])
-    else:
-        values = np.array([float(r[key]) for r in records])
-    draws = np.random.default_rng(0).integers(0, len(values), (BOOTSTRAP_RESAMPLES, len(values)))
-    low, high = np.quantile(values[draws].mean(axis=1), [0.025, 0.975])
-    return [float(low), float(high)]
+    pooled = wilson(sum(bool(r[key]) for r in records), len(records)) if key == "success" else None
+    if len(houses) == 1 and pooled is not None:
+        return pooled
+    rng = np.random.default_rng(0)
+    values = [np.array([float(r[key]) for r in records if r["house"] == h]) for h in houses]
+    picks = rng.integers(0, len(houses), (BOOTSTRAP_RESAMPLES, len(houses)))
+    means = np.empty(picks.shape)
+    for h, episodes in enumerate(values):  # each pick of a house resamples its episodes anew
+        where = picks == h
+        draws = rng.integers(0, len(episodes), (int(where.sum()), len(episodes)))
+        means[where] = episodes[draws].mean(axis=1)
+    low, high = (float(v) for v in np.quantile(means.mean(axis=1), [0.025, 0.975]))
+    if pooled is not None:
+        low, high = min(low, pooled[0]), max(high, pooled[1])
+    return [low, high]
 
 
 def summarise(records: list[dict]) -> dict:

@@ -190,7 +190,8 @@ def tables_markdown(parts: list[dict], seconds: float, quick: bool) -> str:
         "",
         f"Generated houses ({size}) against the paper's Gibson test houses; SR and SPL in "
         "percent, averaged over houses; difference = ours - paper; 95 % intervals: a bootstrap "
-        "over the houses (in one house, Wilson's for SR and a bootstrap over episodes for SPL).",
+        "of the houses and of the episodes within each (for SR never narrower than Wilson's "
+        "over the cell's episodes).",
         "",
     ]
     for part in parts:

@@ -11,6 +11,7 @@ import pytest
 from helpers import apartment_scene, flatten, rotate_to_up
 
 from cmn_taichi.cli import main
+from cmn_taichi.evaluation.navigation import TYPICAL_EPISODE
 from cmn_taichi.open3d_loader import import_open3d
 from cmn_taichi.scene.catalog import resolve_house
 from cmn_taichi.sim.world import load_world
@@ -68,19 +69,20 @@ def _check_the_default_outputs(summary: dict, out: Path) -> dict:
         0.3,
         0,
     )
-    assert json.loads((out / "episode_000.json").read_text()) == record
+    k = record["episode"]
+    assert json.loads((out / f"episode_{k:03d}.json").read_text()) == record
     _replayed(record, load_world("test_00"))
     for step in record["trajectory"]:
         assert 0 < step["belief_peak"] <= 1
         assert len(step["estimate"]) == 2
     frames = record["steps"] + 1  # one per step and one of the end
-    with Image.open(out / "animation_000.gif") as gif:
+    with Image.open(out / f"animation_{k:03d}.gif") as gif:
         assert gif.n_frames == frames
         assert gif.size == (800, 450)
-    with Image.open(out / "trajectory_000.png") as figure:
+    with Image.open(out / f"trajectory_{k:03d}.png") as figure:
         assert figure.size[0] > 800
-    if (out / "animation_000.mp4").exists():  # where OpenCV can encode MP4
-        video = cv2.VideoCapture(str(out / "animation_000.mp4"))
+    if (out / f"animation_{k:03d}.mp4").exists():  # where OpenCV can encode MP4
+        video = cv2.VideoCapture(str(out / f"animation_{k:03d}.mp4"))
         assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == frames
         video.release()
     assert sorted(p.name for p in out.iterdir()) == sorted(Path(f).name for f in summary["files"])
@@ -99,10 +101,13 @@ def test_a_short_episode_at_the_defaults_with_its_figure_and_animation(
     assert record["start"] == [9.5385, 4.8315, 0] and record["goal"] == [9.5385, 5.2815]
 
 
-@pytest.mark.slow  # 66-70 s: some 200 steps, each frame of them animated
+@pytest.mark.slow  # 15-20 s: 138 steps, each frame of them animated
 def test_the_default_episode_with_its_figure_and_animation(tmp_path, capsys, taichi_cpu):
+    """With no options, the typical episode (TYPICAL_EPISODE); given anything of the episode,
+    episode 0 as evaluate numbers them."""
     out = tmp_path / "cmn_output"
-    _check_the_default_outputs(_navigate(capsys, "--out", str(out), "--json"), out)
+    record = _check_the_default_outputs(_navigate(capsys, "--out", str(out), "--json"), out)
+    assert record["episode"] == TYPICAL_EPISODE == 1 and record["steps"] == 138
 
 
 @pytest.mark.slow  # 10-11 s: three runs of navigate and three of evaluate

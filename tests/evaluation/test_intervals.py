@@ -28,11 +28,22 @@ def test_one_house_takes_wilson_for_sr():
 
 
 def test_a_bootstrap_over_houses_by_hand():
-    """Two houses, SR 0 and 1: a resample of two houses averages 0, 0.5 or 1 with chances 1/4,
-    1/2, 1/4, so its 2.5 % and 97.5 % quantiles are 0 and 1. Houses that agree give a point."""
+    """Two houses, SR 0 and 1 (each constant within): a resample of two houses averages 0, 0.5
+    or 1 with chances 1/4, 1/2, 1/4, so its 2.5 % and 97.5 % quantiles are 0 and 1 (wider than
+    Wilson's over the 5 episodes). Houses constant within and alike give a point."""
     assert interval(_records({"a": [0, 0, 0], "b": [1, 1]}), "success") == [0.0, 1.0]
-    low, high = interval(_records({"a": [1, 0], "b": [0, 1], "c": [1, 0]}, "spl"), "spl")
-    assert low == high == pytest.approx(0.5)
+    alike = _records({"a": [0.5, 0.5], "b": [0.5], "c": [0.5, 0.5]}, "spl")
+    assert interval(alike, "spl") == pytest.approx([0.5, 0.5])
+
+
+def test_few_episodes_widen_the_interval_even_where_houses_agree():
+    """Three houses of SPL 1, 0 each average 0.5: resampling their episodes spreads it; and 15
+    failures over three houses are never a point for SR but Wilson's 0 of 15 (SciPy's)."""
+    low, high = interval(_records({h: [1.0, 0.0] for h in "abc"}, "spl"), "spl")
+    assert low < 0.5 < high and high - low > 0.3
+    failures = interval(_records({h: [0] * 5 for h in "abc"}), "success")
+    expected = binomtest(0, 15).proportion_ci(confidence_level=0.95, method="wilson")
+    np.testing.assert_allclose(failures, [expected.low, expected.high], atol=1e-12)
 
 
 def test_intervals_hold_the_estimate_and_are_the_same_every_time():

@@ -35,7 +35,8 @@ def test_results_average_the_per_house_means():
     table = markdown_table(results, "CG", ["rnd", "cmn"], ["0.3", "0.4"])
     lines = table.splitlines()
     assert lines[2].startswith("| Method | MPP = 0.3 SR | MPP = 0.3 SPL | n | MPP = 0.4 SR")
-    # RND: 0 of 1 in one house, Wilson's [0, 0.793]; CMN: a bootstrap over two houses of SR
-    # 1 and 1/3 (SPL 0.5 and 0.3) resamples means of 1/3, 2/3 or 1 (0.3, 0.4 or 0.5)
+    # RND: 0 of 1 in one house, Wilson's [0, 0.793] (the SPL of one failure: a point)
     assert lines[4] == "| RND | 0.0% [0.0, 79.3] | 0.0% [0.0, 0.0] | 1 (1) | - | - | 0 |"
-    assert lines[5] == "| CMN | 66.7% [33.3, 100.0] | 40.0% [30.0, 50.0] | 4 (2) | - | - | 0 |"
+    # CMN: its intervals (test_intervals.py) in brackets, and the 4 episodes of 2 houses
+    assert lines[5].startswith("| CMN | 66.7% [") and "| 40.0% [" in lines[5]
+    assert lines[5].endswith("| 4 (2) | - | - | 0 |")

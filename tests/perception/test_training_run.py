@@ -107,6 +107,7 @@ def test_a_run_from_python_trains_the_weights_the_command_trains(tmp_path, data,
     argv = ["train", *options, "--epochs", "1", "--data", str(data), "--out", str(cli), "--json"]
     assert main(argv) == 0
     report = json.loads(capsys.readouterr().out)
+    assert report.pop("made_by")["version"] == cmn.__version__  # the command says who made it
     api_weights = checkpoint.load(spec.out).model.state_dict()
     cli_weights = checkpoint.load(cli).model.state_dict()
     assert api_weights.keys() == cli_weights.keys()

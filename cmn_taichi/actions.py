@@ -21,7 +21,8 @@ UNIT_VECTOR = np.array([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)])  # wo
 
 def heading_index(degrees: float, what: str = "--pose") -> int:
     """The heading (0 east, 1 north, 2 west, 3 south) of ``degrees`` counter-clockwise from
-    east, as options and records give it; ``what`` names it in the error.
+    east (a multiple of 90 in [-360, 360]), as options and records give it; ``what`` names it
+    in the error.
 
     Raises:
         CmnError: not one of the four headings.
@@ -29,7 +30,7 @@ def heading_index(degrees: float, what: str = "--pose") -> int:
     from cmn_taichi.errors import CmnError
 
     quarter = degrees / 90.0
-    if not np.isfinite(quarter) or abs(quarter - round(quarter)) > 1e-6:
+    if not (np.isfinite(quarter) and abs(quarter) <= 4 and abs(quarter - round(quarter)) <= 1e-6):
         raise CmnError(
             f"the robot faces one of four headings (0, 90, 180 or 270 degrees); {what} gives "
             f"{degrees:g}"

@@ -39,3 +39,10 @@ def test_the_library_refuses_what_navigate_refuses(tmp_path, capsys, fields, cli
         cmn.NavigationSpec(**fields)
     assert main(["navigate", *cli, "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.strip() == f"error: {refused.value}"
+
+
+@pytest.mark.parametrize("degrees", [45.0, 1e308, -450.0, float("nan")])
+def test_a_start_heading_that_is_not_one_of_the_four_is_refused(degrees):
+    with pytest.raises(cmn.CmnError, match="one of four headings"):
+        cmn.NavigationSpec(start=(1.0, 1.0, degrees))
+    cmn.NavigationSpec(start=(1.0, 1.0, -90.0))  # south, as 270

@@ -177,7 +177,7 @@ class Navigation:
         if spec.task in IMAGE_TASKS and method.sees_images:  # another MPP's is refused here
             from cmn_taichi.perception.checkpoint import find, load_checked
 
-            model_mpp = method.model_mpp(self.mpp, RunConfig())
+            model_mpp = method.model_mpp(self.mpp, spec.run)
             load_checked(find(model_mpp, spec.model), model_mpp)
 
     def _with_drawing(self, world):

@@ -43,6 +43,8 @@ nav:
       - Perception and Task CI: perception.md
       - Hand-drawn maps: hand-drawn.md
       - MCSE: mcse.md
-  - Results and variants: results.md
+  - Results:
+      - The paper's tables, from the run folders: paper-tables.md
+      - Results and variants: results.md
   - API reference: api.md
   - Development: development.md

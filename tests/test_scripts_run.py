@@ -387,3 +387,27 @@ def test_robustness_runs_every_variant_and_scale_zero_is_cmn(tmp_path):
     assert all(len(_records(folder)) == 1 for folder in folders)
     for name in ("robustness.json", "robustness.md", "robustness.png"):
         assert (out / name).is_file(), name
+
+
+def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
+    """A reproduction folder of one table (Table III's methods and MPPs, one house, two
+    episodes, as evaluate writes it): the page shows its rows beside the paper's, with the
+    run's stamp and the page's own."""
+    folder = tmp_path / "paper"
+    argv = [sys.executable, "-m", "cmn_taichi", "evaluate", "--task", "CG", "--method", "rmn,cmn"]
+    argv += ["--houses", "1", "--episodes", "2", "--out", str(folder / "table_III")]
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
+    env["TI_SKIP_VERSION_CHECK"] = "ON"
+    assert subprocess.run(argv, env=env, capture_output=True, timeout=600).returncode == 0
+    out = tmp_path / "page.md"
+    shown = run_json("results_page", str(folder), "--out", str(out))
+    rows = shown["tables"]["III"]
+    assert [(r["method"], r["mpp"]) for r in rows] == [
+        (m, mpp) for m in ("rmn", "cmn") for mpp in MPPS
+    ]
+    assert all(r["episodes"] == 2 and r["houses"] == 1 for r in rows)
+    text = out.read_text()
+    for row in rows:
+        assert f"| {row['mpp']} | {row['sr']:.1f} | {row['paper_sr']:.1f} |" in text
+    assert shown["run_made_by"]["III"]["version"] == shown["made_by"]["version"]
+    assert "written from the run's folders" in text and shown["made_by"]["date"] in text

@@ -35,6 +35,9 @@ nav:
       - The command line: cli.md
       - Every command and option: cli-reference.md
       - The Python API: python-api.md
+      - Your own data: own-data.md
+      - Habitat's scenes and episodes: habitat.md
+      - A real robot's terms: real-robot.md
       - The paper reproduced, here or on a cluster: reproduce.md
   - Concepts:
       - The world the robot lives in: world.md

@@ -399,8 +399,9 @@ def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
     env["TI_SKIP_VERSION_CHECK"] = "ON"
     assert subprocess.run(argv, env=env, capture_output=True, timeout=600).returncode == 0
-    out = tmp_path / "page.md"
-    shown = run_json("results_page", str(folder), "--out", str(out))
+    out, readme = tmp_path / "page.md", tmp_path / "README.md"
+    readme.write_text("# A README\n\n<!-- paper-tables -->\nold\n<!-- /paper-tables -->\n\nend\n")
+    shown = run_json("results_page", str(folder), "--out", str(out), "--readme", str(readme))
     rows = shown["tables"]["III"]
     assert [(r["method"], r["mpp"]) for r in rows] == [
         (m, mpp) for m in ("rmn", "cmn") for mpp in MPPS
@@ -411,3 +412,8 @@ def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
         assert f"| {row['mpp']} | {row['sr']:.1f} | {row['paper_sr']:.1f} |" in text
     assert shown["run_made_by"]["III"]["version"] == shown["made_by"]["version"]
     assert "written from the run's folders" in text and shown["made_by"]["date"] in text
+    headline = readme.read_text()
+    assert "old" not in headline and headline.endswith("<!-- /paper-tables -->\n\nend\n")
+    for row in rows:
+        low, high = row["sr_interval"]
+        assert f"| {row['mpp']} | {row['sr']:.1f} [{low:.1f}-{high:.1f}] |" in headline

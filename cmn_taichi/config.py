@@ -92,6 +92,13 @@ MAX_HORIZON = 100_000  # [steps]: 15 km of forward steps, more than any building
 MAX_SEED = 2**32 - 1  # as NumPy's and torch's own
 MAX_SAMPLES = 1_000_000  # a million panoramas take 77 GB to train on
 MAX_THREADS = 1024
+# navigate's episodes: the first one's index (an evaluation's episodes per house and MPP, at most)
+MAX_FIRST = 100_000
+TYPICAL_EPISODE = 1
+"""The episode ``navigate`` shows with no options: the first of seed 0 on test_00 (Task CI, CMN,
+MPP 0.3) whose step count lies in the middle half of the first 24 episodes' (their quartiles 86
+and 184 steps; episode 0 takes 494, episode 1 138). Episode 0, the long one whose belief is
+misled for 130 steps, stays the README's example of a hard episode."""
 
 
 @dataclass(frozen=True)

@@ -29,9 +29,7 @@ from cmn_taichi.config import (
     RunConfig,
 )
 from cmn_taichi.errors import CmnError
-from cmn_taichi.folders import check_output_folder, check_writable  # noqa: F401 (the commands')
 from cmn_taichi.scene.loading import UNITS
-from cmn_taichi.scene.mesh import mesh_frame  # noqa: F401 (the commands')
 
 # --------------------------------------------------------------------------------------------
 # Option values, checked at parse time: every numeric option takes one of these types

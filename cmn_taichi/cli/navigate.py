@@ -39,12 +39,13 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import (
     HD_MPP,
+    MAX_FIRST,
     TASKS,
+    TYPICAL_EPISODE,
     NavigableConfig,
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
-from cmn_taichi.evaluation.navigation import MAX_FIRST, TYPICAL_EPISODE
 from cmn_taichi.folders import check_output_folder
 from cmn_taichi.scene.mesh import mesh_frame
 
@@ -193,7 +194,7 @@ def run(args: argparse.Namespace) -> int:
 
     began = time.perf_counter()
     navigation = Navigation(spec_of(args))
-    files = _output_files(args)  # existing outputs are refused here, before any work
+    files = _output_files(args, navigation.spec.first)  # existing outputs refused, before work
     navigation.prepare()
     world = navigation.world
     note_navmesh(world)
@@ -280,11 +281,11 @@ def _first_episode(args: argparse.Namespace) -> int:
     return TYPICAL_EPISODE if untouched else 0
 
 
-def _output_files(args: argparse.Namespace) -> list[dict[str, Path]]:
-    """Each episode's output files, none of which may exist unless --force."""
+def _output_files(args: argparse.Namespace, first: int) -> list[dict[str, Path]]:
+    """The output files of each episode, ``first`` onwards, none of which may exist unless
+    --force."""
     check_output_folder(args.out)
     files = []
-    first = _first_episode(args)
     for i in range(first, first + args.episodes):
         paths = {"record": args.out / f"episode_{i:03d}.json"}
         if args.figures:

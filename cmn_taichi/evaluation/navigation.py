@@ -17,18 +17,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cmn_taichi.config import HD_MPP, IMAGE_TASKS, CoarseMapConfig, RunConfig
+from cmn_taichi.config import HD_MPP, IMAGE_TASKS, MAX_FIRST, CoarseMapConfig, RunConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.sim.world_spec import WorldSpec
 
 DEFAULT_MPP = 0.3
-MAX_FIRST = 100_000  # an evaluation's episodes per house and MPP, at most
-TYPICAL_EPISODE = 1
-"""The episode ``navigate`` shows with no options: the first of seed 0 on test_00 (Task CI, CMN,
-MPP 0.3) whose step count lies in the middle half of the first 24 episodes' (their quartiles 86
-and 184 steps; episode 0 takes 494, episode 1 138). Episode 0, the long one whose belief is
-misled for 130 steps, stays the README's example of a hard episode."""
 
 if TYPE_CHECKING:
     from collections.abc import Callable

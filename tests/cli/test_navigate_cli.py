@@ -11,7 +11,7 @@ import pytest
 from helpers import apartment_scene, flatten, rotate_to_up
 
 from cmn_taichi.cli import main
-from cmn_taichi.evaluation.navigation import TYPICAL_EPISODE
+from cmn_taichi.config import TYPICAL_EPISODE
 from cmn_taichi.open3d_loader import import_open3d
 from cmn_taichi.scene.catalog import resolve_house
 from cmn_taichi.sim.world import load_world

@@ -88,6 +88,26 @@ def shape_error(value: Any, shape: dict[str, type | tuple]) -> str | None:
     return None
 
 
+def spec_fields(data: Any, spec: type, name: str) -> dict:
+    """``data``, the JSON of a ``name`` (the dataclass ``spec``, as its ``to_json`` writes it),
+    as a dict to build one from.
+
+    Raises:
+        CmnError: ``data`` is not a JSON object, or names a field ``spec`` lacks.
+    """
+    from dataclasses import fields
+
+    from cmn_taichi.errors import CmnError
+
+    if not isinstance(data, dict):
+        article = "an" if name[0] in "aeiou" else "a"
+        raise CmnError(f"{article} {name} is a JSON object")
+    unknown = sorted(set(data) - {f.name for f in fields(spec)})
+    if unknown:
+        raise CmnError(f"unknown {name} field {unknown[0]!r}")
+    return dict(data)
+
+
 def canonical(value: Any) -> Any:
     """``value`` as it reads back from JSON (tuples as lists, keys as strings), the one form in
     which what a run was is compared with what a file says it was."""

@@ -129,3 +129,19 @@ class TurnsInPlace:
 
     def state(self):
         return AgentState()
+
+
+def write_tiny_datasets(folder: Path) -> Path:
+    """The train, val and test datasets (40, 9 and 9 samples at MPP 0.5, the seeds ``train``
+    draws them from) that a tiny ``train`` run looks for, rendered in a 4 x 3 m room, so that
+    the run finds them finished and renders nothing. Taichi must be initialised."""
+    from cmn_taichi.perception.dataset import plan, write_dataset
+    from cmn_taichi.perception.training_run import DATA_SEEDS
+    from cmn_taichi.scene.loading import mesh_from_scene
+    from cmn_taichi.sim.world import World
+
+    world = World("room", mesh_from_scene(room_scene(width=4.0, depth=3.0), up="z"))
+    for split, samples in (("train", 40), ("val", 9), ("test", 9)):
+        manifest = plan(split, 0.5, samples, DATA_SEEDS[split])
+        write_dataset(folder / f"{split}_0.5", manifest, load_world=lambda name: world)
+    return folder

@@ -20,8 +20,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import CROP_AT
 from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
-from cmn_taichi.perception.training_run import (  # noqa: F401 (DATA_SEEDS: the tests')
-    DATA_SEEDS,
+from cmn_taichi.perception.training_run import (
     MAX_EPOCHS,
     TrainingRun,
     TrainingSpec,

@@ -33,6 +33,7 @@ from cmn_taichi.config import (
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
 from cmn_taichi.evaluation.report import mpp_key
+from cmn_taichi.files import spec_fields
 from cmn_taichi.sim.world_spec import WorldSpec
 
 VARIANT_FIELDS = (
@@ -282,13 +283,7 @@ class EvaluationSpec:
         Raises:
             CmnError: an unknown field, or a value of the wrong kind.
         """
-        if not isinstance(data, dict):
-            raise CmnError("an evaluation spec is a JSON object")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise CmnError(f"unknown evaluation spec field {unknown[0]!r}")
-        values = dict(data)
+        values = spec_fields(data, cls, "evaluation spec")
         try:
             if "run" in values:
                 run = values["run"]

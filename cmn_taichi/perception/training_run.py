@@ -27,6 +27,7 @@ from pathlib import Path
 
 from cmn_taichi.config import CROP_AT, MAX_SAMPLES, MAX_SEED, MAX_THREADS, TrainConfig
 from cmn_taichi.errors import CmnError
+from cmn_taichi.files import spec_fields
 from cmn_taichi.folders import check_writable, checkpoint_lock, hold
 from cmn_taichi.perception.inputs import ARCHITECTURE_NAMES
 
@@ -152,15 +153,9 @@ class TrainingSpec:
         Raises:
             CmnError: an unknown or missing field, or a value of the wrong kind.
         """
-        if not isinstance(data, dict):
-            raise CmnError("a training spec is a JSON object")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise CmnError(f"unknown training spec field {unknown[0]!r}")
-        if "out" not in data:
+        values = spec_fields(data, cls, "training spec")
+        if "out" not in values:
             raise CmnError("a training spec names its checkpoint: 'out'")
-        values = dict(data)
         try:
             values["out"] = Path(values["out"])
             if "data" in values:

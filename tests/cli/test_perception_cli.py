@@ -6,10 +6,9 @@ import json
 import numpy as np
 import pytest
 import torch
-from helpers import room_scene
+from helpers import write_tiny_datasets
 
 from cmn_taichi.cli import main
-from cmn_taichi.cli.train import DATA_SEEDS
 from cmn_taichi.perception import checkpoint
 
 
@@ -17,16 +16,7 @@ from cmn_taichi.perception import checkpoint
 def data(tmp_path_factory, taichi_cpu):
     """The train, val and test datasets the train command looks for, rendered in a small room
     (so that the command finds them finished and renders nothing)."""
-    from cmn_taichi.perception.dataset import plan, write_dataset
-    from cmn_taichi.scene.loading import mesh_from_scene
-    from cmn_taichi.sim.world import World
-
-    world = World("room", mesh_from_scene(room_scene(width=4.0, depth=3.0), up="z"))
-    folder = tmp_path_factory.mktemp("data")
-    for split, samples in (("train", 40), ("val", 9), ("test", 9)):
-        manifest = plan(split, 0.5, samples, DATA_SEEDS[split])
-        write_dataset(folder / f"{split}_0.5", manifest, load_world=lambda name: world)
-    return folder
+    return write_tiny_datasets(tmp_path_factory.mktemp("data"))
 
 
 TINY = ["--mpp", "0.5", "--samples", "40", "--val-samples", "9", "--test-samples", "9"]

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 import torch
-from helpers import room_scene
+from helpers import write_tiny_datasets
 
 import cmn_taichi as cmn
 from cmn_taichi.cli import main
 from cmn_taichi.errors import CmnError
 from cmn_taichi.perception import checkpoint
-from cmn_taichi.perception.training_run import DATA_SEEDS, TrainingRun, TrainingSpec
+from cmn_taichi.perception.training_run import TrainingRun, TrainingSpec
 
 TINY = {"mpp": 0.5, "samples": 40, "val_samples": 9, "test_samples": 9, "epochs": 1}
 TIMINGS = ("train_seconds", "wall_seconds", "seconds")
@@ -22,16 +22,7 @@ TIMINGS = ("train_seconds", "wall_seconds", "seconds")
 @pytest.fixture(scope="module")
 def data(tmp_path_factory, taichi_cpu):
     """The datasets a tiny run looks for, rendered in a small room (none is rendered there)."""
-    from cmn_taichi.perception.dataset import plan, write_dataset
-    from cmn_taichi.scene.loading import mesh_from_scene
-    from cmn_taichi.sim.world import World
-
-    world = World("room", mesh_from_scene(room_scene(width=4.0, depth=3.0), up="z"))
-    folder = tmp_path_factory.mktemp("data")
-    for split, samples in (("train", 40), ("val", 9), ("test", 9)):
-        manifest = plan(split, 0.5, samples, DATA_SEEDS[split])
-        write_dataset(folder / f"{split}_0.5", manifest, load_world=lambda name: world)
-    return folder
+    return write_tiny_datasets(tmp_path_factory.mktemp("data"))
 
 
 def test_the_spec_refuses_what_the_command_refuses_with_its_line(tmp_path, capsys):

@@ -49,7 +49,6 @@ _PUBLIC = {
     "NavigationSpec": "cmn_taichi.evaluation.navigation",
     "Navigation": "cmn_taichi.evaluation.navigation",
     "navigate": "cmn_taichi.evaluation.navigation",
-    "draw_episodes": "cmn_taichi.evaluation.navigation",
     "episode_record": "cmn_taichi.evaluation.navigation",
     # training the local-occupancy predictor
     "TrainingSpec": "cmn_taichi.perception.training_run",

@@ -27,10 +27,9 @@ DEFAULT_MPP = 0.3
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from cmn_taichi.config import EnvConfig
     from cmn_taichi.evaluation.recorders import Recorder, Step, StepRecorder
     from cmn_taichi.evaluation.runner import EpisodeResult
-    from cmn_taichi.sim.episodes import Episode, Pose
+    from cmn_taichi.sim.episodes import Episode
 
 
 @dataclass(frozen=True)
@@ -204,6 +203,7 @@ class Navigation:
         Raises:
             CmnError: a given start, goal or goal cell that no episode can hold.
         """
+        from cmn_taichi.evaluation.runs import episode_set
         from cmn_taichi.sim.episodes import Pose
 
         spec, world = self.spec, self.world
@@ -223,15 +223,9 @@ class Navigation:
             goal = world.from_file_frame(*spec.goal)
         elif goal_cell is not None:
             goal = goal_in_cell(world, self.coarse_map, *goal_cell)
-        drawn = draw_episodes(
-            world,
-            self.coarse_map,
-            spec.run.env,
-            spec.seed,
-            self.mpp,
-            spec.first + spec.episodes,
-            start,
-            goal,
+        count = spec.first + spec.episodes
+        drawn = episode_set(
+            world, self.task, self.mpp, count, spec.seed, spec.run, None, start, goal
         )
         self.episodes = drawn[spec.first :]
         self.env, runs = navigate(
@@ -299,26 +293,6 @@ def goal_in_cell(world, coarse_map, row: int, col: int) -> tuple[float, float]:
     cx, cy = spec.cell_to_world(row, col)
     best = inside[np.argmin(np.hypot(x[inside] - cx, y[inside] - cy))]
     return float(x[best]), float(y[best])
-
-
-def draw_episodes(
-    world,
-    coarse_map,
-    env: EnvConfig,
-    seed: int,
-    mpp: float,
-    count: int,
-    start: Pose | None = None,
-    goal: tuple[float, float] | None = None,
-) -> list[Episode]:
-    """``count`` episodes drawn from ``seed`` as an evaluation of ``world`` at ``mpp`` draws
-    them, with ``start`` or ``goal`` (world frame) kept where given."""
-    from cmn_taichi.evaluation.seeds import episode_seed
-    from cmn_taichi.sim.episodes import EpisodeSampler
-
-    rng = np.random.default_rng(episode_seed(seed, world.name, mpp))
-    sampler = EpisodeSampler(world, coarse_map, env)
-    return [sampler.sample(rng, start, goal) for _ in range(count)]
 
 
 @dataclass

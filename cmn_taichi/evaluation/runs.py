@@ -15,7 +15,7 @@ from cmn_taichi.config import IMAGE_TASKS, RunConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import MethodSpec, method
 from cmn_taichi.maps.coarse import OccupancyMap
-from cmn_taichi.sim.episodes import Episode
+from cmn_taichi.sim.episodes import Episode, Pose
 from cmn_taichi.sim.world import World
 
 if TYPE_CHECKING:  # the env and the agents load Gymnasium and Taichi's kernels: only when run
@@ -59,15 +59,18 @@ def episode_set(
     seed: int,
     configs: RunConfig = RunConfig(),
     progress: Callable[[int], None] | None = None,
+    start: Pose | None = None,
+    goal: tuple[float, float] | None = None,
 ) -> list[Episode]:
     """The ``count`` episodes of one (house, task map) drawn from their own seed: the same for
-    every method, so that all methods face the same episodes (``progress(k)``: k drawn)."""
+    every method, so that all methods face the same episodes (``progress(k)``: k drawn); a
+    given ``start`` or ``goal`` (world frame) is kept in each, as ``navigate`` gives them."""
     from cmn_taichi.evaluation.seeds import episode_seed
     from cmn_taichi.sim.episodes import EpisodeSampler
 
     rng = np.random.default_rng(episode_seed(seed, world.name, mpp))
     sampler = EpisodeSampler(world, task_map(world, task, mpp), configs.env)
-    return sampler.sample_many(count, rng, progress)
+    return sampler.sample_many(count, rng, progress, start, goal)
 
 
 @dataclass

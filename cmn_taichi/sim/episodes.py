@@ -154,13 +154,18 @@ class EpisodeSampler:
         return Episode(Pose(*start, heading), goal, length, geodesic)
 
     def sample_many(
-        self, count: int, rng: np.random.Generator, progress: Callable[[int], None] | None = None
+        self,
+        count: int,
+        rng: np.random.Generator,
+        progress: Callable[[int], None] | None = None,
+        start: Pose | None = None,
+        goal: tuple[float, float] | None = None,
     ) -> list[Episode]:
-        """``count`` episodes drawn one after another from ``rng``; ``progress(k)`` is told of
-        each k-th drawn."""
+        """``count`` episodes drawn one after another from ``rng``, each keeping ``start`` or
+        ``goal`` where given (see :meth:`sample`); ``progress(k)`` is told of each k-th drawn."""
         episodes = []
         for k in range(count):
-            episodes.append(self.sample(rng))
+            episodes.append(self.sample(rng, start, goal))
             if progress is not None:
                 progress(k + 1)
         return episodes

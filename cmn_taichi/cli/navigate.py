@@ -4,7 +4,6 @@ the episode as a figure (like the paper's Fig. 5), an animation and a JSON recor
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -46,7 +45,6 @@ from cmn_taichi.config import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
-from cmn_taichi.folders import check_output_folder
 from cmn_taichi.scene.mesh import mesh_frame
 
 DEFAULT_MPP = 0.3
@@ -194,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
 
     began = time.perf_counter()
     navigation = Navigation(spec_of(args))
-    files = _output_files(args, navigation.spec.first)  # existing outputs refused, before work
+    files = navigation.output_files(args.out, args.figures, args.force)  # before any work
     navigation.prepare()
     world = navigation.world
     note_navmesh(world)
@@ -208,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
         args.figures, lambda steps: _Progress(world, steps, args.episodes, args.json)
     )
     records = navigation.records(runs)
-    written = _write(args, navigation, records, runs, files)
+    written = navigation.write(records, runs, files)
     seconds = time.perf_counter() - began
     lines = [outcome(r) for r in records]
     lines.append(f"wrote {', '.join(str(p) for p in written)} in {seconds:.0f} s")
@@ -281,30 +279,6 @@ def _first_episode(args: argparse.Namespace) -> int:
     return TYPICAL_EPISODE if untouched else 0
 
 
-def _output_files(args: argparse.Namespace, first: int) -> list[dict[str, Path]]:
-    """The output files of each episode, ``first`` onwards, none of which may exist unless
-    --force."""
-    check_output_folder(args.out)
-    files = []
-    for i in range(first, first + args.episodes):
-        paths = {"record": args.out / f"episode_{i:03d}.json"}
-        if args.figures:
-            paths["figure"] = args.out / f"trajectory_{i:03d}.png"
-            paths["gif"] = args.out / f"animation_{i:03d}.gif"
-            paths["mp4"] = args.out / f"animation_{i:03d}.mp4"
-        files.append(paths)
-    existing = [p for paths in files for p in paths.values() if p.exists()]
-    if existing and not args.force:
-        more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
-        raise CmnError(
-            f"{existing[0]} exists{more}; pass --force to replace it, or choose another --out"
-        )
-    folders = [p for p in existing if p.is_dir()]
-    if folders:
-        raise CmnError(f"{folders[0]} is a folder; choose another --out")
-    return files
-
-
 class _Progress:
     """A line per step for one episode; a progress bar of finished episodes for several (a
     recorder, after ``steps``, which it reads)."""
@@ -346,20 +320,3 @@ class _Progress:
 
 
 _HEADINGS = ("east", "north", "west", "south")
-
-
-def _write(args, navigation, records, runs, files) -> list[Path]:
-    """Write each episode's record, figure and animation; the files written."""
-    from cmn_taichi.evaluation.navigation import write_pictures
-    from cmn_taichi.files import write_atomically
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
-    for record, run, paths in zip(records, runs, files, strict=True):
-        write_atomically(paths["record"], json.dumps(record, indent=1) + "\n")
-        written.append(paths["record"])
-        if args.figures:
-            written += write_pictures(
-                navigation.world, navigation.env, record, run, paths, args.tree_depth
-            )
-    return written

@@ -266,6 +266,56 @@ class Navigation:
             for i, run in enumerate(runs)
         ]
 
+    def output_files(self, out: Path, pictures: bool, force: bool = False) -> list[dict[str, Path]]:
+        """The files of each episode in ``out``: its ``record`` and, with ``pictures``, its
+        ``figure``, ``gif`` and ``mp4``; checked before any work.
+
+        Raises:
+            CmnError: ``out`` not a folder we may write into, or one of the files already there
+                (unless ``force``) or a folder.
+        """
+        from cmn_taichi.folders import check_output_folder
+
+        check_output_folder(out)
+        files = []
+        for i in range(self.spec.first, self.spec.first + self.spec.episodes):
+            paths = {"record": out / f"episode_{i:03d}.json"}
+            if pictures:
+                paths["figure"] = out / f"trajectory_{i:03d}.png"
+                paths["gif"] = out / f"animation_{i:03d}.gif"
+                paths["mp4"] = out / f"animation_{i:03d}.mp4"
+            files.append(paths)
+        existing = [p for paths in files for p in paths.values() if p.exists()]
+        if existing and not force:
+            more = f" (and {len(existing) - 1} more)" if len(existing) > 1 else ""
+            raise CmnError(
+                f"{existing[0]} exists{more}; pass --force to replace it, or choose another --out"
+            )
+        folders = [p for p in existing if p.is_dir()]
+        if folders:
+            raise CmnError(f"{folders[0]} is a folder; choose another --out")
+        return files
+
+    def write(
+        self, records: list[dict], runs: list[NavigatedEpisode], files: list[dict[str, Path]]
+    ) -> list[Path]:
+        """Write each episode's record and, where :meth:`output_files` named them, its figure
+        and animation; the files written."""
+        import json
+
+        from cmn_taichi.files import write_atomically
+
+        written: list[Path] = []
+        for record, run, paths in zip(records, runs, files, strict=True):
+            paths["record"].parent.mkdir(parents=True, exist_ok=True)
+            write_atomically(paths["record"], json.dumps(record, indent=1) + "\n")
+            written.append(paths["record"])
+            if "figure" in paths:
+                written += write_pictures(
+                    self.world, self.env, record, run, paths, self.spec.run.agent.tree_depth
+                )
+        return written
+
 
 def goal_in_cell(world, coarse_map, row: int, col: int) -> tuple[float, float]:
     """The world point of the goal given as the free cell (``row``, ``col``) of ``coarse_map``:

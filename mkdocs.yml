@@ -49,5 +49,6 @@ nav:
   - Results:
       - The paper's tables, from the run folders: paper-tables.md
       - Results and variants: results.md
+      - Benchmarks: benchmarks.md
   - API reference: api.md
   - Development: development.md

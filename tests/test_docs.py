@@ -1,4 +1,5 @@
-"""The documentation: every Python example of the README and of docs/ runs as written, and the
+"""The documentation: every Python example of the README and of docs/ runs as written, every
+command line they show names real options (and parses, where it has no placeholder), and the
 site builds in strict mode (a broken link, a missing reference or a page left out of the
 navigation fails it) with every command and option in its command-line reference."""
 
@@ -91,3 +92,80 @@ def test_the_site_builds_strictly_with_every_option(tmp_path):
             if action.help != argparse.SUPPRESS:
                 for option in action.option_strings:
                     assert f"<code>{option}" in reference or f" {option}" in reference, option
+
+
+def _command_lines(path: Path) -> list[str]:
+    """The command lines of a page that begin with a subcommand (``python -m cmn_taichi`` or
+    not): each line of its code blocks, and its inline code, split at ``&&``, ``;`` and ``|``."""
+    text = path.read_text()
+    fenced = re.findall(r"^```[a-z]*\n(.*?)^```", text, flags=re.S | re.M)
+    prose = re.sub(r"^```[a-z]*\n.*?^```", "", text, flags=re.S | re.M)
+    lines = [line for block in fenced for line in block.replace("\\\n", " ").splitlines()]
+    spans = re.findall(r"`([^`]+)`", prose.replace("\\|", "|"))  # a table's escaped bars
+    lines += [span.replace("\n", " ") for span in spans]
+    found = []
+    for line in lines:
+        for part in re.split(r"\s*(?:&&|;|\|\|?)\s*", line.strip().removeprefix("$ ")):
+            part = part.split(" #")[0].removeprefix("python -m cmn_taichi").strip()
+            if part.split(" ")[0] in _SUBCOMMANDS and " " in part:
+                found.append(part)
+    return found
+
+
+_SUBCOMMANDS = "navigate houses maps render dataset train predict evaluate reproduce models".split()
+
+
+_LITERALS = {"CG", "CI", "HD", "II", "III", "IV"}  # capitals that are values, not placeholders
+
+
+def _parser_of(parser: argparse.ArgumentParser, words: list[str]) -> argparse.ArgumentParser:
+    """The (sub)parser that ``words`` name: ``maps import`` and ``houses show`` included."""
+    for word in words:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs or word not in subs[0].choices:
+            break
+        parser = subs[0].choices[word]
+    return parser
+
+
+def test_every_command_line_of_the_pages_names_real_options():
+    """Every option a page shows after a subcommand is one of that subcommand's, and every
+    command line without a placeholder (``M``, ``DIR``, ``[...]``, ``{a,b}``, ``...``) parses as
+    written (a fragment may leave out required options or end on the option it names), so that a
+    renamed option or a value the command refuses cannot stay in the documentation."""
+    import contextlib
+    import io
+    import shlex
+
+    from cmn_taichi.cli import build_parser
+    from cmn_taichi.cli.common import join_negative_values
+    from cmn_taichi.cli.maps_import import NAME
+
+    parser = build_parser()
+    checked = parsed = 0
+    for page in PAGES:
+        for line in _command_lines(page):
+            words = shlex.split(line.replace("\\", "/"))
+            if words[:2] == ["maps", "import"]:
+                words = [NAME, *words[2:]]
+            sub = _parser_of(parser, words)
+            known = {o for a in sub._actions for o in a.option_strings}
+            for word in words:
+                option = word.split("=")[0]
+                if re.fullmatch(r"\[?--[a-z][a-z0-9-]*", option):
+                    assert option.lstrip("[") in known, f"{page.name}: {line}: {option}"
+                    checked += 1
+            placeholders = re.findall(r"(?:^|[\s=,])([A-Z][A-Z_]*)(?:\.\w+)?(?=$|[\s,])", line)
+            if re.search(r"[\[{]|\.\.\.", line) or set(placeholders) - _LITERALS:
+                continue  # a synopsis
+            error = io.StringIO()
+            try:
+                with contextlib.redirect_stderr(error), contextlib.redirect_stdout(io.StringIO()):
+                    parser.parse_args(join_negative_values(words))
+            except SystemExit as stop:
+                message = error.getvalue()
+                mention = f"argument {words[-1]}: expected one argument" in message
+                if stop.code and "required" not in message and not mention:
+                    raise AssertionError(f"{page.name}: {line}: {message.strip()}") from None
+            parsed += 1
+    assert checked > 120 and parsed > 50, (checked, parsed)

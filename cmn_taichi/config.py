@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -88,6 +89,12 @@ HEADINGS = ("known", "unknown")
 CROP_AT = ("sample", "nearest-free")
 CELL_OFFSETS = ("sample", "authors")
 MAX_HORIZON = 100_000  # [steps]: 15 km of forward steps, more than any building asks
+HORIZON_SCALE = 13.0
+"""The steps a scaled horizon allows per forward step of the trip (``--max-steps scaled``):
+the paper's 500 steps over the 37 forward steps (5.6 m) of the median geodesic distance of our
+test houses' episodes (Task CG, MPP 0.3 / 0.4 / 0.5, 2,700 episodes, seed 0; houses built to the
+dimensions of real homes). A trip through a building then gets the allowance per metre that the
+paper's typical trip through a home gets, and never less than the paper's horizon."""
 # counts bounded where they are given (an option, a spec), so that a mistyped one fails at once
 MAX_SEED = 2**32 - 1  # as NumPy's and torch's own
 MAX_SAMPLES = 1_000_000  # a million panoramas take 77 GB to train on
@@ -107,7 +114,13 @@ class EnvConfig:
 
     forward_step: float = 0.15  # move_forward [m]
     goal_radius: float = 0.4  # success within this distance of the goal after a step [m]
-    horizon: int = 500  # [steps]
+    horizon: int = 500  # [steps]; the least one, with a horizon_scale
+    # > 0: each episode's horizon grows with its trip, max(horizon, ceil(horizon_scale * its
+    # geodesic distance / forward_step)), at most MAX_HORIZON; 0: the fixed horizon (the paper's)
+    horizon_scale: float = 0.0
+    # episodes drawn only where the start's geodesic distance to the goal lies in [min, max] [m]
+    # (as PointNav sets split easy, medium and hard); None: any distance (the paper's)
+    geodesic_range: tuple[float, float] | None = None
     sliding: bool = True  # a blocked forward step slides along the obstacle (Habitat's agents)
     grid_observation_size: int = 3  # Task CG: n x n coarse cells around the robot [cells]
     max_sampling_tries: int = 10_000  # start/goal draws before episode sampling gives up
@@ -131,6 +144,25 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, int) and 1 <= self.horizon <= MAX_HORIZON):
             raise CmnError(f"the horizon must be 1 to {MAX_HORIZON:,} steps, got {self.horizon!r}")
+        if not (np.isfinite(self.horizon_scale) and 0 <= self.horizon_scale <= 1000):
+            raise CmnError(
+                f"the horizon scale must be 0 (a fixed horizon) to 1000 steps per forward step "
+                f"of the trip, got {self.horizon_scale!r}"
+            )
+        if self.geodesic_range is not None:
+            try:  # a list, as JSON gives it, is kept as a tuple
+                low, high = (float(v) for v in self.geodesic_range)
+            except (TypeError, ValueError):
+                raise CmnError(
+                    f"the geodesic range must be two distances MIN, MAX [m], got "
+                    f"{self.geodesic_range!r}"
+                ) from None
+            object.__setattr__(self, "geodesic_range", (low, high))
+            if not (np.isfinite(low) and np.isfinite(high) and 0 <= low < high):
+                raise CmnError(
+                    f"the geodesic range must be MIN < MAX, both finite and >= 0 [m], got "
+                    f"{low:g}, {high:g}"
+                )
         if self.actuation_noise not in ACTUATION_NOISES:
             raise CmnError(
                 f"unknown actuation noise {self.actuation_noise!r}; use "
@@ -155,6 +187,14 @@ class EnvConfig:
             raise CmnError(f"unknown crop placement {self.crop_at!r}; use {' or '.join(CROP_AT)}")
         if self.cell_offset not in CELL_OFFSETS:
             raise CmnError(f"unknown cell offset {self.cell_offset!r}; use sample or authors")
+
+    def episode_horizon(self, geodesic_distance: float) -> int:
+        """The horizon of an episode whose start lies ``geodesic_distance`` [m] from its goal:
+        ``horizon``, or with a ``horizon_scale``, the larger of it and the scaled trip."""
+        if self.horizon_scale == 0:
+            return self.horizon
+        trip = self.horizon_scale * geodesic_distance / self.forward_step
+        return int(min(MAX_HORIZON, max(self.horizon, math.ceil(round(trip, 6)))))
 
 
 @dataclass(frozen=True)

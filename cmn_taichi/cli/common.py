@@ -16,6 +16,8 @@ from cmn_taichi.config import (
     COARSE_METHODS,
     CROP_AT,
     HEADINGS,
+    HORIZON_SCALE,
+    MAX_HORIZON,
     MAX_SAMPLES,
     MAX_SEED,
     MAX_THREADS,
@@ -199,17 +201,47 @@ def house_of(args: argparse.Namespace):
 
 
 def add_max_steps_option(parser) -> None:
-    """``--max-steps``, the horizon: an episode that has not stopped ends after this many
-    steps."""
-    from cmn_taichi.config import MAX_HORIZON
-
+    """``--max-steps``, the horizon (a number, or ``scaled`` with the trip), and
+    ``--geodesic-range``, the band of trip lengths episodes are drawn in."""
     parser.add_argument(
         "--max-steps",
-        type=integer(1, MAX_HORIZON, "15 km of forward steps"),
+        type=max_steps,
         default=EnvConfig.horizon,
         help="the horizon: an episode not stopped ends after this many steps (default "
-        "%(default)s, the paper's)",
+        f"%(default)s, the paper's); scaled: {HORIZON_SCALE:g} steps per forward step of the "
+        "episode's geodesic distance, never under 500 (the paper's 500 over the median trip "
+        "of our houses, so that a trip through a large building gets the allowance of a "
+        "typical one through a home)",
     )
+    parser.add_argument(
+        "--geodesic-range",
+        metavar="MIN,MAX",
+        type=geodesic_range,
+        default=None,
+        help="draw only episodes whose geodesic distance from start to goal lies in MIN-MAX "
+        "metres, as PointNav sets split easy, medium and hard (default: any)",
+    )
+
+
+def max_steps(text: str) -> int | str:
+    """A horizon of ``--max-steps``: 1 to MAX_HORIZON steps, or ``scaled``."""
+    if text == "scaled":
+        return text
+    try:
+        return integer(1, MAX_HORIZON, "15 km of forward steps")(text)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} (or scaled)") from None
+
+
+def geodesic_range(text: str) -> tuple[float, float]:
+    """``MIN,MAX`` [m] of ``--geodesic-range``: finite, 0 <= MIN < MAX."""
+    try:
+        low, high = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not MIN,MAX in metres: {text!r}") from None
+    if not (np.isfinite(low) and np.isfinite(high) and 0 <= low < high):
+        raise argparse.ArgumentTypeError(f"MIN,MAX must be finite with 0 <= MIN < MAX: {text!r}")
+    return low, high
 
 
 def add_mesh_argument(parser: argparse.ArgumentParser) -> None:
@@ -366,7 +398,9 @@ def run_config(args: argparse.Namespace) -> RunConfig:
             EnvConfig(
                 sliding=not args.no_sliding,
                 spl_reference=args.spl_reference,
-                horizon=args.max_steps,
+                horizon=EnvConfig.horizon if args.max_steps == "scaled" else args.max_steps,
+                horizon_scale=HORIZON_SCALE if args.max_steps == "scaled" else 0.0,
+                geodesic_range=args.geodesic_range,
             ),
         ),
         AgentConfig(

@@ -46,10 +46,12 @@ VARIANT_FIELDS = (
     "actuation_noise_scale",
     "compass",
     "heading",
+    "horizon_scale",
+    "geodesic_range",
 )
-"""Options that vary the method or the robot (the authors' code's choices, eq. 1's p, a real
-robot's terms), kept in run.json where a run takes them (and out of the code's digest, whose
-defaults they do not change)."""
+"""Options that vary the method, the robot or the episodes (the authors' code's choices, eq. 1's
+p, a real robot's terms, a scaled horizon, a band of trip lengths), kept in run.json where a run
+takes them (and out of the code's digest, whose defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 SPLITS = ("train", "val", "test", "all")
 
@@ -162,6 +164,10 @@ class EvaluationSpec:
                 )
             if self.coarse_map is not None:
                 raise CmnError("--coarse-map needs one HOUSE; give the episodes' scenes no map")
+            if self.run.env.geodesic_range is not None:
+                raise CmnError(
+                    "--geodesic-range draws episodes of a band; --episodes-file gives its own"
+                )
         elif self.scenes_dir is not None:
             raise CmnError("--scenes-dir is where --episodes-file's scenes lie; give the file")
         if self.navmesh is not None and len(self.meshes) != 1:

@@ -50,6 +50,7 @@ class Episode:
 
 
 NOT_JOINED = "no path on the coarse map joins the free cells nearest to them"
+OUT_OF_RANGE = "their geodesic distance lies outside the geodesic range"
 
 
 class EpisodeSampler:
@@ -98,7 +99,7 @@ class EpisodeSampler:
                     f"{episode}"
                 )
             return episode
-        apart = 0  # draws whose start and goal the coarse map does not join
+        apart = outside = 0  # draws the coarse map does not join; out of the geodesic range
         for _ in range(self.config.max_sampling_tries):
             start_xy = (start.x, start.y) if start is not None else self._navigable_point(rng)
             goal_xy = goal if goal is not None else self._navigable_point(rng)
@@ -107,9 +108,17 @@ class EpisodeSampler:
             if not isinstance(episode, str):
                 return episode
             apart += episode == NOT_JOINED
+            outside += episode.startswith(OUT_OF_RANGE)
         tries = self.config.max_sampling_tries
         free = int((self.coarse_map.grid == 0).sum())
-        if apart == tries:
+        if outside:
+            low, high = self.config.geodesic_range or (0.0, np.inf)
+            why = (
+                f"{outside} outside the geodesic range {low:g}-{high:g} m, {apart} not joined "
+                f"on the coarse map, the rest too close or with no way from start to goal (does "
+                f"the house hold trips of that length?)"
+            )
+        elif apart == tries:
             why = (
                 f"the coarse map joins none of them ({free} free cells; does it lie over the "
                 "house, and is its MPP right?)"
@@ -141,6 +150,10 @@ class EpisodeSampler:
             return "no path joins them in the house"
         if np.hypot(*np.subtract(start, goal)) <= self.config.goal_radius:
             return f"the start is already within the goal radius ({self.config.goal_radius:g} m)"
+        if self.config.geodesic_range is not None:
+            low, high = self.config.geodesic_range
+            if not low <= geodesic <= high:
+                return f"{OUT_OF_RANGE} ({geodesic:.2f} m)"
         if self.config.spl_reference == "geodesic":
             length = geodesic
         else:
@@ -197,7 +210,7 @@ def greedy_forward_actions(
     greedy geodesic follower, which turns by 90 degrees). At each step the follower takes, of
     the four headings, the forward move (under the motion model, sliding included) that lands
     nearest the goal along navigable space; turns are not counted. inf where no move gets
-    nearer, or the horizon runs out.
+    nearer, or the episode's horizon runs out.
 
     Args:
         distance_to_goal: the geodesic distance field of the goal on the fine grid [m].
@@ -206,7 +219,8 @@ def greedy_forward_actions(
     xy = np.array([start], dtype=np.float64)
     here = spec.value_at(distance_to_goal, xy[0, 0], xy[0, 1], outside=np.inf)
     headings = np.arange(4)
-    for actions in range(config.horizon + 1):
+    horizon = config.episode_horizon(here) if np.isfinite(here) else config.horizon
+    for actions in range(horizon + 1):
         if np.hypot(*(xy[0] - goal)) <= config.goal_radius:
             return float(actions)
         moved = motion.forward(np.repeat(xy, 4, axis=0), headings)

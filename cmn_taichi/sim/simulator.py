@@ -105,6 +105,7 @@ class Simulator:
         self.goals = np.zeros((b, 2))
         self.shortest_path_lengths = np.zeros(b)
         self.steps = np.zeros(b, np.int64)
+        self.horizons = np.full(b, config.horizon, np.int64)  # each episode's (its trip's)
         self.forward_actions = np.zeros(b, np.int64)
         self.bumped = np.zeros(b, bool)
         self.success = np.zeros(b, bool)
@@ -135,6 +136,7 @@ class Simulator:
             self.headings[b] = episode.start.heading
             self.goals[b] = episode.goal
             self.shortest_path_lengths[b] = episode.shortest_path_length
+            self.horizons[b] = self.config.episode_horizon(episode.geodesic_distance)
         self.steps[indices] = self.forward_actions[indices] = 0
         self.success[indices] = self.done[indices] = self.bumped[indices] = False
         self.yaw_errors[indices] = 0.0
@@ -163,7 +165,7 @@ class Simulator:
         self.steps[indices] += 1
         self.forward_actions[indices] += actions == MOVE_FORWARD
         success = self.distance_to_goal()[indices] <= self.config.goal_radius
-        truncated = ~success & (self.steps[indices] >= self.config.horizon)
+        truncated = ~success & (self.steps[indices] >= self.horizons[indices])
         self.success[indices] = success
         self.done[indices] = success | truncated
         return success, truncated

@@ -45,7 +45,8 @@ boolean mask.
 ## Episode End
 
 Terminated on success: within ``EnvConfig.goal_radius`` (0.4 m) of the goal after a step (there
-is no stop action). Truncated at the horizon (500 steps) without it. With ``autoreset_mode``
+is no stop action). Truncated at the horizon (500 steps, or the
+episode's own with ``EnvConfig.horizon_scale``) without it. With ``autoreset_mode``
 ``NextStep`` (the default) a slot whose episode ended starts a new one on the next step, whose
 action is ignored; with ``Disabled`` it stays over (its actions are ignored, its observation and
 measures keep their last values, and it costs nothing) until reset with a mask, which is how an

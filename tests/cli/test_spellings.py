@@ -68,3 +68,34 @@ def test_the_horizon_is_refused_where_it_means_nothing():
     for horizon in (0, -1, 10**6, 2.5):
         with pytest.raises(CmnError, match="horizon"):
             EnvConfig(horizon=horizon)
+
+
+def test_a_scaled_horizon_and_a_band_of_trips_are_run_and_recorded(tmp_path, capsys, taichi_cpu):
+    """``--max-steps scaled --geodesic-range 7,12``: every episode's trip lies in the band, each
+    one RND does not finish ends after max(500, ceil(13 d / 0.15)) steps (607 or more for d >=
+    7 m), and run.json records the scale and the band, so that a run of another band is
+    refused rather than resumed."""
+    import math
+
+    argv = ["evaluate", "--task", "CG", "test_00", "--mpp", "0.5", "--episodes", "3"]
+    argv += ["--method", "rnd", "--max-steps", "scaled", "--geodesic-range", "7,12"]
+    _json(capsys, [*argv, "--json", "--out", str(tmp_path / "s")])
+    records = [json.loads(line) for line in (tmp_path / "s" / "episodes.jsonl").open()]
+    assert all(7 <= r["geodesic_distance"] <= 12 for r in records)
+    failed = [r for r in records if not r["success"]]
+    assert failed
+    for r in failed:
+        assert r["steps"] == max(500, math.ceil(13 * r["geodesic_distance"] / 0.15)) >= 607
+    run = json.loads((tmp_path / "s" / "run.json").read_text())
+    assert run["horizon_scale"] == 13 and run["geodesic_range"] == [7, 12]
+    other = [*argv[:-1], "7,13", "--out", str(tmp_path / "s")]
+    assert main(other) == 2
+    assert "geodesic_range: [7.0, 12.0] there, [7.0, 13.0] now" in capsys.readouterr().err
+
+
+def test_a_band_of_trips_is_refused_with_an_episodes_file(tmp_path, capsys):
+    episodes = tmp_path / "e.json"
+    episodes.write_text('{"episodes": []}')
+    argv = ["evaluate", "--episodes-file", str(episodes), "--geodesic-range", "1,5"]
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    assert "--episodes-file gives its own" in capsys.readouterr().err

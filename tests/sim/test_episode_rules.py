@@ -10,12 +10,13 @@ from gymnasium.vector import AutoresetMode
 from helpers import TurnsInPlace
 
 from cmn_taichi.actions import EAST, TURN_LEFT
+from cmn_taichi.config import EnvConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.runner import run_episodes
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.env import CoarseMapNavEnv
-from cmn_taichi.sim.episodes import NOT_JOINED, EpisodeSampler, Pose
+from cmn_taichi.sim.episodes import NOT_JOINED, Episode, EpisodeSampler, Pose
 from cmn_taichi.sim.vector_env import CoarseMapNavVectorEnv
 
 HORIZON = 500  # [steps] paper V-A
@@ -91,3 +92,48 @@ def test_the_evaluation_reports_500_steps_for_an_episode_cut_off_at_the_horizon(
     rngs = [np.random.default_rng(k) for k in range(2)]
     results = run_episodes(env, episodes, TurnsInPlace(), rngs)
     assert [(r.steps, r.success) for r in results] == [(HORIZON, False)] * 2
+
+
+def test_a_scaled_horizon_grows_with_the_trip_and_never_falls_under_the_fixed_one():
+    """With a horizon scale s, an episode of geodesic distance d ends after max(500, ceil(s d /
+    0.15)) steps (worked by hand: s = 13, d = 9 m gives 13 x 60 = 780; d = 3 m gives 260, so
+    500), while the fixed horizon's episodes end at 500 whatever their trip."""
+    world = grid_world(room())
+    env = CoarseMapNavVectorEnv(
+        2,
+        world,
+        coarse_map=coarse(world),
+        autoreset_mode=AutoresetMode.DISABLED,
+        config=EnvConfig(horizon_scale=13.0),
+    )
+    far = Episode(Pose(1.0, 1.0, EAST), (3.0, 2.5), 9.0, 9.0)  # its d as if around walls
+    near = Episode(Pose(2.0, 2.0, EAST), (1.0, 1.0), 3.0, 3.0)
+    rngs = [np.random.default_rng(k) for k in range(2)]
+    results = run_episodes(env, [far, near], TurnsInPlace(), rngs)
+    assert [(r.steps, r.success) for r in results] == [(780, False), (HORIZON, False)]
+    assert EnvConfig().episode_horizon(9.0) == HORIZON
+
+
+def test_episodes_are_drawn_within_the_geodesic_range_only(sampler):
+    """In the room of the sampler (3.0 x 3.6 m), every episode drawn with a range of 1.5-2.5 m
+    has its start that far from its goal along the floor (an open room: the straight line, up
+    to the grid's rounding); a range beyond the room's longest trip finds none and says why."""
+    from dataclasses import replace
+
+    banded = EpisodeSampler(
+        sampler.world, sampler.coarse_map, replace(sampler.config, geodesic_range=(1.5, 2.5))
+    )
+    drawn = banded.sample_many(20, np.random.default_rng(0))
+    for e in drawn:
+        assert 1.5 <= e.geodesic_distance <= 2.5
+        straight = np.hypot(e.start.x - e.goal[0], e.start.y - e.goal[1])
+        assert straight - 0.1 <= e.geodesic_distance <= straight * 1.09 + 0.1  # cells of 0.05 m
+    unbanded = sampler.sample_many(20, np.random.default_rng(0))
+    assert any(not 1.5 <= e.geodesic_distance <= 2.5 for e in unbanded)  # the band does select
+    beyond = EpisodeSampler(
+        sampler.world,
+        sampler.coarse_map,
+        replace(sampler.config, geodesic_range=(10.0, 20.0), max_sampling_tries=200),
+    )
+    with pytest.raises(CmnError, match=r"in 200 draws: \d+ outside the geodesic range 10-20 m"):
+        beyond.sample(np.random.default_rng(0))

@@ -571,6 +571,13 @@ def add_metric_map_options(parser: argparse.ArgumentParser) -> None:
         "obstacles where they are (default the robot's radius, %(default)s); 0 takes free "
         "pixels as navigable as they are",
     )
+    parser.add_argument(
+        "--deskew",
+        action="store_true",
+        help="metric maps: turn them so that their walls run along the axes (the walls' "
+        "direction estimated from the map; the robot's four headings follow the turned axes, "
+        "and starts, goals and records stay in the map's frame)",
+    )
 
 
 def parse_xy(text: str | None, option: str) -> tuple[float, float] | None:

@@ -208,6 +208,7 @@ def spec_of(args: argparse.Namespace) -> EvaluationSpec:
         find_navmesh=not args.no_navmesh,
         coarse=coarse_config(args),
         inflate=args.inflate,
+        deskew=args.deskew,
         coarse_map=args.coarse_map,
         map_origin=parse_xy(args.map_origin, "--map-origin"),
         sketch_style=args.sketch_style,

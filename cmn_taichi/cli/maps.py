@@ -82,6 +82,11 @@ def run(args: argparse.Namespace) -> int:
             f"Habitat navmeshes ({NAVMESH_SUFFIX}) and maps ({', '.join(MAP_SUFFIXES)})"
         )
     is_map = suffix in MAP_SUFFIXES
+    if args.deskew and not args.metric:
+        raise CmnError(
+            "--deskew turns a metric map and the coarse maps made from it; add --metric "
+            "(a map file alone is inspected: its walls' direction is reported)"
+        )
     if args.metric and not is_map:
         raise CmnError(f"--metric takes a map file ({', '.join(MAP_SUFFIXES)}), not {args.house}")
     if is_map and not args.metric:
@@ -118,8 +123,12 @@ def run(args: argparse.Namespace) -> int:
         "coarse": {f"{mpp:g}": _summary(occ) for mpp, occ in coarse.items()},
         "files": files,
     }
+    if world.turn is not None:
+        report["turn"] = world.turn.to_dict()
     if world.mesh is None and world.navmesh_floor is None:  # a metric map
         where = f"obstacles grown by {args.inflate:g} m"
+        if args.deskew:
+            where += f", turned by {-world.turn.angle_deg:+.2f} degrees to its walls"
     else:
         where = ", ".join(filter(None, [frame_text, f"floor at z = {space.floor_height:.2f} m"]))
     lines = [
@@ -145,16 +154,21 @@ def _world(args: argparse.Namespace):
         inflate=args.inflate,
         metric_cell_size=navigable_config(args).cell_size,
         metric_origin=parse_xy(args.map_origin, "--map-origin"),
+        deskew=args.deskew,
     ).build()
 
 
 def _inspect(args: argparse.Namespace) -> int:
+    from cmn_taichi.maps.deskew import wall_direction
     from cmn_taichi.maps.io import load_map
 
     if args.mpp is not None and len(args.mpp) != 1:
         raise CmnError("a map file has one cell size; give a single --mpp")
     occupancy = load_map(args.house, meters_per_cell=args.mpp[0] if args.mpp else None)
-    emit(args, {"map": args.house, **_summary(occupancy)}, [_line(args.house, occupancy)])
+    walls = wall_direction(occupancy.grid)
+    line = f"{_line(args.house, occupancy)}, walls at {walls:+.1f} degrees to its axes"
+    report = {"map": args.house, **_summary(occupancy), "wall_direction_deg": walls}
+    emit(args, report, [line])
     return 0
 
 

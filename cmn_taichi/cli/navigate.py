@@ -247,6 +247,7 @@ def spec_of(args: argparse.Namespace):
         navmesh=args.navmesh,
         find_navmesh=not args.no_navmesh,
         inflate=args.inflate,
+        deskew=args.deskew,
         coarse_map=args.coarse_map,
         map_origin=parse_xy(args.map_origin, "--map-origin"),
     )

@@ -81,6 +81,7 @@ class EvaluationSpec:
         coarse_map, map_origin: the user's own coarse map of the run's one house, and where it
             lies.
         sketch_style: Task HD: how the generated houses' drawings are drawn.
+        deskew: the metric maps are turned so that their walls run along the axes.
     """
 
     task: str = "CG"
@@ -107,6 +108,7 @@ class EvaluationSpec:
     coarse_map: Path | None = None
     map_origin: tuple[float, float] | None = None
     sketch_style: str = SKETCH_STYLES[0]
+    deskew: bool = False
 
     def __post_init__(self) -> None:
         self.validate()
@@ -154,6 +156,8 @@ class EvaluationSpec:
                 f"--tree-depth must be 1 to {MAX_TREE_DEPTH} (3^k leaves per step), got "
                 f"{self.run.agent.tree_depth}"
             )
+        if self.deskew and not self.metric_maps:
+            raise CmnError("--deskew turns a metric map; give it with --metric-map")
         if self.meshes and self.metric_maps:
             raise CmnError("give houses or --metric-map, not both")
         if self.episodes_file is not None:
@@ -218,6 +222,7 @@ class EvaluationSpec:
             coarse_map=self.coarse_map,
             coarse_map_mpp=self.mpp_values[0] if self.coarse_map is not None else None,
             map_origin=self.map_origin,
+            deskew=self.deskew and metric_map is not None,
         )
 
     def split_world(self, name: str) -> WorldSpec:
@@ -260,6 +265,7 @@ class EvaluationSpec:
             "navmesh": self.navmesh,
             "no_navmesh": None if self.find_navmesh else True,
             "sketch_style": None if self.sketch_style == SKETCH_STYLES[0] else self.sketch_style,
+            "deskew": self.deskew or None,
             "max_steps": None if env.horizon == EnvConfig.horizon else env.horizon,
             **{
                 name: getattr(config, name)

@@ -5,6 +5,7 @@ the occupied fraction of each cell's area (see :class:`cmn_taichi.config.CoarseM
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
@@ -12,6 +13,9 @@ from scipy import ndimage
 from cmn_taichi.config import CoarseMapConfig
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
+
+if TYPE_CHECKING:
+    from cmn_taichi.maps.deskew import FrameTurn
 
 MIN_CELLS_ACROSS = 3
 """The fewest cells a coarse map may have across navigable space, along each axis (inside its
@@ -21,10 +25,13 @@ Task CG observes around the robot."""
 
 @dataclass
 class OccupancyMap:
-    """A binary occupancy grid and where it lies: ``grid[row, col]`` is 1 = occupied, 0 = free."""
+    """A binary occupancy grid and where it lies: ``grid[row, col]`` is 1 = occupied, 0 = free.
+    A map turned so that its walls run along its axes (:mod:`cmn_taichi.maps.deskew`, or a ROS
+    map with a yaw) carries the ``turn`` from its frame to the one it was read in."""
 
     grid: np.ndarray  # (rows, cols) uint8
     spec: GridSpec
+    turn: FrameTurn | None = None
 
     @property
     def free_fraction(self) -> float:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -15,6 +16,9 @@ from cmn_taichi.config import MAX_GRID_CELLS, MIN_CELL_SIZE
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
+
+if TYPE_CHECKING:
+    from cmn_taichi.maps.deskew import FrameTurn
 
 MAP_SUFFIXES = (".npy", ".png", ".yaml")
 WRITTEN_SUFFIXES = (".npy", ".png", ".json", ".yaml", ".pgm")
@@ -46,7 +50,10 @@ def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
         image = np.where(occupancy.grid > 0, 0, 255).astype(np.uint8)
         if not cv2.imwrite(str(partial), image):
             raise OSError(f"cannot write {paths[1]}")
-    write_atomically(paths[2], json.dumps({"grid": occupancy.spec.to_dict()}, indent=2) + "\n")
+    placement = {"grid": occupancy.spec.to_dict()}
+    if occupancy.turn is not None:  # the turn back to the frame the map was read in
+        placement["turn"] = occupancy.turn.to_dict()
+    write_atomically(paths[2], json.dumps(placement, indent=2) + "\n")
     return paths[:3] + write_ros_map(occupancy, stem)
 
 
@@ -79,7 +86,7 @@ def load_map(
         raise CmnError(
             f"meters per cell must be at least {MIN_CELL_SIZE:g}, got {meters_per_cell:g}"
         )
-    grid, stored = _read(path)
+    grid, stored, turn = _read(path)
     if meters_per_cell is None and stored is None:
         raise CmnError(f"map {path} has no sidecar .json; give its meters per cell (--mpp)")
     if stored is not None:
@@ -97,18 +104,20 @@ def load_map(
     if origin is None:
         origin = (stored.origin_x, stored.origin_y) if stored is not None else (0.0, 0.0)
     spec = GridSpec(float(origin[0]), float(origin[1]), float(cell), *grid.shape)
-    return _checked(OccupancyMap(grid, spec), path)
+    return _checked(OccupancyMap(grid, spec, turn), path)
 
 
-def _read(path: Path) -> tuple[np.ndarray, GridSpec | None]:
-    """The grid of a map file and where it lies, if the file (a ROS .yaml) or its JSON sidecar
-    says."""
+def _read(path: Path) -> tuple[np.ndarray, GridSpec | None, FrameTurn | None]:
+    """The grid of a map file, where it lies and its turn, if the file (a ROS .yaml) or its
+    JSON sidecar says."""
+    from cmn_taichi.maps.deskew import FrameTurn
+
     suffix = path.suffix.lower()
     if suffix == ".yaml":
         from cmn_taichi.maps.ros import read_ros_map
 
         ros = read_ros_map(path)
-        return ros.grid, ros.spec
+        return ros.grid, ros.spec, ros.turn
     if suffix == ".npy":
         grid = _grid_from_npy(path)
     elif suffix == ".png":
@@ -117,9 +126,11 @@ def _read(path: Path) -> tuple[np.ndarray, GridSpec | None]:
         raise CmnError(f"unsupported map format {path.suffix!r}; use .npy, .png or .yaml")
     sidecar = map_sidecar(path)
     if not sidecar.is_file():
-        return grid, None
+        return grid, None, None
     try:
-        return grid, GridSpec.from_dict(json.loads(sidecar.read_text())["grid"])
+        placement = json.loads(sidecar.read_text())
+        turn = FrameTurn.from_dict(placement["turn"]) if "turn" in placement else None
+        return grid, GridSpec.from_dict(placement["grid"]), turn
     except (OSError, ValueError, KeyError, TypeError, OverflowError) as exc:  # e.g. rows: inf
         raise CmnError(f"cannot read map sidecar {sidecar}: {exc}") from None
 

@@ -5,6 +5,7 @@ of the metric maps that robotics users already have, from a SLAM run or a floor 
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,9 @@ MODES = ("trinary", "scale", "raw")  # map_server's, trinary its default
 
 def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
     """The map of a ``map_server`` YAML file, 1 where a pixel is occupied or unknown (the robot
-    cannot plan through what it does not know), 0 where it is free.
+    cannot plan through what it does not know), 0 where it is free. A map whose origin has a
+    yaw lies turned about its lower-left corner: it carries that turn (``OccupancyMap.turn``),
+    and its grid is placed with the corner at the origin's x, y.
 
     A pixel's value is the mean of its colour channels, ``255 - value`` with ``negate: 1``.
     Its free cells, by ``mode`` (as map_server's documentation defines them):
@@ -38,7 +41,7 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
     Raises:
         CmnError: a missing or unreadable file, a missing key, a value map_server would not
             take (a mode, a ``negate`` of neither 0 nor 1, thresholds out of [0, 1] or out of
-            order), a rotated map, cells finer than a millimetre or an image of more pixels
+            order), an origin not finite, cells finer than a millimetre or an image of more pixels
             than a map may hold (``MIN_CELL_SIZE`` and ``MAX_GRID_CELLS`` of
             :mod:`cmn_taichi.config`).
     """
@@ -71,8 +74,8 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
             f"ROS map {yaml_path}: resolution must be at least {MIN_CELL_SIZE:g} m, got "
             f"{resolution:g}"
         )
-    if not abs(yaw) <= 1e-9:  # NaN too
-        raise CmnError(f"ROS map {yaml_path} is rotated (yaw {yaw}); only yaw 0 is supported")
+    if not all(np.isfinite(v) for v in (x0, y0, yaw)):
+        raise CmnError(f"ROS map {yaml_path}: its origin must be finite, got {meta['origin']}")
     value, transparent = _pixel_values(image_path)
     if negate:
         value = 255.0 - value
@@ -84,7 +87,13 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
             free &= ~transparent
     grid = (~free).astype(np.uint8)
     rows, cols = grid.shape
-    return OccupancyMap(grid, GridSpec(x0, y0 + rows * resolution, resolution, rows, cols))
+    turn = None
+    if yaw != 0:  # the grid lies turned by yaw about its lower-left corner, at (x0, y0)
+        from cmn_taichi.maps.deskew import FrameTurn
+
+        x, y = FrameTurn(math.degrees(yaw)).to_original(x0, y0)
+        turn = FrameTurn(math.degrees(yaw), (x0 - x, y0 - y))
+    return OccupancyMap(grid, GridSpec(x0, y0 + rows * resolution, resolution, rows, cols), turn)
 
 
 def _check_thresholds(yaml_path: Path, occupied_at: float, free_below: float) -> None:
@@ -133,12 +142,15 @@ def write_ros_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     pixels = np.where(occupancy.grid > 0, OCCUPIED_PIXEL, FREE_PIXEL).astype(np.uint8)
     with atomic_path(image_path) as partial:
         Image.fromarray(pixels, mode="L").save(partial)
-    lower_left_y = spec.origin_y - spec.rows * spec.cell_size
+    x, y, yaw = spec.origin_x, spec.origin_y - spec.rows * spec.cell_size, 0.0
+    if occupancy.turn is not None:  # map_server's origin: the lower-left corner's pose
+        x, y = (float(v) for v in occupancy.turn.to_original(x, y))
+        yaw = math.radians(occupancy.turn.angle_deg)
     write_atomically(
         yaml_path,
         f"image: {image_path.name}\n"
         f"resolution: {spec.cell_size!r}\n"
-        f"origin: [{spec.origin_x!r}, {lower_left_y!r}, 0.0]\n"
+        f"origin: [{x!r}, {y!r}, {yaw!r}]\n"
         "negate: 0\n"
         f"occupied_thresh: {OCCUPIED_THRESH}\n"
         f"free_thresh: {FREE_THRESH}\n",

@@ -34,7 +34,8 @@ map) from the environment's generator, or starts ``options["episode"]``.
 ## Episode End
 
 Terminated on success, within 0.4 m of the goal after a step; truncated at the horizon (500
-steps, or the episode's own with ``EnvConfig.horizon_scale``). Stepping an ended episode raises ``ResetNeeded``.
+steps, or the episode's own with ``EnvConfig.horizon_scale``). Stepping an ended episode raises
+``ResetNeeded``.
 
 ## Arguments
 

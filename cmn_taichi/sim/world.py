@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from cmn_taichi.scene.navigable import (
     navigable_space_of_map,
 )
 from cmn_taichi.scene.navmesh import NavmeshFloor
+
+if TYPE_CHECKING:
+    from cmn_taichi.maps.deskew import FrameTurn
 
 
 @dataclass(eq=False)
@@ -55,6 +59,7 @@ class World:
     coarse_config: CoarseMapConfig = CoarseMapConfig()
     navmesh_floor: NavmeshFloor | None = None
     navmesh_note: str = ""
+    turn: FrameTurn | None = None  # from this world's frame to its file's (a turned map's)
     _coarse_maps: dict[float, OccupancyMap] = field(default_factory=dict, init=False, repr=False)
     _own_maps: set[float] = field(default_factory=set, init=False, repr=False)
     _drawing: OccupancyMap | None = field(default=None, init=False, repr=False)
@@ -80,7 +85,9 @@ class World:
         """A 2-D world of a metric occupancy map (a ROS map, a 0/1 grid), whose obstacles grow
         by ``inflate`` [m] (default the robot's radius)."""
         space = navigable_space_of_map(metric.grid, metric.spec, inflate, source=name)
-        return cls.from_navigable_space(name, space, coarse_config)
+        world = cls.from_navigable_space(name, space, coarse_config)
+        world.turn = metric.turn  # a turned map's poses go back to the frame it was read in
+        return world
 
     @cached_property
     def space(self) -> NavigableSpace:
@@ -133,21 +140,29 @@ class World:
         return (float(self.mesh.offset[0]), float(self.mesh.offset[1]))
 
     def to_file_frame(self, x, y):
-        """World point(s) in the mesh file's frame."""
-        return x + self.offset[0], y + self.offset[1]
+        """World point(s) in the file's frame (a turned map's: in the frame it was read in)."""
+        x, y = x + self.offset[0], y + self.offset[1]
+        return (x, y) if self.turn is None else self.turn.to_original(x, y)
 
     def from_file_frame(self, x, y):
-        """Point(s) of the mesh file's frame in this world."""
+        """Point(s) of the file's frame in this world."""
+        if self.turn is not None:
+            x, y = self.turn.from_original(x, y)
         return x - self.offset[0], y - self.offset[1]
 
     def map_in_file_frame(self, occupancy: OccupancyMap, to_file: bool = True) -> OccupancyMap:
-        """``occupancy`` placed in the file's frame (or, with ``to_file=False``, from it)."""
+        """``occupancy`` placed in the file's frame (or, with ``to_file=False``, from it). A
+        turned world's maps stay on its axes: placed in the file's frame they carry its
+        ``turn``."""
         if self.offset == (0.0, 0.0):
-            return occupancy
-        spec = occupancy.spec
-        move = self.to_file_frame if to_file else self.from_file_frame
-        x, y = move(spec.origin_x, spec.origin_y)
-        return OccupancyMap(occupancy.grid, spec.moved(x - spec.origin_x, y - spec.origin_y))
+            placed = occupancy
+        else:
+            sign = 1.0 if to_file else -1.0
+            moved = occupancy.spec.moved(sign * self.offset[0], sign * self.offset[1])
+            placed = OccupancyMap(occupancy.grid, moved, occupancy.turn)
+        if to_file and self.turn is not None:
+            placed = OccupancyMap(placed.grid, placed.spec, self.turn)
+        return placed
 
     def coarse_map(self, meters_per_cell: float) -> OccupancyMap:
         """The coarse-grid map at ``meters_per_cell`` (the paper's MPP), or the user's own map

@@ -39,6 +39,8 @@ class WorldSpec:
         map_origin: world (x, y) [m] of its top-left corner, in the file's frame; None: as its
             sidecar says, else the north-west corner of the navigable bounds.
         sketch: Task HD: (seed, style) of the generated house's hand-drawn map, handed over.
+        deskew: a metric map is turned so that its walls run along the axes
+            (:func:`cmn_taichi.maps.deskew.deskew`); poses stay in the map's frame.
     """
 
     source: str | Path | None = None
@@ -56,6 +58,11 @@ class WorldSpec:
     coarse_map_mpp: float | None = None
     map_origin: tuple[float, float] | None = None
     sketch: tuple[int, str] | None = None
+    deskew: bool = False
+
+    def __post_init__(self) -> None:
+        if self.deskew and self.metric_map is None:
+            raise CmnError("--deskew turns a metric map; give it with --metric-map")
 
     @property
     def name(self) -> str:
@@ -104,6 +111,10 @@ class WorldSpec:
                 meters_per_cell=None if ros else self.metric_cell_size,
                 origin=self.metric_origin,
             )
+            if self.deskew:
+                from cmn_taichi.maps.deskew import deskew
+
+                metric = deskew(metric)
             world = World.from_metric_map(self.name, metric, self.inflate, self.coarse)
         else:
             world = load_world(

@@ -51,7 +51,7 @@ def test_ours_round_trip_through_yaml_and_pgm(tmp_path):
 
 @pytest.mark.parametrize(
     ("meta", "message"),
-    [({"origin": "[0.0, 0.0, 0.5]"}, "rotated"), ({"resolution": -1}, "positive")],
+    [({"origin": "[0.0, 0.0, .inf]"}, "origin must be finite"), ({"resolution": -1}, "positive")],
 )
 def test_bad_ros_maps_are_refused(tmp_path, meta, message):
     path = _write(tmp_path, [[254, 0]], **meta)

@@ -76,7 +76,7 @@ def test_scale_mode_takes_a_transparent_pixel_as_unknown(tmp_path):
         ({"free_thresh": 0.7}, "free_thresh (0.7) must be below occupied_thresh (0.65)"),
         ({"free_thresh": 0.65}, "must be below occupied_thresh"),
         ({"resolution": 1e-9}, "resolution must be at least 0.001 m, got 1e-09"),
-        ({"origin": "[0.0, 0.0, .nan]"}, "rotated (yaw nan)"),
+        ({"origin": "[0.0, 0.0, .nan]"}, "its origin must be finite, got [0.0, 0.0, nan]"),
     ],
 )
 def test_values_map_server_would_not_take_are_refused_in_one_line(tmp_path, meta, words, capsys):

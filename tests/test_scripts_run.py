@@ -417,3 +417,30 @@ def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
     for row in rows:
         low, high = row["sr_interval"]
         assert f"| {row['mpp']} | {row['sr']:.1f} [{low:.1f}-{high:.1f}] |" in headline
+
+
+def test_bench_scale_times_every_stage_on_tiled_houses():
+    """Two sizes, both tasks, batches 1 and 2: the tiled world holds k x k copies of test_00
+    (its map about the side asked for, 1 x 1 and 3 x 3 houses at MPP 0.3), every stage of every
+    run is timed, and the growth ratios divide by the cells' growth."""
+    report = run_json(
+        "bench_scale", "--sizes", "30,100", "--batches", "1,2", "--steps", "3", "--rounds", "1"
+    )
+    worlds = report["worlds"]
+    assert [w["tiles"] for w in worlds.values()] == ["1 x 1", "3 x 3"]
+    small, large = (int(c) for c in worlds)
+    assert large == pytest.approx(9 * small, rel=0.05)  # three houses each way
+    one, nine = worlds.values()
+    assert nine["triangles"] == 9 * one["triangles"] and nine["fine_cells"] == 9 * one["fine_cells"]
+    stages = ("transition", "likelihood", "estimate", "plan", "observe", "env", "step", "setup")
+    for task in ("CG", "CI"):
+        for cells in worlds:
+            for batch in ("1", "2"):
+                row = report["ms_per_agent_step"][task][cells][batch]
+                for stage in stages:  # a stage that never ran (no forward step) took 0
+                    assert _number(row[stage]) and row[stage] >= 0, (stage, row[stage])
+                for stage in ("likelihood", "estimate", "plan", "observe", "step", "setup"):
+                    assert_positive(row[stage], stage)
+        ratio = report["growth"][task][str(large)]["1"]["step"]
+        steps = [report["ms_per_agent_step"][task][c]["1"]["step"] for c in worlds]
+        assert ratio == pytest.approx(steps[1] / steps[0] / (large / small))

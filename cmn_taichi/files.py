@@ -108,6 +108,21 @@ def spec_fields(data: Any, spec: type, name: str) -> dict:
     return dict(data)
 
 
+def dumps(value: Any, **options) -> str:
+    """``value`` as strict JSON (``json.dumps`` with ``options``): a NaN or an infinity, which
+    strict readers refuse, is never written.
+
+    Raises:
+        CmnError: a value that is not finite, or not JSON.
+    """
+    from cmn_taichi.errors import CmnError
+
+    try:
+        return json.dumps(value, allow_nan=False, **options)
+    except ValueError as exc:  # NaN or infinity: a bug upstream, told rather than written
+        raise CmnError(f"refusing to write JSON that strict readers reject: {exc}") from None
+
+
 def canonical(value: Any) -> Any:
     """``value`` as it reads back from JSON (tuples as lists, keys as strings), the one form in
     which what a run was is compared with what a file says it was."""
@@ -119,6 +134,76 @@ def write_atomically(path: str | Path, data: bytes | str) -> None:
     ``path`` is replaced, never written through."""
     with atomic_path(path) as partial:
         partial.write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+MAX_TEXT_BYTES = 1_000_000
+"""Most bytes of a small text file read whole (a ROS map's yaml, a sidecar): a larger one is
+refused before it is read."""
+
+
+def check_regular_file(path: str | Path, what: str) -> None:
+    """Refuse ``path`` unless it is a regular file (or a link to one), before it is opened:
+    opening a FIFO blocks until something writes to it, and a device never ends.
+
+    Raises:
+        CmnError: no such file, or not a regular one (``what`` names it).
+    """
+    import stat
+
+    from cmn_taichi.errors import CmnError
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        raise CmnError(f"{what} not found: {path}") from None
+    if not stat.S_ISREG(mode):
+        kind = "a folder" if stat.S_ISDIR(mode) else "not a regular file (a pipe or a device?)"
+        raise CmnError(f"{what} {path} is {kind}")
+
+
+def read_bounded(path: str | Path, what: str, limit: int = MAX_TEXT_BYTES) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them.
+
+    Raises:
+        CmnError: not a regular file, unreadable, or larger than ``limit``.
+    """
+    from cmn_taichi.errors import CmnError
+
+    check_regular_file(path, what)
+    try:
+        with open(path, "rb") as file:
+            data = file.read(limit + 1)
+    except OSError as exc:
+        raise CmnError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise CmnError(f"{what} {path} is larger than the {limit:,} bytes such a file holds")
+    return data
+
+
+def read_yaml(path: str | Path, what: str) -> Any:
+    """The YAML document in ``path``: bounded (:func:`read_bounded`), safe (no Python tags),
+    and without aliases, which no map file needs and which can expand a small file into
+    gigabytes ("billion laughs").
+
+    Raises:
+        CmnError: not a regular file, too large, not YAML, or holding an alias.
+    """
+    import yaml
+
+    from cmn_taichi.errors import CmnError
+
+    class _NoAliases(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            if self.check_event(yaml.AliasEvent):
+                raise yaml.YAMLError("it holds an alias (*name), which map files never need")
+            return super().compose_node(parent, index)
+
+    data = read_bounded(path, what)
+    try:
+        return yaml.load(data, Loader=_NoAliases)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as exc:
+        first = (str(exc).strip().splitlines() or [""])[0]
+        raise CmnError(f"cannot read {what} {path}: {first}") from None
 
 
 MAX_IMAGE_PIXELS = 64_000_000
@@ -134,6 +219,7 @@ def read_rgb(path: str | Path):
             :data:`MAX_IMAGE_PIXELS`.
     """
     import numpy as np
+    from PIL import ImageOps
 
     from cmn_taichi.errors import CmnError
 
@@ -143,7 +229,14 @@ def read_rgb(path: str | Path):
     # Pillow, not OpenCV: its decoders report a broken file by raising, not on stderr
     with open_image(path, "image", MAX_IMAGE_PIXELS, "pixels this reads") as image:
         try:
-            return np.asarray(image.convert("RGB"))
+            # upright as the camera held it: a phone turned sideways says so in its EXIF tag
+            upright = ImageOps.exif_transpose(image)
+            if upright.mode.startswith("I"):  # 16 or 32 bits a pixel: "RGB" would clip at 255
+                values = np.asarray(upright, dtype=np.float64)
+                top = max(65535.0, float(values.max()))  # 16 bits, unless the values say more
+                grey = np.round(values / top * 255.0).clip(0, 255).astype(np.uint8)
+                return np.repeat(grey[..., None], 3, axis=2)
+            return np.asarray(upright.convert("RGB"))
         except (OSError, ValueError) as exc:  # a file cut short is found as it is decoded
             raise CmnError(f"cannot read image {path}: {exc}") from None
 
@@ -167,6 +260,7 @@ def open_image(path: Path, what: str, max_pixels: int, unit: str):
     from cmn_taichi.errors import CmnError
 
     too_large = f"more than the {max_pixels:,} {unit}"
+    check_regular_file(path, what)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # bounded below

@@ -38,6 +38,8 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
         and then a warning on stderr says so.
     """
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
+    if not os.environ.get("HOME"):  # Taichi's C++ side reads it for its cache, and aborts
+        os.environ["HOME"] = _home()
     with stdout_to_stderr():
         import taichi as ti
 
@@ -59,6 +61,18 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
             f"warning: Taichi has no {arch} backend here; running on the {running}", file=sys.stderr
         )
     return running
+
+
+def _home() -> str:
+    """The user's home as the password database gives it (where a login would have set
+    ``HOME``), or the temporary folder where it gives none."""
+    import pwd
+    import tempfile
+
+    try:
+        return pwd.getpwuid(os.getuid()).pw_dir or tempfile.gettempdir()
+    except KeyError:  # a user id without an entry, as in some containers
+        return tempfile.gettempdir()
 
 
 def ensure_taichi(arch: str = "cpu", num_threads: int | None = None) -> None:

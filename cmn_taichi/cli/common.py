@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -634,9 +633,10 @@ def emit(args: argparse.Namespace, data: dict, lines: list[str]) -> None:
     """Print ``data`` as JSON with ``--json`` (with ``made_by``: the package's version, commit
     and the date), otherwise the human-readable ``lines``."""
     if getattr(args, "json", False):
+        from cmn_taichi.files import dumps
         from cmn_taichi.provenance import made_by
 
-        print(json.dumps({**data, "made_by": made_by()}, indent=2, sort_keys=True))
+        print(dumps({**data, "made_by": made_by()}, indent=2, sort_keys=True))
     else:
         print("\n".join(lines))
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import functools
-import json
 import sys
 import tempfile
 import time
@@ -34,7 +33,7 @@ from cmn_taichi.evaluation.run_folder import (
     read_records,
 )
 from cmn_taichi.evaluation.spec import EvaluationSpec, input_digests
-from cmn_taichi.files import read_json, write_atomically
+from cmn_taichi.files import dumps, read_json, write_atomically
 from cmn_taichi.folders import check_output_folder, hold
 from cmn_taichi.sim.world_spec import WorldSpec, cached_world
 
@@ -219,7 +218,7 @@ class Experiment:
             counts = ", ".join(f"{sum(r['dropped'] == w for r in dropped)} {w}" for w in reasons)
             table += f"\nDropped from the episodes file: {counts}.\n"
         summary = {"results": results, "houses": names, "settings": self.settings}
-        write_atomically(self.out / RESULTS, json.dumps(summary, indent=2) + "\n")
+        write_atomically(self.out / RESULTS, dumps(summary, indent=2) + "\n")
         write_atomically(self.out / TABLE, table)
         return Results(self.out, summary, chosen, table, spec)
 

@@ -301,14 +301,13 @@ class Navigation:
     ) -> list[Path]:
         """Write each episode's record and, where :meth:`output_files` named them, its figure
         and animation; the files written."""
-        import json
 
-        from cmn_taichi.files import write_atomically
+        from cmn_taichi.files import dumps, write_atomically
 
         written: list[Path] = []
         for record, run, paths in zip(records, runs, files, strict=True):
             paths["record"].parent.mkdir(parents=True, exist_ok=True)
-            write_atomically(paths["record"], json.dumps(record, indent=1) + "\n")
+            write_atomically(paths["record"], dumps(record, indent=1) + "\n")
             written.append(paths["record"])
             if "figure" in paths:
                 written += write_pictures(

@@ -8,7 +8,6 @@ separate evaluations would (one run folder per table, each an
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +15,7 @@ from pathlib import Path
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.paper import PAPER_EPISODES, PAPER_SPLIT, PAPER_TABLES, PaperTable
 from cmn_taichi.evaluation.spec import EvaluationSpec
-from cmn_taichi.files import read_json, write_atomically
+from cmn_taichi.files import dumps, read_json, write_atomically
 from cmn_taichi.folders import LOCK, check_output_folder, hold, refuse_links
 
 QUICK_HOUSES, QUICK_EPISODES = 3, 5  # quick: a first look, in minutes
@@ -119,7 +118,7 @@ class Reproduction:
         from cmn_taichi.provenance import made_by
 
         record = {"settings": settings, "seconds": total, "made_by": made_by()}
-        write_atomically(self.out / RUN, json.dumps(record) + "\n")
+        write_atomically(self.out / RUN, dumps(record) + "\n")
         return total
 
 

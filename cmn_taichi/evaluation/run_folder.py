@@ -12,7 +12,7 @@ from pathlib import Path
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
-from cmn_taichi.files import canonical, read_json, shape_error, write_atomically
+from cmn_taichi.files import canonical, dumps, read_json, shape_error, write_atomically
 from cmn_taichi.folders import append_text, check_output_folder, holds_files, refuse_links
 
 RECORDS, RUN, RESULTS, TABLE, FIGURES, TIMES = (
@@ -107,12 +107,12 @@ class RunFolder:
                 shutil.rmtree(self.out / FIGURES, ignore_errors=True)
             self._write_run()
             self.started = True
-        append_text(self.out / RECORDS, "".join(json.dumps(r) + "\n" for r in batch))
+        append_text(self.out / RECORDS, "".join(dumps(r) + "\n" for r in batch))
         self.records += batch
         first = batch[0]
         times = read_times(self.out)
         times[f"{first['house']} {first['mpp']} {first['method']}"] = round(seconds, 3)
-        write_atomically(self.out / TIMES, json.dumps(times, indent=2) + "\n")
+        write_atomically(self.out / TIMES, dumps(times, indent=2) + "\n")
         for name, data in figures.items():
             write_atomically(self.out / FIGURES / name, data)
 
@@ -122,7 +122,7 @@ class RunFolder:
         same bytes however its jobs were spread and in whatever order they finished."""
         records = sorted_records(self.records, houses)
         if records != self.records:
-            write_atomically(self.out / RECORDS, "".join(json.dumps(r) + "\n" for r in records))
+            write_atomically(self.out / RECORDS, "".join(dumps(r) + "\n" for r in records))
             self.records = records
         return records
 
@@ -135,7 +135,7 @@ class RunFolder:
             self.made_by = made_by()
         run = {**self.settings, "methods": self.methods} if self.methods else dict(self.settings)
         run["made_by"] = self.made_by
-        write_atomically(self.out / RUN, json.dumps(run, indent=2) + "\n")
+        write_atomically(self.out / RUN, dumps(run, indent=2) + "\n")
 
 
 def sorted_records(records: list[dict], houses: list[str]) -> list[dict]:
@@ -246,7 +246,7 @@ def _read_records(path: Path, counts: dict[str, int]) -> list[dict]:
         if len(g) == counts.get(key[2]) and len({r["episode"] for r in g}) == len(g)
         for r in g
     ]
-    text = "".join(json.dumps(r) + "\n" for r in whole)
+    text = "".join(dumps(r) + "\n" for r in whole)
     if text.encode() != data:
         write_atomically(path, text)
     return whole

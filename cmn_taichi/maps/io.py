@@ -39,7 +39,7 @@ def map_sidecar(path: Path) -> Path:
 def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     """Write ``stem.npy``, ``stem.png``, ``stem.json`` and the ROS ``stem.yaml`` with
     ``stem.pgm``; returns the paths written."""
-    from cmn_taichi.files import atomic_path, write_atomically
+    from cmn_taichi.files import atomic_path, dumps, write_atomically
     from cmn_taichi.maps.ros import write_ros_map
 
     paths = map_paths(stem)
@@ -53,7 +53,7 @@ def save_map(occupancy: OccupancyMap, stem: Path) -> list[Path]:
     placement = {"grid": occupancy.spec.to_dict()}
     if occupancy.turn is not None:  # the turn back to the frame the map was read in
         placement["turn"] = occupancy.turn.to_dict()
-    write_atomically(paths[2], json.dumps(placement, indent=2) + "\n")
+    write_atomically(paths[2], dumps(placement, indent=2) + "\n")
     return paths[:3] + write_ros_map(occupancy, stem)
 
 
@@ -78,8 +78,7 @@ def load_map(
             than its file holds), refused from the file's header before it is read.
     """
     path = Path(path)
-    if not path.is_file():
-        raise CmnError(f"map file not found: {path}")
+    files.check_regular_file(path, "map file")
     if meters_per_cell is not None and not (np.isfinite(meters_per_cell) and meters_per_cell > 0):
         raise CmnError(f"meters per cell must be a positive number, got {meters_per_cell}")
     if meters_per_cell is not None and meters_per_cell < MIN_CELL_SIZE:

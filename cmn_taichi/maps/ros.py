@@ -45,21 +45,22 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
             than a map may hold (``MIN_CELL_SIZE`` and ``MAX_GRID_CELLS`` of
             :mod:`cmn_taichi.config`).
     """
-    import yaml
+    from cmn_taichi.files import check_regular_file, read_yaml
 
     yaml_path = Path(yaml_path)
-    if not yaml_path.is_file():
-        raise CmnError(f"map file not found: {yaml_path}")
+    check_regular_file(yaml_path, "map file")
+    meta = read_yaml(yaml_path, "ROS map")
+    if not isinstance(meta, dict):
+        raise CmnError(f"cannot read ROS map {yaml_path}: a mapping of keys was expected")
     try:
-        meta = yaml.safe_load(yaml_path.read_text())
         image_path = yaml_path.parent / str(meta["image"])
-        resolution = float(meta["resolution"])
-        x0, y0, yaw = (float(v) for v in meta["origin"])
+        resolution = _number(meta["resolution"], "resolution")
+        x0, y0, yaw = (_number(v, "origin") for v in meta["origin"])
         mode = meta.get("mode", "trinary")
         negate = meta.get("negate", 0)
-        occupied_at = float(meta.get("occupied_thresh", OCCUPIED_THRESH))
-        free_below = float(meta.get("free_thresh", FREE_THRESH))
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        occupied_at = _number(meta.get("occupied_thresh", OCCUPIED_THRESH), "occupied_thresh")
+        free_below = _number(meta.get("free_thresh", FREE_THRESH), "free_thresh")
+    except (KeyError, TypeError, ValueError) as exc:
         first = (str(exc).strip().splitlines() or [""])[0]
         raise CmnError(f"cannot read ROS map {yaml_path}: {type(exc).__name__} {first}") from None
     if mode not in MODES:
@@ -94,6 +95,17 @@ def read_ros_map(yaml_path: str | Path) -> OccupancyMap:
         x, y = FrameTurn(math.degrees(yaw)).to_original(x0, y0)
         turn = FrameTurn(math.degrees(yaw), (x0 - x, y0 - y))
     return OccupancyMap(grid, GridSpec(x0, y0 + rows * resolution, resolution, rows, cols), turn)
+
+
+def _number(value, key: str) -> float:
+    """A number of the yaml, as map_server's yaml-cpp reads it: ``1e-09``, which PyYAML's
+    YAML 1.1 reads as text, is the number, while ``true`` is YAML's boolean, not 1."""
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise ValueError(f"{key} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError(f"{key} must be a number, got {value!r}") from None
 
 
 def _check_thresholds(yaml_path: Path, occupied_at: float, free_below: float) -> None:

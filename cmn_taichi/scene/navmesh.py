@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cmn_taichi.config import MAX_GRID_CELLS
 from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import GridSpec
 from cmn_taichi.scene.navigable import NavigableSpace, largest_part
@@ -203,6 +204,12 @@ class NavMesh:
         """The x (columns) and z (rows) of ``get_topdown_view``'s samples, float32."""
         low, high = self.bounds
         step = np.float32(meters_per_pixel)
+        spans = np.abs(np.asarray(high, np.float64) - np.asarray(low, np.float64))
+        if float(np.prod(spans[[0, 2]] / float(step))) > MAX_GRID_CELLS:
+            raise CmnError(
+                f"navmesh {self.source} spans {spans[0]:,.0f} x {spans[2]:,.0f} m: more than "
+                f"the {MAX_GRID_CELLS:,} samples of {meters_per_pixel:g} m a view may hold"
+            )
         axes = []
         for axis in (0, 2):
             span = np.float32(abs(low[axis] - high[axis]))
@@ -285,9 +292,16 @@ def _parse_tile(tile: bytes) -> tuple[np.ndarray, np.ndarray, list[Polygon]]:
     magic, version = h[0], h[1]
     if magic != TILE_MAGIC or version != TILE_VERSION:
         raise ValueError(f"a tile is not Detour navmesh data of version {TILE_VERSION}")
-    poly_count, vert_count, max_links, detail_count, detail_verts, detail_tris = h[6:12]
+    counts = h[6:12]
+    if min(counts) < 0:
+        raise ValueError(f"a tile's header gives a negative count ({min(counts)})")
+    poly_count, vert_count, max_links, detail_count, detail_verts, detail_tris = counts
     climb = float(h[17])
     low, high = np.array(h[18:21], np.float32), np.array(h[21:24], np.float32)
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low <= high)):
+        raise ValueError(f"a tile's header bounds are not finite and ordered ({low}, {high})")
+    if not np.isfinite(climb):
+        raise ValueError(f"a tile's walkable climb is not finite ({climb})")
     offset = _align4(MESH_HEADER.size)
 
     def take(count: int, dtype, item: int):
@@ -511,6 +525,12 @@ def navigable_space_of_navmesh(
     y_min, y_max = sorted((low[1], high[1]))
     margin = 2 * cell_size
     dx, dy, dz = (float(v) for v in offset)
+    cells = ((x_max - x_min) / cell_size + 5) * ((y_max - y_min) / cell_size + 5)
+    if cells > MAX_GRID_CELLS:  # before the grid is made: a damaged header's bounds of 200 km
+        raise CmnError(
+            f"navmesh {floor.navmesh.source} spans {x_max - x_min:,.0f} x {y_max - y_min:,.0f} "
+            f"m: more than the {MAX_GRID_CELLS:,} cells of {cell_size:g} m a grid may hold"
+        )
     spec = GridSpec.covering(
         x_min - dx - margin,
         x_max - dx + margin,

@@ -18,6 +18,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +27,7 @@ import numpy as np
 
 from cmn_taichi.config import EnvConfig
 from cmn_taichi.errors import CmnError
-from cmn_taichi.files import write_atomically
+from cmn_taichi.files import dumps, write_atomically
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.scene.habitat_frame import (
     from_habitat,
@@ -57,50 +58,94 @@ class PointNavEpisode:
         return Path(self.scene_id).stem
 
 
+MAX_FILE_BYTES = 64_000_000
+"""Most bytes an episodes file may hold, or inflate to where it is gzipped (about 150,000
+PointNav episodes; habitat-lab's Gibson and MP3D splits hold a few thousand a file): a larger
+one is refused before it is all read or inflated."""
+MAX_FILE_EPISODES = 100_000  # as many as --episodes takes
+
+
 def read_episodes(path: str | Path) -> list[PointNavEpisode]:
     """The episodes of a habitat-lab PointNav file (``.json.gz``, or plain ``.json``).
 
     Raises:
-        CmnError: the file is missing, unreadable, or an episode lacks what PointNav needs.
+        CmnError: the file is missing, not a regular file, larger than :data:`MAX_FILE_BYTES`
+            (inflated), of more than :data:`MAX_FILE_EPISODES` episodes, unreadable, or an
+            episode lacks what PointNav needs or holds a value that means nothing (a position
+            not finite, a rotation of length 0, a geodesic distance below 0 or not finite).
     """
+    from cmn_taichi.files import read_bounded
+
     path = Path(path)
-    if not path.is_file():
-        raise CmnError(f"episodes file not found: {path}")
+    what = "episodes file"
+    raw = read_bounded(path, what, MAX_FILE_BYTES)
     try:
-        raw = path.read_bytes()
-        text = gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw
+        text = _inflated(raw, path) if raw[:2] == b"\x1f\x8b" else raw
         data = json.loads(text)
-    except (OSError, EOFError, ValueError) as exc:
-        raise CmnError(f"cannot read episodes file {path}: {exc}") from None
+    except (OSError, EOFError, ValueError, zlib.error, RecursionError) as exc:
+        kind = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise CmnError(f"cannot read {what} {path}: {kind}") from None
     items = data.get("episodes") if isinstance(data, dict) else None
     if not isinstance(items, list):
-        raise CmnError(f"episodes file {path} holds no 'episodes' list")
+        raise CmnError(f"{what} {path} holds no 'episodes' list")
+    if len(items) > MAX_FILE_EPISODES:
+        raise CmnError(
+            f"{what} {path} holds {len(items):,} episodes, more than the "
+            f"{MAX_FILE_EPISODES:,} a run takes; split it"
+        )
     episodes = []
     for i, item in enumerate(items):
         try:
+            if not isinstance(item, dict):
+                raise TypeError(f"an episode is a JSON object, not {type(item).__name__}")
             info = item.get("info") or {}
+            if not isinstance(info, dict):
+                raise TypeError(f"info is a JSON object, not {type(info).__name__}")
             distance = info.get("geodesic_distance")
+            if distance is not None:
+                (distance,) = _floats([distance], 1)
+                if distance < 0:
+                    raise ValueError(f"geodesic_distance {distance:g} < 0")
+            rotation = _floats(item["start_rotation"], 4)
+            if not math.hypot(*rotation) > 1e-9:
+                raise ValueError("start_rotation has length 0, no rotation")
             episodes.append(
                 PointNavEpisode(
                     episode_id=str(item.get("episode_id", i)),
                     scene_id=str(item["scene_id"]),
                     start=_floats(item["start_position"], 3),
-                    rotation=_floats(item["start_rotation"], 4),
+                    rotation=rotation,
                     goal=_floats(item["goals"][0]["position"], 3),
-                    geodesic_distance=None if distance is None else float(distance),
+                    geodesic_distance=distance,
                 )
             )
         except (KeyError, IndexError, TypeError, ValueError) as exc:
             raise CmnError(
-                f"episodes file {path}: episode {i} is not a PointNav episode ({exc!r} missing "
+                f"{what} {path}: episode {i} is not a PointNav episode ({exc!r} missing "
                 "or malformed; it needs scene_id, start_position, start_rotation, goals)"
             ) from None
     if not episodes:
-        raise CmnError(f"episodes file {path} holds no episode")
+        raise CmnError(f"{what} {path} holds no episode")
     return episodes
 
 
+def _inflated(raw: bytes, path: Path) -> bytes:
+    """A gzip file's content, inflated no further than :data:`MAX_FILE_BYTES`."""
+    inflate = zlib.decompressobj(wbits=16 + zlib.MAX_WBITS)
+    text = inflate.decompress(raw, MAX_FILE_BYTES + 1)
+    if len(text) > MAX_FILE_BYTES:
+        raise CmnError(
+            f"episodes file {path} inflates to more than the {MAX_FILE_BYTES:,} bytes such a "
+            "file holds"
+        )
+    if not inflate.eof:
+        raise EOFError("the gzip stream is cut short")
+    return text
+
+
 def _floats(values, count: int) -> tuple:
+    if isinstance(values, str | bytes) or any(isinstance(v, bool | str) for v in values):
+        raise TypeError(f"{count} numbers, not {values!r}")
     out = tuple(float(v) for v in values)
     if len(out) != count or not all(math.isfinite(v) for v in out):
         raise ValueError(f"{count} finite numbers")
@@ -110,17 +155,23 @@ def _floats(values, count: int) -> tuple:
 def find_scene(scene_id: str, scenes_dir: Path) -> Path:
     """The scene file ``scene_id`` names, under ``scenes_dir``: the path as written, then with
     its leading folders dropped one by one (``data/scene_datasets/gibson/X.glb`` is found as
-    ``gibson/X.glb`` or ``X.glb``), then any file of that name below.
+    ``gibson/X.glb`` or ``X.glb``), then any file of that name below. Only files under
+    ``scenes_dir`` are taken (``..`` and a leading ``/`` are dropped, a link out is not
+    followed), and a name is taken as written, never as a wildcard.
 
     Raises:
         CmnError: no such file.
     """
-    parts = Path(scene_id).parts
+    if any(c in scene_id for c in "*?[") or not Path(scene_id).name:
+        raise CmnError(f"scene id {scene_id!r} is no file name (wildcards are not expanded)")
+    inside = scenes_dir.resolve()
+    parts = [p for p in Path(scene_id).parts if p not in (Path(scene_id).anchor, "..", ".")]
     for start in range(len(parts)):
         candidate = scenes_dir.joinpath(*parts[start:])
-        if candidate.is_file():
+        if candidate.is_file() and candidate.resolve().is_relative_to(inside):
             return candidate
     found = sorted(scenes_dir.rglob(Path(scene_id).name)) if scenes_dir.is_dir() else []
+    found = [f for f in found if f.resolve().is_relative_to(inside)]
     if found:
         return found[0]
     raise CmnError(f"scene {scene_id} not found under {scenes_dir} (give --scenes-dir)")
@@ -176,7 +227,7 @@ def write_episodes(path: str | Path, episodes: Sequence[dict]) -> None:
     """Write PointNav ``episodes`` (:func:`to_pointnav`'s) as habitat-lab reads them: gzipped
     JSON for ``.gz``, plain JSON otherwise."""
     path = Path(path)
-    text = json.dumps({"episodes": list(episodes)}).encode()
+    text = dumps({"episodes": list(episodes)}).encode()
     data = gzip.compress(text, mtime=0) if path.suffix.lower() == ".gz" else text
     write_atomically(path, data)
 

@@ -159,6 +159,11 @@ CASES = [
     ("sidecar disagreeing with --mpp", ["maps", "placed.npy", "--mpp", "0.5"], "--mpp 0.4"),
     ("ros yaml without its image", ["maps", "noimage.yaml"], "map"),
     ("ros yaml that is not yaml", ["maps", "garbage.yaml"], "map"),
+    ("ros yaml of aliases (billion laughs)", ["maps", "laughs.yaml"], "holds an alias"),
+    ("ros yaml resolution true", ["maps", "booly.yaml"], "resolution must be a number"),
+    ("ros yaml image a pipe", ["maps", "piped.yaml"], "not a regular file"),
+    ("ros yaml a pipe itself", ["maps", "pipe.yaml"], "not a regular file"),
+    ("ros yaml of 2 MB", ["maps", "huge.yaml"], "larger than the 1,000,000 bytes"),
     (
         "metric map inflated negative",
         ["maps", "placed.npy", "--metric", "--inflate", "-1", "--out", "m"],
@@ -220,6 +225,46 @@ CASES = [
         "episodes of a missing scene",
         ["evaluate", "--episodes-file", "lost.json.gz", *QUICK, "--out", "e"],
         "not found under",
+    ),
+    (
+        "episodes file that inflates to 70 MB",
+        ["evaluate", "--episodes-file", "inflating.json.gz", *QUICK, "--out", "e"],
+        "inflates to more than",
+    ),
+    (
+        "episodes file of a zero rotation",
+        ["evaluate", "--episodes-file", "zero_rotation.json", *QUICK, "--out", "e"],
+        "length 0",
+    ),
+    (
+        "episodes file of a NaN geodesic distance",
+        ["evaluate", "--episodes-file", "nan_distance.json", *QUICK, "--out", "e"],
+        "episode 0 is not a PointNav episode",
+    ),
+    (
+        "episodes file of a negative geodesic distance",
+        ["evaluate", "--episodes-file", "negative_distance.json", *QUICK, "--out", "e"],
+        "geodesic_distance -2 < 0",
+    ),
+    (
+        "episodes file whose info is a list",
+        ["evaluate", "--episodes-file", "info_list.json", *QUICK, "--out", "e"],
+        "info is a JSON object",
+    ),
+    (
+        "episodes file of numbers",
+        ["evaluate", "--episodes-file", "numbers.json", *QUICK, "--out", "e"],
+        "an episode is a JSON object",
+    ),
+    (
+        "episodes file nested deeply",
+        ["evaluate", "--episodes-file", "deep.json", *QUICK, "--out", "e"],
+        "nested too deeply",
+    ),
+    (
+        "episodes file of a wildcard scene",
+        ["evaluate", "--episodes-file", "wildcard.json", *QUICK, "--out", "e"],
+        "wildcards are not expanded",
     ),
     (
         "episodes file and a mesh",
@@ -602,6 +647,21 @@ def _make_files(folder: Path) -> None:
         ]
     }
     (folder / "lost.json.gz").write_bytes(gzip.compress(json.dumps(lost).encode()))
+    padding = " " * 70_000_000  # 70 MB of blanks gzip to about 70 kB
+    (folder / "inflating.json.gz").write_bytes(
+        gzip.compress(f'{{"episodes": []{padding}}}'.encode())
+    )
+    (episode,) = lost["episodes"]
+    for name, changed in {
+        "zero_rotation": {**episode, "start_rotation": [0, 0, 0, 0]},
+        "nan_distance": {**episode, "info": {"geodesic_distance": float("nan")}},
+        "negative_distance": {**episode, "info": {"geodesic_distance": -2}},
+        "info_list": {**episode, "info": [1, 2]},
+        "wildcard": {**episode, "scene_id": "*"},
+    }.items():
+        (folder / f"{name}.json").write_text(json.dumps({"episodes": [changed]}))
+    (folder / "numbers.json").write_text('{"episodes": [1, 2, 3]}')
+    (folder / "deep.json").write_text('{"episodes": ' + "[" * 100_000 + "]" * 100_000 + "}")
     (folder / "garbage.ply").write_bytes(b"ply\nformat nonsense\n")
     (folder / "room.stl").write_text("solid nothing\nendsolid\n")
     (folder / "map.jpg").write_bytes(b"\xff\xd8\xff\xe0 a photo")
@@ -664,15 +724,35 @@ def _make_files(folder: Path) -> None:
     save_map(split, folder / "split")
     (folder / "noimage.yaml").write_text("image: gone.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
     (folder / "garbage.yaml").write_text("{{{ not: yaml: at all\n")
+    laughs = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{b}: &{b} [{', '.join(['*' + a] * 9)}]\n"
+        for a, b in zip("abcdefgh", "bcdefghi", strict=True)
+    )
+    (folder / "laughs.yaml").write_text(laughs + "image: *i\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (folder / "booly.yaml").write_text("image: m.pgm\nresolution: true\norigin: [0, 0, 0]\n")
+    (folder / "piped.yaml").write_text("image: pipe.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (folder / "huge.yaml").write_text("# a comment\n" * 90_000)  # 1.08 MB
 
 
 def _snapshot(folder: Path) -> dict[str, str]:
     return {
         str(p.relative_to(folder)): (
-            "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+            "dir"
+            if p.is_dir()
+            else hashlib.sha256(p.read_bytes()).hexdigest()
+            if p.is_file()
+            else "special"  # a pipe: reading it would wait for a writer
         )
         for p in sorted(folder.rglob("*"))
     }
+
+
+def _case_folder(template: Path, folder: Path) -> None:
+    """The inputs in ``folder``: the template's files, and the named pipes that no copy takes
+    (copying one would wait for a writer)."""
+    shutil.copytree(template, folder, dirs_exist_ok=True)
+    for pipe in ("pipe.pgm", "pipe.yaml"):
+        os.mkfifo(folder / pipe)
 
 
 def _check(outcome: dict, words: str) -> None:
@@ -753,7 +833,7 @@ def _printed_by_logging(record: logging.LogRecord) -> bool:
 def test_bad_input_gets_one_error_line(
     case_id, args, words, template, tmp_path, monkeypatch, capfd, caplog, taichi_once
 ):
-    shutil.copytree(template, tmp_path, dirs_exist_ok=True)
+    _case_folder(template, tmp_path)
     monkeypatch.chdir(tmp_path)
     before = _snapshot(tmp_path)
     caplog.set_level(logging.WARNING)
@@ -808,7 +888,7 @@ def process_outcomes(template, tmp_path_factory) -> dict[str, dict]:
     folders = {}
     for case_id, _, _ in cases:
         folders[case_id] = root / hashlib.sha1(case_id.encode()).hexdigest()[:10]
-        shutil.copytree(template, folders[case_id])
+        _case_folder(template, folders[case_id])
     with ThreadPoolExecutor(max_workers=4) as pool:
         futures = {cid: pool.submit(_run, folders[cid], args) for cid, args, _ in cases}
         return {cid: future.result() for cid, future in futures.items()}

@@ -420,3 +420,21 @@ def test_an_image_too_large_is_refused_from_its_header(tmp_path, size):
     assert path.stat().st_size < 1_000_000
     with pytest.raises(CmnError, match="64,000,000"):
         read_rgb(path)
+
+
+def test_a_run_without_home_runs_and_leaves_no_lock(tmp_path):
+    """With HOME unset (a service, a bare container), Taichi's C++ side aborted the process
+    (exit 134) and left the folder locked: now the run finishes and the folder holds no lock."""
+    env = {k: v for k, v in os.environ.items() if k != "HOME"}
+    env["TI_SKIP_VERSION_CHECK"] = "ON"
+    out = tmp_path / "run"
+    run = subprocess.run(
+        [sys.executable, "-m", "cmn_taichi", *CG, "--method", "rnd", "--out", str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert len(_records(out)) == 2
+    assert not list(out.glob("*.lock"))

@@ -50,14 +50,16 @@ class GridSpec:
     def world_to_grid(self, x, y):
         """Grid coordinates (row, col) of world point(s) (x, y), in cells: cell (r, c) spans
         [r, r + 1) x [c, c + 1)."""
-        row = (self.origin_y - np.asarray(y, dtype=np.float64)) / self.cell_size
-        col = (np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size
+        with np.errstate(over="ignore", invalid="ignore"):  # a point at 1e308 is at inf
+            row = (self.origin_y - np.asarray(y, dtype=np.float64)) / self.cell_size
+            col = (np.asarray(x, dtype=np.float64) - self.origin_x) / self.cell_size
         return row, col
 
     def world_to_cell(self, x, y):
-        """Cell (row, col) holding world point(s) (x, y); may lie outside the grid."""
+        """Cell (row, col) holding world point(s) (x, y); may lie outside the grid (a point
+        too far for 64-bit cells, or not finite, at a cell far outside it)."""
         row, col = self.world_to_grid(x, y)
-        return np.floor(row).astype(np.int64), np.floor(col).astype(np.int64)
+        return _cells(row), _cells(col)
 
     def moved(self: _G, dx: float, dy: float) -> _G:
         """The same grid moved by (dx, dy) [m] in the world."""
@@ -162,3 +164,14 @@ def _interp(x: np.ndarray, xp, fp) -> np.ndarray:
     low, high = x < xp[0], x > xp[-1]
     out = np.where(low, fp[0] + (x - xp[0]) * (fp[1] - fp[0]) / (xp[1] - xp[0]), out)
     return np.where(high, fp[-1] + (x - xp[-1]) * (fp[-1] - fp[-2]) / (xp[-1] - xp[-2]), out)
+
+
+_FAR = 2.0**62  # [cells]: outside every grid, and within int64
+
+
+def _cells(coordinate) -> np.ndarray:
+    """The whole cells of grid coordinates, those beyond int64's range or not finite at
+    -``_FAR`` (a plain cast would wrap them, with NumPy's warning)."""
+    floor = np.floor(coordinate)
+    far = ~(np.abs(floor) < _FAR)  # NaN too
+    return np.where(far, -_FAR, floor).astype(np.int64)

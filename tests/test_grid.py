@@ -75,3 +75,19 @@ def test_a_moved_grid_maps_moved_points_to_the_same_cells():
         row, col = spec.world_to_grid(x, y)  # the continuous coordinates floor to the cells
         np.testing.assert_array_equal(np.floor(row), spec.world_to_cell(x, y)[0])
         np.testing.assert_array_equal(np.floor(col), spec.world_to_cell(x, y)[1])
+
+
+def test_points_beyond_any_grid_fall_outside_it_without_a_warning():
+    """1e308 m away, or not a number: outside the grid (a plain cast to int64 wrapped such a
+    point to a cell, and NumPy warned on stderr)."""
+    import warnings
+
+    spec = GridSpec(0.0, 10.0, 0.05, 200, 200)
+    x = np.array([1.0, 1e308, -1e308, np.nan, np.inf])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        row, col = spec.world_to_cell(x, np.full(5, 5.0))
+        assert spec.contains(row, col).tolist() == [True, False, False, False, False]
+        assert spec.value_at(np.ones((200, 200), bool), x, np.full(5, 5.0), False).tolist() == [
+            True, False, False, False, False
+        ]  # fmt: skip

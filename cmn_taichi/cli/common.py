@@ -98,7 +98,16 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
-COMMA_LIST_OPTIONS = ("--pose", "--anchor", "--origin", "--map-origin", "--start", "--goal")
+COMMA_LIST_OPTIONS = (
+    "--pose",
+    "--anchor",
+    "--origin",
+    "--map-origin",
+    "--start",
+    "--goal",
+    "--goal-cell",
+    "--sheet",
+)
 
 
 def join_negative_values(argv: list[str]) -> list[str]:

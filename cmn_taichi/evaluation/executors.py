@@ -116,6 +116,32 @@ def require_ray():
     return ray
 
 
+RAY_CONNECT_TIMEOUT = 5.0  # [s]: a head that does not answer in this time is not there
+
+
+def check_reachable(address: str) -> None:
+    """Refuse a Ray ``address`` that is no HOST:PORT, or whose host does not answer on its port
+    within :data:`RAY_CONNECT_TIMEOUT` (Ray itself would wait minutes without a word).
+
+    Raises:
+        CmnError: the address is malformed, its host unknown, or nothing listens there.
+    """
+    import socket
+
+    host, _, port = address.rpartition(":")
+    if address.startswith("ray://"):
+        host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise CmnError(f"--ray {address}: give the head's HOST:PORT, e.g. 10.0.0.1:6379")
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT).close()
+    except OSError as exc:  # refused, timed out, unknown host
+        why = "no answer" if isinstance(exc, TimeoutError) else exc.strerror or str(exc)
+        raise CmnError(
+            f"no Ray cluster at {address}: {why} (is `ray start --head` running there?)"
+        ) from None
+
+
 def run_on_ray(
     function: Callable, jobs: Sequence[Job], address: str | None
 ) -> Iterator[tuple[int, Any]]:
@@ -124,6 +150,8 @@ def run_on_ray(
     for one CPU; Ray reruns a task whose worker died."""
     ray = require_ray()
     started = not ray.is_initialized()
+    if started and address is not None:
+        check_reachable(address)
     if started:
         try:
             if address is None:
@@ -149,6 +177,9 @@ def run_on_ray(
                     raise CmnError(
                         f"a Ray worker died {RETRIES + 1} times running job {index}"
                     ) from None
+                except ray.exceptions.RayError as exc:  # a node or the cluster itself lost
+                    first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                    raise CmnError(f"Ray lost job {index}: {first}") from None
                 yield index, result
     finally:
         if started:

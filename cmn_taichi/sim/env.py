@@ -59,7 +59,7 @@ from gymnasium import error, spaces
 from cmn_taichi.config import EnvConfig, PanoramaCamera
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.sim.measures import measure_all
-from cmn_taichi.sim.vector_env import make_simulator, reset_options
+from cmn_taichi.sim.vector_env import checked_seed, make_simulator, reset_options
 from cmn_taichi.sim.world import World
 
 _ONLY = np.zeros(1, np.int64)  # the simulator's one slot
@@ -102,7 +102,7 @@ class CoarseMapNavEnv(gym.Env[dict[str, np.ndarray | int], np.int64]):
             ValueError: an unknown option.
         """
         options = reset_options(options)
-        super().reset(seed=None if seed is None else int(seed))
+        super().reset(seed=None if seed is None else checked_seed(seed))
         episode = options.pop("episode", None)
         if options:
             raise ValueError(f"unknown reset options: {', '.join(options)}")

@@ -102,6 +102,22 @@ def make_simulator(
     return Simulator(world, coarse_map, num_envs, sensors, config)
 
 
+def checked_seed(seed: object) -> int:
+    """A seed of ``reset``: a whole number in [0, MAX_SEED] (``1.5``, ``"3"`` and ``True``
+    are not seeds, as Gymnasium's own check says).
+
+    Raises:
+        TypeError: not a whole number; ValueError: out of range.
+    """
+    from cmn_taichi.config import MAX_SEED
+
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise TypeError(f"a seed is a whole number, not {type(seed).__name__} {seed!r}")
+    if not 0 <= int(seed) <= MAX_SEED:
+        raise ValueError(f"a seed lies in [0, {MAX_SEED}], got {seed}")
+    return int(seed)
+
+
 def reset_options(options: object) -> dict:
     """A copy of ``reset``'s ``options`` (None: none) for both environments to take keys from.
 
@@ -249,15 +265,17 @@ class CoarseMapNavVectorEnv(VectorEnv[dict[str, np.ndarray], np.ndarray, np.ndar
     def _seed(self, seed, indices: np.ndarray) -> None:
         if seed is None:
             return
-        if isinstance(seed, (int, np.integer)):
-            seeds: list = [int(seed) + i for i in range(self.num_envs)]
+        if isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds: list = [checked_seed(seed) + i for i in range(self.num_envs)]
+        elif isinstance(seed, str | bytes | float | bool):
+            raise TypeError(f"a seed is a whole number, not {type(seed).__name__} {seed!r}")
         else:
             seeds = list(seed)
         if len(seeds) != self.num_envs:
             raise ValueError(f"give {self.num_envs} seeds, got {len(seeds)}")
         for b in indices:
             if seeds[b] is not None:
-                self._rngs[b] = seeding.np_random(int(seeds[b]))[0]
+                self._rngs[b] = seeding.np_random(checked_seed(seeds[b]))[0]
 
     def _rng(self, b: int | np.integer) -> np.random.Generator:
         rng = self._rngs[b]

@@ -63,3 +63,28 @@ def test_without_ray_the_error_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError
     with pytest.raises(CmnError, match=r"pip install 'cmn_taichi\[ray\]'"):
         executors.require_ray()
+
+
+def test_a_ray_address_that_nothing_answers_is_refused_at_once():
+    """A malformed address, and a port nothing listens on (one just freed here), each give one
+    error line within seconds, where Ray itself waits minutes."""
+    import socket
+    import time
+
+    from cmn_taichi.errors import CmnError
+    from cmn_taichi.evaluation.executors import check_reachable
+
+    for address in ("banana", "host:port", "10.0.0.1:0", "10.0.0.1:70000"):
+        with pytest.raises(CmnError, match="give the head's HOST:PORT"):
+            check_reachable(address)
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    began = time.monotonic()
+    with pytest.raises(CmnError, match=f"no Ray cluster at 127.0.0.1:{port}: Connection refused"):
+        check_reachable(f"127.0.0.1:{port}")
+    assert time.monotonic() - began < 5
+    with socket.socket() as listening:  # something that answers is taken as the head
+        listening.bind(("127.0.0.1", 0))
+        listening.listen()
+        check_reachable(f"127.0.0.1:{listening.getsockname()[1]}")

@@ -204,6 +204,21 @@ def test_numpy_integer_seeds_seed_as_python_integers(world):
     np.testing.assert_array_equal(single.reset(seed=np.int64(6))[1]["pose"], by_python["pose"][1])
 
 
+@pytest.mark.parametrize(
+    ("seed", "error"),
+    [(1.5, TypeError), ("3", TypeError), (True, TypeError), (2**64, ValueError), (-1, ValueError)],
+)
+def test_a_seed_that_is_no_whole_number_in_range_is_refused(world, seed, error):
+    """As Gymnasium's own check does, and within the project's seeds (at most 2^32 - 1)."""
+    with pytest.raises(error, match="seed"):
+        CoarseMapNavEnv(world, mpp=0.3).reset(seed=seed)
+    vector = CoarseMapNavVectorEnv(2, world, mpp=0.3)
+    with pytest.raises(error, match="seed"):
+        vector.reset(seed=seed)
+    with pytest.raises(error, match="seed"):
+        vector.reset(seed=[0, seed])
+
+
 def test_info_marks_the_slots_that_began_an_episode(world):
     vector = CoarseMapNavVectorEnv(2, world, mpp=0.3, config=EnvConfig(horizon=2))
     _, info = vector.reset(seed=0)

@@ -172,15 +172,17 @@ class OldSpelling(argparse.Action):
 
 
 def add_house_argument(parser, many: bool = False, old_mesh: bool = False) -> None:
-    """The positional HOUSE (``many``: HOUSE ...): any of the 45 houses by name, or a mesh
-    file; with ``old_mesh``, ``--mesh`` too, its old spelling (see :func:`house_of`)."""
+    """The positional HOUSE (``many``: HOUSE ...): any of the 45 houses or 17 offices by name,
+    or a mesh file; with ``old_mesh``, ``--mesh`` too, its old spelling (see
+    :func:`house_of`)."""
     parser.add_argument(
         "house",
         metavar="HOUSE",
         nargs="*" if many else "?",
         default=[] if many else None,
         help="a house by name (the bundled test_00, test_01, train_00, or any of the 45 "
-        "generated: train_00 .. train_32, val_00 .. val_02, test_00 .. test_08) or a "
+        "generated: train_00 .. train_32, val_00 .. val_02, test_00 .. test_08), an office "
+        "building (office_train_00 .. office_train_07, office_test_00 .. office_test_08) or a "
         ".glb/.gltf/.obj/.ply mesh file"
         + (" (repeatable; default: the --split)" if many else " (default test_00)"),
     )

@@ -31,7 +31,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--split",
-        choices=("train", "val", "test"),
+        choices=("train", "val", "test", "office_train", "office_test"),
         default="train",
         help="whose houses (default %(default)s)",
     )

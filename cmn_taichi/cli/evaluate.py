@@ -40,7 +40,7 @@ from cmn_taichi.config import (
 )
 from cmn_taichi.errors import CmnError
 from cmn_taichi.evaluation.methods import METHODS
-from cmn_taichi.evaluation.spec import EvaluationSpec
+from cmn_taichi.evaluation.spec import SPLITS, EvaluationSpec
 from cmn_taichi.folders import check_writable
 
 
@@ -99,9 +99,10 @@ def register(subparsers) -> None:
     houses = parser.add_argument_group("the houses and their maps")
     houses.add_argument(
         "--split",
-        choices=("train", "val", "test", "all"),
+        choices=SPLITS,
         default="test",
-        help="the houses, unless HOUSE or --metric-map is given (default %(default)s)",
+        help="the houses (all: the 45), or the office buildings (office_train, office_test), "
+        "unless HOUSE or --metric-map is given (default %(default)s)",
     )
     houses.add_argument(
         "--houses",

@@ -1,4 +1,5 @@
-"""``houses``: generate the fixed Gibson-style house set, list it, and picture a house."""
+"""``houses``: generate the fixed Gibson-style house set and the office set, list them, and
+picture a house."""
 
 from __future__ import annotations
 
@@ -22,28 +23,35 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.folders import check_output_folder, check_writable
 from cmn_taichi.scene.mesh import mesh_frame
 
-SPLIT_CHOICES = ("train", "val", "test", "all")
+SPLIT_CHOICES = ("train", "val", "test", "all", "office_train", "office_test")
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("houses", help="generate, list and show Gibson-style houses")
+    parser = subparsers.add_parser(
+        "houses", help="generate, list and show Gibson-style houses and office buildings"
+    )
     commands = parser.add_subparsers(dest="houses_command", metavar="ACTION", required=True)
 
     generate = commands.add_parser(
         "generate",
-        help="write a split of the fixed 45-house set as .glb + .json",
-        description="Write the houses of a split (33 train, 3 val, 9 test; fixed seeds). Houses "
+        help="write a split of the fixed 45-house set, or of the office set, as .glb + .json",
+        description="Write the houses of a split (33 train, 3 val, 9 test; fixed seeds; all: "
+        "the 45), or the office buildings of office_train (8) or office_test (9). Houses "
         "already in --out with the same seed are kept, so an interrupted run resumes.",
     )
     generate.add_argument(
         "--split", choices=SPLIT_CHOICES, default="all", help="which houses (default %(default)s)"
     )
+    # offices are splits of their own: a --kind is refused with the spelling to use
+    generate.add_argument("--kind", help=argparse.SUPPRESS)
     generate.add_argument("--out", type=Path, required=True, help="output folder")
     add_force_flag(generate)
     add_json_flag(generate)
     generate.set_defaults(func=run_generate)
 
-    listing = commands.add_parser("list", help="list the houses of a split and their seeds")
+    listing = commands.add_parser(
+        "list", help="list the houses of a split: seeds, rooms and floor areas"
+    )
     listing.add_argument(
         "--split", choices=SPLIT_CHOICES, default="all", help="which houses (default %(default)s)"
     )
@@ -114,6 +122,11 @@ def register(subparsers) -> None:
 def run_generate(args: argparse.Namespace) -> int:
     from cmn_taichi.scene.houses import generate_houses, house_names
 
+    if args.kind is not None:
+        raise CmnError(
+            f"houses generate takes no --kind: offices are splits of their own (--split "
+            f"office_train or office_test), not a --kind {args.kind}"
+        )
     names = house_names(args.split)
     start = time.perf_counter()
     todo = generate_houses(names, args.out, args.force, progress=not args.json)
@@ -138,18 +151,20 @@ def run_generate(args: argparse.Namespace) -> int:
 
 def run_list(args: argparse.Namespace) -> int:
     from cmn_taichi.scene.catalog import bundled_houses
-    from cmn_taichi.scene.houses import SPLITS
+    from cmn_taichi.scene.houses import OFFICE_SPLITS, SPLITS, floor_plan
 
     bundled = set(bundled_houses())
-    splits = SPLITS if args.split == "all" else {args.split: SPLITS[args.split]}
+    every = {**SPLITS, **OFFICE_SPLITS}
+    splits = SPLITS if args.split == "all" else {args.split: every[args.split]}
     rows = [
-        {"name": name, "split": split, "seed": seed, "bundled": name in bundled}
+        {"name": name, "split": split, "seed": seed, **floor_plan(name), "bundled": name in bundled}
         for split, houses in splits.items()
         for name, seed in houses
     ]
-    lines = [f"{'name':<10} {'split':<6} {'seed':>6}  bundled"]
+    lines = [f"{'name':<16} {'split':<12} {'seed':>6} {'rooms':>5} {'floor m²':>9}  bundled"]
     lines += [
-        f"{r['name']:<10} {r['split']:<6} {r['seed']:>6}  {'yes' if r['bundled'] else ''}"
+        f"{r['name']:<16} {r['split']:<12} {r['seed']:>6} {r['rooms']:>5} "
+        f"{r['floor_area']:>9.1f}  {'yes' if r['bundled'] else ''}"
         for r in rows
     ]
     emit(args, {"houses": rows}, lines)
@@ -159,7 +174,7 @@ def run_list(args: argparse.Namespace) -> int:
 def run_show(args: argparse.Namespace) -> int:
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.catalog import house_info, resolve_house
-    from cmn_taichi.scene.houses import generate_house, house_names, house_seed
+    from cmn_taichi.scene.houses import generate_named, is_generated
     from cmn_taichi.sim.world import load_world
 
     check_writable(args.out, args.force, (".png",))
@@ -167,9 +182,9 @@ def run_show(args: argparse.Namespace) -> int:
         path = resolve_house(args.house, args.houses_dir)
         info, source = house_info(path), path
     except CmnError:  # one of the generated houses, built on demand as every command builds it
-        if args.house not in house_names("all"):
+        if not is_generated(args.house):
             raise
-        info = generate_house(house_seed(args.house), args.house).info
+        info = generate_named(args.house).info
         source = args.house
     world = load_world(
         source, up=args.up, units=args.units, navigable_config=navigable_config(args)
@@ -195,15 +210,15 @@ def run_show(args: argparse.Namespace) -> int:
 
 def run_sketch(args: argparse.Namespace) -> int:
     from cmn_taichi.maps.sketch import write_sketch
-    from cmn_taichi.scene.houses import generate_house, house_names, house_seed
+    from cmn_taichi.scene.houses import generate_named, is_generated
 
-    if args.house not in house_names("all"):
+    if not is_generated(args.house):
         raise CmnError(
             f"no generated house named {args.house!r}: a sketch is drawn from a generated "
-            "house's layout (train_00 .. test_08)"
+            "house's layout (train_00 .. test_08, office_train_00 .. office_test_08)"
         )
     check_output_folder(args.out)
-    info = generate_house(house_seed(args.house), args.house).info
+    info = generate_named(args.house).info
     imported, files = write_sketch(
         info, args.seed, args.style, args.cells, args.out / args.house, args.force
     )

@@ -264,15 +264,16 @@ class Experiment:
         """The houses of the meshes, the metric maps, the episodes file or the split; the
         user's files are read here, before anything is written, so that a bad one is refused
         at once."""
-        from cmn_taichi.scene.houses import house_names
+        from cmn_taichi.scene.houses import house_names, is_generated
 
         spec = self.spec
         if spec.task == "HD":
             names = [str(m) for m in spec.meshes] or house_names(spec.split)[: spec.houses]
-            unknown = [n for n in names if n not in house_names("all")]
+            unknown = [n for n in names if not is_generated(n)]
             if unknown:
                 raise CmnError(
-                    f"Task HD draws generated houses (train_00 .. test_08), not {unknown[0]}"
+                    "Task HD draws generated houses (train_00 .. test_08, office_train_00 .. "
+                    f"office_test_08), not {unknown[0]}"
                 )
             return [House(spec.split_world(name)) for name in names]
         if spec.episodes_file is not None:
@@ -326,12 +327,12 @@ def _mesh_source(mesh: Path | str) -> Path | str:
     """A mesh given to a run: a file, or a house name as every command takes it (bundled, or
     one of the generated houses, built on demand)."""
     from cmn_taichi.scene.catalog import resolve_house
-    from cmn_taichi.scene.houses import house_names
+    from cmn_taichi.scene.houses import is_generated
 
     try:
         return resolve_house(mesh)  # a file, or a bundled house read from its file
     except CmnError:
-        if Path(mesh).suffix or str(mesh) not in house_names("all"):
+        if Path(mesh).suffix or not is_generated(str(mesh)):
             raise
         return str(mesh)  # one of the generated houses, built on demand
 

@@ -176,13 +176,13 @@ class Navigation:
     def _with_drawing(self, world):
         """``world`` handed the user's drawing, its red mark the goal unless one is given; or,
         without one, the generated house's drawing (drawn from the seed)."""
-        from cmn_taichi.scene.houses import house_names
+        from cmn_taichi.scene.houses import is_generated
         from cmn_taichi.sim.drawings import use_photo, use_sketch
 
         spec = self.spec
         if spec.drawing is None:
             named = spec.world.source
-            if world.name not in house_names("all") or named not in (None, world.name):
+            if not is_generated(world.name) or named not in (None, world.name):
                 raise CmnError(
                     "Task HD without --hand-drawn draws a generated house's map (train_00 .. "
                     f"test_08), not {named}; give your drawing with --hand-drawn"

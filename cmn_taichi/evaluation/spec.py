@@ -53,7 +53,7 @@ VARIANT_FIELDS = (
 p, a real robot's terms, a scaled horizon, a band of trip lengths), kept in run.json where a run
 takes them (and out of the code's digest, whose defaults they do not change)."""
 MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
-SPLITS = ("train", "val", "test", "all")
+SPLITS = ("train", "val", "test", "all", "office_train", "office_test")
 
 
 @dataclass(frozen=True)
@@ -372,7 +372,7 @@ def input_digests(spec: EvaluationSpec, worlds: list[WorldSpec]) -> dict:
     from cmn_taichi.evaluation.methods import METHODS_VERSION
     from cmn_taichi.evaluation.seeds import STREAMS_VERSION
     from cmn_taichi.scene.catalog import resolve_house
-    from cmn_taichi.scene.houses import GENERATOR_VERSION, house_seed
+    from cmn_taichi.scene.houses import GENERATOR_VERSION, generator_version, house_seed
 
     def digest(*paths: Path) -> str:
         h = hashlib.sha256()
@@ -395,7 +395,8 @@ def input_digests(spec: EvaluationSpec, worlds: list[WorldSpec]) -> dict:
         try:
             inputs[world.name] = digest(resolve_house(world.name))  # a bundled house
         except CmnError:
-            inputs[world.name] = f"generated v{GENERATOR_VERSION} seed {house_seed(world.name)}"
+            version, seed = generator_version(world.name), house_seed(world.name)
+            inputs[world.name] = f"generated v{version} seed {seed}"
     if spec.coarse_map is not None:
         inputs["coarse_map"] = digest(spec.coarse_map, *_companions(spec.coarse_map))
     models = model_paths(spec)

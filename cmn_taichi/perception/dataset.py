@@ -14,7 +14,6 @@ first missing shard. Shards are written whole or not at all.
 from __future__ import annotations
 
 import hashlib
-import json
 import zipfile
 import zlib
 from collections.abc import Callable
@@ -58,7 +57,7 @@ def plan(
         CmnError: a count or MPP out of range, or an unknown split.
     """
     from cmn_taichi import __version__
-    from cmn_taichi.scene.houses import GENERATOR_VERSION, house_names
+    from cmn_taichi.scene.houses import generator_version, house_names
 
     if samples < 1 or shard_size < 1:
         raise CmnError(
@@ -88,7 +87,7 @@ def plan(
         "views": ["front", "left", "back", "right"],
         "camera": asdict(PanoramaCamera()),
         "coarse_map": asdict(CoarseMapConfig()),
-        "generator_version": GENERATOR_VERSION,
+        "generator_version": generator_version(houses[0]),
         "code_version": __version__,
         "shards": shards,
     }
@@ -172,7 +171,7 @@ def write_dataset(
     Raises:
         CmnError: ``out`` holds another dataset (without ``force``), or a house fails.
     """
-    from cmn_taichi.files import write_atomically
+    from cmn_taichi.files import dumps, write_atomically
 
     out = Path(out)
     previous = check_folder(out, manifest, force)
@@ -207,9 +206,7 @@ def write_dataset(
         results = ((missing[k], result) for k, result in jobs)
 
     def write_manifest() -> None:
-        write_atomically(
-            out / MANIFEST, json.dumps({**manifest, "shards": shards}, indent=2) + "\n"
-        )
+        write_atomically(out / MANIFEST, dumps({**manifest, "shards": shards}, indent=2) + "\n")
 
     for index, (data, digest) in results:
         write_atomically(out / shards[index]["file"], data)

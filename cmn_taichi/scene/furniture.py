@@ -1,5 +1,5 @@
-"""Furniture for the generated houses: pieces built from boxes by room kind, and their
-placement in a room.
+"""Furniture for the generated houses and offices: pieces built from boxes by room kind, and
+their placement in a room.
 
 Each piece is built in a local frame (front at y = 0, back at the largest y) from boxes of named
 materials (keys of :func:`cmn_taichi.scene.textures.furniture_surfaces`), some on legs, some
@@ -7,7 +7,9 @@ mounted high (kitchen wall cabinets start at :data:`WALL_WAIST`, above the robot
 blocks the robot is not only what the camera sees. Pieces go mostly along the walls, never into
 a door's clearance zone, never into each other, and a piece is dropped when it would cut the free
 floor of its room (as seen by a robot of radius :data:`ROBOT_RADIUS`) off from the room's doors,
-or leave no walkway of :data:`WALKWAY` between two of the room's doors.
+or leave no walkway of :data:`WALKWAY` between two of the room's doors. Open-plan desks and
+meeting tables are laid out to their room's size and centred in it, leaving
+:data:`OPEN_PLAN_WALKWAY` round and between them; a stair core's flights fill it.
 All draws come from the caller's generator, so a seed gives the same furniture.
 """
 
@@ -46,6 +48,9 @@ WALL_WAIST = 1.55
 WALKWAY = 0.6
 """Clear width kept between a room's doors [m]: the least circulation space of a furnished
 home (24 in; design guides ask 0.6 m beside beds and between furniture, 0.9 m preferred)."""
+OPEN_PLAN_WALKWAY = 0.9
+"""Clear width kept round and between the desk clusters of an open-plan area [m]: an
+accessible route (36 in, ADA 403.5.1)."""
 
 _FOOTPRINT_CELL = 0.05  # [m] resolution of the free-floor check
 # Passages must be a little wider than the robot, so that grids at other resolutions and
@@ -56,6 +61,8 @@ _BUILD_ATTEMPTS = 3  # fresh draws of an item's sizes before it is left out
 _SPOT_STEP = 0.1  # [m] spacing of the spots tried along a wall
 _FREE_TRIES = 30  # random spots tried for a free-standing group
 _MAX_FLOOR_CHECKS = 6  # spots that would cut the free floor before a group is given up
+_CENTRE_SHIFT = 0.25  # [m] how far a centred group may move off the middle, out of a door's way
+_CHAIR_ROOM = 0.51  # [m] a chair (0.46 m deep) pulled up 0.05 m from a table or desk
 
 
 @dataclass(frozen=True)
@@ -243,15 +250,81 @@ def _sideboard(rng: np.random.Generator, space: _Space) -> list[_Piece]:
     ]
 
 
+def _desk_and_chair(
+    width: float, depth: float, height: float, material: str, seat: str
+) -> list[_Piece]:
+    """A desk on legs, its back at the largest y, with a chair in front of it facing it."""
+    desk = _table("desk", width, depth, height, material).mapped(lambda x, y: (x, y + 0.55))
+    # The chair faces the desk: turned half round, centred on it.
+    chair = _chair(seat, material).mapped(lambda x, y: (width / 2 + 0.22 - x, 0.46 - y))
+    return [desk, chair]
+
+
 def _desk_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
     """A desk on legs against the wall with a chair in front of it."""
     width = float(rng.uniform(1.0, 1.4))
     material = _wood_or_paint(rng)
-    desk = _table("desk", width, 0.6, 0.75, material).mapped(lambda x, y: (x, y + 0.55))
-    chair = _chair(_material(rng, "fabric"), material)
-    # The chair faces the desk: turned half round, centred on it.
-    chair = chair.mapped(lambda x, y: (width / 2 + 0.22 - x, 0.46 - y))
-    return [desk, chair]
+    return _desk_and_chair(width, 0.6, 0.75, material, _material(rng, "fabric"))
+
+
+def _office_desk(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """An office desk against the wall (1.4-1.8 x 0.8 m, 0.74 m high: EN 527-1's fixed-height
+    desks) with its chair."""
+    width = float(rng.choice([1.4, 1.6, 1.8]))
+    material = _wood_or_paint(rng)
+    return _desk_and_chair(width, 0.8, 0.74, material, _material(rng, "fabric"))
+
+
+def _desk_clusters(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """Clusters of office desks (two rows facing each other, or one row) with a chair at
+    each, on a grid that leaves :data:`OPEN_PLAN_WALKWAY` between the clusters and round them:
+    the clusters (of 1-3 desks a row, either way round) that seat the most; none where not
+    one desk fits."""
+    desk_width, desk_depth = float(rng.choice([1.4, 1.6])), 0.8
+    material, seat = _wood_or_paint(rng), _material(rng, "fabric")
+    walk = OPEN_PLAN_WALKWAY
+    usable = (space.width - 2 * walk, space.depth - 2 * walk)
+    best: tuple[int, int, int, bool, int, int] | None = None
+    for rows in (2, 1):
+        for cols in (3, 2, 1):
+            for along_x in (True, False):
+                size = (cols * desk_width, rows * (desk_depth + _CHAIR_ROOM))
+                fw, fd = size if along_x else size[::-1]
+                nx, ny = (
+                    max(0, math.floor((u + walk) / (f + walk)))
+                    for u, f in zip(usable, (fw, fd), strict=True)
+                )
+                seats = nx * ny * rows * cols
+                if seats and (best is None or seats > best[0]):
+                    best = (seats, rows, cols, along_x, nx, ny)
+    if best is None:
+        return []
+    _, rows, cols, along_x, nx, ny = best
+    cluster: list[_Piece] = []
+    for col in range(cols):
+        x = col * desk_width
+        for row in range(rows):
+            # the first row's chairs at y = 0 face +y; the second row's desks back onto it
+            desk_y = _CHAIR_ROOM + row * desk_depth
+            desk = _table("desk", desk_width, desk_depth, 0.74, material)
+            cluster.append(desk.mapped(lambda px, py, x=x, y=desk_y: (px + x, py + y)))
+            chair = _chair(seat, material)
+            if row == 0:
+                cx = x + desk_width / 2 + 0.22
+                cluster.append(chair.mapped(lambda px, py, cx=cx: (cx - px, 0.46 - py)))
+            else:
+                cx, cy = x + desk_width / 2 - 0.22, desk_y + desk_depth + 0.05
+                cluster.append(chair.mapped(lambda px, py, cx=cx, cy=cy: (px + cx, py + cy)))
+    if not along_x:
+        cluster = [p.mapped(lambda px, py: (py, px)) for p in cluster]
+    unit = _group(cluster)
+    pitch_x, pitch_y = unit.width + walk, unit.depth + walk
+    return [
+        piece.mapped(lambda px, py, i=i, j=j: (px + i * pitch_x, py + j * pitch_y))
+        for i in range(nx)
+        for j in range(ny)
+        for piece in unit.pieces
+    ]
 
 
 def _bookcase(rng: np.random.Generator, space: _Space, height: float | None = None) -> list[_Piece]:
@@ -369,22 +442,47 @@ def _tv_stand(rng: np.random.Generator, space: _Space) -> list[_Piece]:
     return [_Piece("tv_stand", stand.parts + tv)]
 
 
-def _dining_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
-    """A table on legs with chairs on its long sides (and maybe its ends), facing it."""
-    width = float(rng.uniform(1.2, 1.8)) if space.width * space.depth > 14 else 0.9
-    depth = float(rng.uniform(0.8, 0.95))
-    material = _wood_or_paint(rng)
-    pieces = [_table("dining_table", width, depth, 0.75, material)]
-    seat, per_side = _material(rng, "fabric"), max(1, int(width / 0.6))
+def _seated_table(
+    kind: str, width: float, depth: float, material: str, seat: str, ends: bool
+) -> list[_Piece]:
+    """A table on legs with chairs on its long sides, one per 0.6 m, and at its ``ends``,
+    facing it."""
+    pieces = [_table(kind, width, depth, 0.75, material)]
+    per_side = max(1, int(width / 0.6))
     chair = _chair(seat, material)
     for k in range(per_side):
         x = width * (k + 0.5) / per_side - 0.22
         pieces.append(chair.mapped(lambda cx, cy, x=x: (cx + x, cy + depth + 0.05)))
         pieces.append(chair.mapped(lambda cx, cy, x=x: (x + 0.44 - cx, -0.05 - cy)))
-    if width >= 1.5 and rng.random() < 0.5:
+    if ends:
         y = depth / 2 - 0.22
         pieces.append(chair.mapped(lambda cx, cy: (-0.05 - cy, y + cx)))
         pieces.append(chair.mapped(lambda cx, cy: (width + 0.05 + cy, y + 0.44 - cx)))
+    return pieces
+
+
+def _dining_set(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A table on legs with chairs on its long sides (and maybe its ends), facing it."""
+    width = float(rng.uniform(1.2, 1.8)) if space.width * space.depth > 14 else 0.9
+    depth = float(rng.uniform(0.8, 0.95))
+    material, seat = _wood_or_paint(rng), _material(rng, "fabric")
+    ends = width >= 1.5 and rng.random() < 0.5
+    return _seated_table("dining_table", width, depth, material, seat, ends)
+
+
+def _meeting_table(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A meeting table along the room's long side, 1.2-4.8 m by 0.8-1.2 m, as large as leaves
+    a chair and :data:`WALKWAY` round it, with chairs round it; none in a room too small for
+    one."""
+    long_side, short_side = max(space.width, space.depth), min(space.width, space.depth)
+    around = 2 * (_CHAIR_ROOM + 0.05 + WALKWAY)
+    width, depth = min(4.8, long_side - around), min(1.2, short_side - around)
+    if width < 1.2 or depth < 0.8:
+        return []
+    material, seat = _wood_or_paint(rng), _material(rng, "fabric")
+    pieces = _seated_table("meeting_table", width, depth, material, seat, ends=width >= 2.4)
+    if space.depth > space.width:
+        pieces = [p.mapped(lambda x, y: (y, x)) for p in pieces]
     return pieces
 
 
@@ -462,6 +560,60 @@ def _sink_cabinet(rng: np.random.Generator, space: _Space) -> list[_Piece]:
         _Part((0.05, 0.48, 1.2, width - 0.05, 0.5, 1.9), "mirror"),
     )
     return [_Piece("sink_cabinet", cabinet.parts + extra)]
+
+
+def _cubicles(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """A row of WC cubicles (0.85-1.0 m by 1.5 m) against a wall: a toilet at the back of each,
+    partitions between them from 0.15 m to 2.0 m above the floor, fronts open (doors standing
+    open); up to four, and no more than the longest wall holds beside a door's clearance."""
+    width, depth, panel = float(rng.uniform(0.85, 1.0)), 1.5, 0.025
+    most = min(4, int((max(space.width, space.depth) - 1.0 - panel) // width))
+    if most < 1:
+        return []
+    count = int(rng.integers(max(1, most - 2), most + 1))
+    pieces = [
+        _Piece(
+            "partition", (_Part((k * width, 0.0, 0.15, k * width + panel, depth, 2.0), "white"),)
+        )
+        for k in range(count + 1)
+    ]
+    (toilet,) = _toilet(rng, space)
+    for k in range(count):
+        x = k * width + panel + (width - panel - 0.4) / 2
+        pieces.append(toilet.mapped(lambda px, py, x=x: (px + x, py + depth - 0.68)))
+    return pieces
+
+
+def _stairs(rng: np.random.Generator, space: _Space) -> list[_Piece]:
+    """The flights of a stair core, filling it: a dog-leg whose first flight rises from the
+    floor along one half of the core to a landing across its far end (at half the ceiling
+    height), and whose second flight climbs back along the other half to the ceiling. Treads
+    of about 0.28 m with dark nosings, each a block down to the floor, on a base whose top
+    (0.15 m up) covers the whole core: a concrete stair, none of whose core is free floor."""
+    long_side, short_side = max(space.width, space.depth), min(space.width, space.depth)
+    landing = min(1.5, 0.3 * long_side)
+    run = long_side - landing
+    steps = max(3, round(run / 0.28))
+    going, landing_height = run / steps, space.wall_height / 2
+    rise = landing_height / steps
+    half = short_side / 2
+    parts = [
+        _Part((0.0, 0.0, 0.0, short_side, long_side, 0.15), "stone"),
+        _Part((0.0, run, 0.0, short_side, long_side, landing_height), "stone"),
+    ]
+    nosing = (0.05, 0.005)  # [m] a dark strip along each tread's front edge, and its height
+    for i in range(steps):
+        top, front = (i + 1) * rise, i * going
+        parts.append(_Part((0.0, front, 0.0, half, front + going, top), "stone"))
+        parts.append(_Part((0.0, front, top, half, front + nosing[0], top + nosing[1]), "dark"))
+        top, front = landing_height + (i + 1) * rise, run - i * going
+        parts.append(_Part((half, front - going, 0.0, short_side, front, top), "stone"))
+        box = (half, front - nosing[0], top, short_side, front, top + nosing[1])
+        parts.append(_Part(box, "dark"))
+    stairs = _Piece("stairs", tuple(parts))
+    if space.width > space.depth:
+        stairs = stairs.mapped(lambda x, y: (y, x))
+    return [stairs]
 
 
 def _tall_cabinet(rng: np.random.Generator, space: _Space) -> list[_Piece]:
@@ -542,6 +694,27 @@ _FURNISHING: dict[str, list[tuple[Builder, str, float]]] = {
         (_low_shelf, "wall", 0.3),
         (_plant, "corner", 0.3),
     ],
+    # offices (cmn_taichi.scene.office_layout)
+    "cellular_office": [
+        (_office_desk, "wall", 1.0),
+        (_tall_cabinet, "wall", 1.0),
+        (_low_shelf, "wall", 0.5),
+        (_plant, "corner", 0.3),
+    ],
+    "open_plan": [(_desk_clusters, "centre", 1.0)],
+    "meeting_room": [
+        (_meeting_table, "centre", 1.0),
+        (_tv_stand, "wall", 0.5),
+        (_sideboard, "wall", 0.3),
+        (_plant, "corner", 0.4),
+    ],
+    "toilets": [
+        (_cubicles, "wall", 1.0),
+        (_sink_cabinet, "wall", 1.0),
+        (_sink_cabinet, "wall", 0.6),
+    ],
+    "stair_core": [(_stairs, "corner", 1.0)],
+    "office_corridor": [],  # an escape route, kept clear (fire codes)
 }
 
 
@@ -569,9 +742,10 @@ class _Furnisher:
     """Places furniture groups in one room: inside it, clear of doors and of each other, and
     keeping the room's free floor (for a robot of :data:`ROBOT_RADIUS`) joined to its doors."""
 
-    def __init__(self, interior: Rect, door_zones: list[Rect]):
+    def __init__(self, interior: Rect, door_zones: list[Rect], strict: bool):
         self.interior = interior
         self.door_zones = door_zones
+        self.strict = strict
         self.pieces: list[_Piece] = []
         x0, y0, x1, y1 = interior
         shape = (
@@ -583,6 +757,7 @@ class _Furnisher:
         for zone in door_zones:
             self.doorways[self._cells(zone)] = True
         self.disk = _robot_disk(ROBOT_RADIUS + _PASSAGE_MARGIN, _FOOTPRINT_CELL)
+        self.robot = _robot_disk(ROBOT_RADIUS, _FOOTPRINT_CELL)
         self.person = _robot_disk(WALKWAY / 2, _FOOTPRINT_CELL)
 
     def _cells(self, rect: Rect) -> tuple[slice, slice]:
@@ -593,7 +768,7 @@ class _Furnisher:
         )
 
     def place(self, rng: np.random.Generator, group: _Group, mode: str) -> bool:
-        """Put ``group`` at a random spot that fits (``mode``: wall, corner or free).
+        """Put ``group`` at a random spot that fits (``mode``: wall, corner, free or centre).
 
         A rug that does not fit is left out rather than the whole group.
         """
@@ -621,11 +796,20 @@ class _Furnisher:
         """Candidate (turns, x, y) placements in random order; see :meth:`_turned`.
 
         ``wall``: back against a wall, every :data:`_SPOT_STEP` along it; ``corner``: back
-        against a wall and a side against another; ``free``: anywhere, at random.
+        against a wall and a side against another; ``free``: anywhere, at random; ``centre``:
+        as built, in the middle of the room, or else up to :data:`_CENTRE_SHIFT` off it (out
+        of a door's way), for groups laid out to the room's size.
         """
         x0, y0, x1, y1 = self.interior
         w, d = group.width, group.depth
         spots = []
+        if mode == "centre":
+            cx, cy = (x0 + x1 - w) / 2, (y0 + y1 - d) / 2
+            sx, sy = (
+                min(_CENTRE_SHIFT, max(0.0, (x1 - x0 - w) / 2)),
+                min(_CENTRE_SHIFT, max(0.0, (y1 - y0 - d) / 2)),
+            )
+            return [(0, cx + i * sx, cy + j * sy) for i in (0, -1, 1) for j in (0, -1, 1)]
         if mode == "free":
             for _ in range(_FREE_TRIES):
                 turns = int(rng.integers(4))
@@ -697,9 +881,10 @@ class _Furnisher:
         return True
 
     def _floor_stays_joined(self, pieces: list[_Piece]) -> bool:
-        """Whether the robot could still reach all free floor of the room from its doors."""
+        """Whether the robot could still reach all free floor of the room from its doors (a room
+        without doors, a stair core, has none to reach)."""
         obstacles = [p for p in pieces if p.is_obstacle]
-        if not obstacles:
+        if not obstacles or not self.door_zones:
             return True
         blocked = self.blocked.copy()
         for piece in obstacles:
@@ -710,9 +895,20 @@ class _Furnisher:
         reached = reached[reached > 0]
         if len(reached) != 1:
             return False
-        if int(free.sum() - (labels == reached[0]).sum()) > _MAX_POCKET_CELLS:
+        pockets = 0 if self.strict else _MAX_POCKET_CELLS
+        if int(free.sum() - (labels == reached[0]).sum()) > pockets:
+            return False
+        if self.strict and not self._one_piece_for_the_robot(blocked):
             return False
         return self._doors_stay_linked(blocked)
+
+    def _one_piece_for_the_robot(self, blocked: np.ndarray) -> bool:
+        """Whether the free floor of a robot of :data:`ROBOT_RADIUS` itself (no passage
+        margin: slots too narrow for the check above, yet wide enough for its centre) is one
+        piece that reaches the doors."""
+        free = ~ndimage.binary_dilation(blocked, structure=self.robot, border_value=1)
+        labels, count = ndimage.label(free)
+        return count == 1 and bool((labels[self.doorways] == 1).any())
 
     def _doors_stay_linked(self, blocked: np.ndarray) -> bool:
         """Whether a walkway of :data:`WALKWAY` still joins every door of the room."""
@@ -728,17 +924,27 @@ class _Furnisher:
 
 
 def furnish(
-    rng: np.random.Generator, kind: str, interior: Rect, zones: list[Rect], wall_height: float
+    rng: np.random.Generator,
+    kind: str,
+    interior: Rect,
+    zones: list[Rect],
+    wall_height: float,
+    strict: bool = False,
 ) -> list[_Piece]:
     """Furniture for a room of ``kind`` whose floor between the wall faces is ``interior``,
-    keeping ``zones`` (door clearances) free; items that do not fit are left out."""
+    keeping ``zones`` (door clearances) free; items that do not fit are left out. A house's
+    room may lose a few cells of free floor to tiny pockets cut off from its doors; a
+    ``strict`` room (an office's) none, at the robot's own radius too."""
     x0, y0, x1, y1 = interior
     space = _Space(x1 - x0, y1 - y0, wall_height)
-    furnisher = _Furnisher(interior, zones)
+    furnisher = _Furnisher(interior, zones, strict)
     for builder, mode, probability in _FURNISHING[kind]:
         if rng.random() >= probability:
             continue
         for _ in range(_BUILD_ATTEMPTS):
-            if furnisher.place(rng, _group(builder(rng, space)), mode):
+            pieces = builder(rng, space)
+            if not pieces:  # the room is too small for it
+                break
+            if furnisher.place(rng, _group(pieces), mode):
                 break
     return furnisher.pieces

@@ -1,13 +1,13 @@
-"""The textured meshes of a generated house: its floors, ceilings, walls and furniture as quads
-(4 own vertices each, for planar UVs) grouped by material, one mesh per material, and the house's
-surfaces under those materials' names (``floor_<room>``, ``wall_<room>``, ``furniture_<role>``,
-drawn by :mod:`cmn_taichi.scene.textures`).
+"""The textured meshes of a generated house or office: its floors, ceilings, walls and
+furniture as quads (4 own vertices each, for planar UVs) grouped by material, one mesh per
+material, and the building's surfaces under those materials' names (``floor_<room>``,
+``wall_<room>``, ``furniture_<role>``, drawn by :mod:`cmn_taichi.scene.textures`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import trimesh
@@ -132,6 +132,26 @@ def _surfaces(rng: np.random.Generator, rooms: list[_Room]) -> dict[str, Surface
         floor, wall = f"floor_{room.name}", f"wall_{room.name}"
         surfaces[floor] = textures.floor_surface(rng, floor, room.kind, palette)
         surfaces[wall] = textures.wall_surface(rng, wall, room.kind, palette)
+    for role, surface in textures.furniture_surfaces(rng, palette).items():
+        surfaces[f"furniture_{role}"] = surface
+    return surfaces
+
+
+def _surfaces_by_kind(rng: np.random.Generator, rooms: list[_Room]) -> dict[str, Surface]:
+    """As :func:`_surfaces`, but every room of a kind has the same floor and walls, drawn once
+    for the kind: an office building is fitted out at once (one carpet in every office, one
+    paint in every corridor). A .glb stores each texture once, however many rooms show it."""
+    palette = textures.draw_palette(rng)
+    surfaces = textures.structure_surfaces(rng, palette)
+    finishes: dict[str, tuple[Surface, Surface]] = {}
+    for room in rooms:
+        if room.kind not in finishes:
+            floor = textures.floor_surface(rng, f"floor_{room.kind}", room.kind, palette)
+            wall = textures.wall_surface(rng, f"wall_{room.kind}", room.kind, palette)
+            finishes[room.kind] = floor, wall
+        floor, wall = finishes[room.kind]
+        surfaces[f"floor_{room.name}"] = replace(floor, name=f"floor_{room.name}")
+        surfaces[f"wall_{room.name}"] = replace(wall, name=f"wall_{room.name}")
     for role, surface in textures.furniture_surfaces(rng, palette).items():
         surfaces[f"furniture_{role}"] = surface
     return surfaces

@@ -1,24 +1,30 @@
-"""The generated houses by name: the fixed house set (names, splits, seeds), the house a seed
-generates, and its files.
+"""The generated buildings by name: the fixed house set and the office set (names, splits,
+seeds), the house or office a seed generates, and its files.
 
 :func:`generate_house` draws a house's floor plan (:mod:`cmn_taichi.scene.layout`), furnishes
 each room by its kind (:mod:`cmn_taichi.scene.furniture`) and builds its textured meshes
 (:mod:`cmn_taichi.scene.house_mesh`); floors and ceilings are one quad per room, 2.4-2.8 m apart.
+:func:`generate_office` does the same with an office storey's plan
+(:mod:`cmn_taichi.scene.office_layout`), 2.6-3.0 m high, furnishing rooms that are alike alike.
 
 World frame: metres, z up, floor at z = 0. :func:`write_house` rotates to glTF's y up.
 
 The fixed 45-house set (:data:`SPLITS`) mirrors Gibson's: ``train_00``..``train_32`` have seeds
 1000..1032, ``val_00``..``val_02`` seeds 2000..2002 and ``test_00``..``test_08`` seeds
-3000..3008 (split offset + index).
+3000..3008 (split offset + index). The office set (:data:`OFFICE_SPLITS`) lies beside it:
+``office_train_00``..``office_train_07`` have seeds 4000..4007 and ``office_test_00``..
+``office_test_08`` seeds 5000..5008. Split "all" is the 45 houses; every name of both sets is
+a house name wherever one is taken (:func:`is_generated`, :func:`generate_named`).
 
 Every random draw comes from ``numpy.random.default_rng(seed)``, so one seed gives the same
-house, and the same ``.glb`` and ``.json`` bytes, in every process.
+building, and the same ``.glb`` and ``.json`` bytes, in every process.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,11 +33,12 @@ import trimesh
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.files import write_atomically
-from cmn_taichi.scene.furniture import furnish
+from cmn_taichi.scene.furniture import Rect, _Piece, furnish
 from cmn_taichi.scene.house_mesh import (
     _furniture_face_material,
     _MeshBuilder,
     _surfaces,
+    _surfaces_by_kind,
     _wall_face_material,
 )
 from cmn_taichi.scene.layout import (
@@ -42,22 +49,39 @@ from cmn_taichi.scene.layout import (
     _door_floors,
     _door_zones,
     _draw_layout,
+    _Layout,
     _m,
+    _Room,
     _rooms,
     _ticks,
     _wall_boxes,
     _walls,
 )
+from cmn_taichi.scene.office_layout import (
+    OfficeStyle,
+    _draw_office_dimensions,
+    _draw_office_layout,
+)
+from cmn_taichi.scene.textures import Surface
 
 GENERATOR_VERSION = 2
+"""The house generator's version, in each house's info: a change to what a seed gives bumps it."""
+OFFICE_GENERATOR_VERSION = 1
+"""The office generator's version, in each office's info."""
 
 _SPLIT_SEEDS = {"train": (1000, 33), "val": (2000, 3), "test": (3000, 9)}
+_OFFICE_SPLIT_SEEDS = {"office_train": (4000, 8), "office_test": (5000, 9)}
 
 SPLITS: dict[str, list[tuple[str, int]]] = {
     split: [(f"{split}_{i:02d}", offset + i) for i in range(count)]
     for split, (offset, count) in _SPLIT_SEEDS.items()
 }
 """The fixed house set: split -> [(name, seed)]; see the module docstring for the rule."""
+OFFICE_SPLITS: dict[str, list[tuple[str, int]]] = {
+    split: [(f"{split}_{i:02d}", offset + i) for i in range(count)]
+    for split, (offset, count) in _OFFICE_SPLIT_SEEDS.items()
+}
+"""The fixed office set: split -> [(name, seed)], by the same rule."""
 
 _Z_UP_TO_Y_UP = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
@@ -69,23 +93,93 @@ _Z_UP_TO_Y_UP = np.array(
 
 
 def house_names(split: str) -> list[str]:
-    """Names of the houses in ``split`` ("train", "val", "test" or "all")."""
+    """Names of the buildings in ``split``: the houses of "train", "val", "test" or "all" (the
+    45 of :data:`SPLITS`), or the offices of "office_train" or "office_test"."""
     if split == "all":
         return [name for part in SPLITS.values() for name, _ in part]
-    if split not in SPLITS:
-        raise CmnError(f"unknown split {split!r}; choose one of train, val, test, all")
-    return [name for name, _ in SPLITS[split]]
+    splits = {**SPLITS, **OFFICE_SPLITS}
+    if split not in splits:
+        raise CmnError(
+            f"unknown split {split!r}; choose one of train, val, test, all, office_train, "
+            "office_test"
+        )
+    return [name for name, _ in splits[split]]
+
+
+def _registered(name: str) -> tuple[int, bool] | None:
+    """The seed of the building called ``name``, and whether it is an office; None for a name
+    of neither set."""
+    for office, splits in ((False, SPLITS), (True, OFFICE_SPLITS)):
+        for part in splits.values():
+            for building, seed in part:
+                if building == name:
+                    return seed, office
+    return None
+
+
+def _entry(name: str) -> tuple[int, bool]:
+    """As :func:`_registered`, for a name that must be one of the sets'.
+
+    Raises:
+        CmnError: no building of either set has that name.
+    """
+    found = _registered(name)
+    if found is None:
+        raise CmnError(
+            f"unknown house {name!r}; houses are train_00..train_32, val_00..val_02, "
+            "test_00..test_08, offices office_train_00..office_train_07, "
+            "office_test_00..office_test_08"
+        )
+    return found
+
+
+def is_generated(name: str) -> bool:
+    """Whether ``name`` is a generated building's: a house of :data:`SPLITS` or an office of
+    :data:`OFFICE_SPLITS`."""
+    return _registered(name) is not None
 
 
 def house_seed(name: str) -> int:
-    """The seed of the house called ``name`` in :data:`SPLITS`."""
-    for part in SPLITS.values():
-        for house, seed in part:
-            if house == name:
-                return seed
-    raise CmnError(
-        f"unknown house {name!r}; houses are train_00..train_32, val_00..val_02, test_00..test_08"
-    )
+    """The seed of the house (or office) called ``name`` in :data:`SPLITS` (or
+    :data:`OFFICE_SPLITS`)."""
+    return _entry(name)[0]
+
+
+def generator_version(name: str) -> int:
+    """The version of the generator that builds the house or office called ``name``."""
+    return OFFICE_GENERATOR_VERSION if _entry(name)[1] else GENERATOR_VERSION
+
+
+def generate_named(name: str) -> House:
+    """The generated house or office called ``name``, built from its seed.
+
+    Raises:
+        CmnError: no building of either set has that name.
+    """
+    seed, office = _entry(name)
+    return (generate_office if office else generate_house)(seed, name)
+
+
+def floor_plan(name: str) -> dict:
+    """What the floor plan alone says of the house or office called ``name``, without building
+    it: whether it is a "house" or an "office", its rooms, and its floor area (the rooms'
+    clear floor between the wall faces) [m²]."""
+    seed, office = _entry(name)
+    plan_rng, _, _, dims_rng = np.random.default_rng(seed).spawn(4)
+    layout: _Layout
+    if office:
+        dims, _ = _draw_office_dimensions(dims_rng, OfficeStyle())
+        layout, _ = _draw_office_layout(plan_rng, OfficeStyle(), dims)
+    else:
+        layout = _draw_layout(plan_rng, HouseStyle())
+        dims = _Dimensions.draw(dims_rng, HouseStyle())
+    rooms = _rooms(layout, dims)
+    area = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in (room.interior for room in rooms))
+    return {
+        "kind": "office" if office else "house",
+        "rooms": len(rooms),
+        "floor_area": _r(area),
+    }
 
 
 # --------------------------------------------------------------------------------------------
@@ -94,10 +188,10 @@ def house_seed(name: str) -> int:
 
 @dataclass
 class House:
-    """A generated house.
+    """A generated house, or office storey.
 
     Attributes:
-        name: house name (``train_00``, ...).
+        name: house name (``train_00``, ``office_test_00``, ...).
         seed: the seed it was generated from.
         scene: textured meshes in the world frame (metres, z up, floor at z = 0), one geometry
             per material, named by what it is (``floor_bedroom_0``, ``wall_kitchen_0``,
@@ -107,7 +201,7 @@ class House:
             floor_height, rooms (kind, name, bounds of the clear floor between the wall faces),
             doors (center, width, height, rooms [i, j], normal from room i to room j), furniture
             (kind, room index, bounds, height of its top, z_min of its bottom), num_triangles;
-            lengths in metres.
+            lengths in metres. An office's also has its plan ("double_loaded" or "ring").
     """
 
     name: str
@@ -147,8 +241,71 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
     dims = _Dimensions.draw(dims_rng, style)
     rooms = _rooms(layout, dims)
     wall_height = _m(_ticks(float(layout_rng.uniform(2.4, 2.8))))
-    surfaces = _surfaces(look_rng, rooms)
 
+    def furnish_room(room: _Room, zones: list[Rect]) -> list[_Piece]:
+        return furnish(furniture_rng, room.kind, room.interior, zones, wall_height)
+
+    name = f"house_{seed}" if name is None else name
+    header = {"name": name, "seed": int(seed), "generator_version": GENERATOR_VERSION}
+    surfaces = _surfaces(look_rng, rooms)
+    return _built(header, layout, dims, rooms, wall_height, surfaces, furnish_room)
+
+
+def generate_office(
+    seed: int, name: str | None = None, style: OfficeStyle = OfficeStyle()
+) -> House:
+    """Generate the office storey for ``seed`` (bit for bit the same for the same seed and
+    style), built as a house is, but with every room of a kind finished alike and rooms that
+    are alike (one kind, one size, their doors in the same places: the offices of a run)
+    furnished alike, from one seed, and none of their free floor cut off by furniture.
+
+    Args:
+        seed: random seed.
+        name: office name; defaults to ``office_<seed>``.
+        style: the dimensions to build to.
+    """
+    layout_rng, look_rng, furniture_rng, dims_rng = np.random.default_rng(seed).spawn(4)
+    dims, wall_height = _draw_office_dimensions(dims_rng, style)
+    layout, plan = _draw_office_layout(layout_rng, style, dims)
+    rooms = _rooms(layout, dims)
+    furnishings: dict[tuple, tuple[int, Rect, list[Rect]]] = {}
+
+    def furnish_alike(room: _Room, zones: list[Rect]) -> list[_Piece]:
+        # each room is furnished in its own frame, so that rooms alike get the same pieces
+        x0, y0, x1, y1 = room.interior
+        local = [(a - x0, b - y0, c - x0, d - y0) for a, b, c, d in zones]
+        size = (round(x1 - x0, 6), round(y1 - y0, 6))
+        key = (room.kind, size, tuple(sorted(tuple(round(v, 6) for v in z) for z in local)))
+        if key not in furnishings:
+            own = int(furniture_rng.integers(2**63))
+            furnishings[key] = (own, (0.0, 0.0, x1 - x0, y1 - y0), local)
+        own, interior, own_zones = furnishings[key]
+        rng = np.random.default_rng(own)
+        pieces = furnish(rng, room.kind, interior, own_zones, wall_height, strict=True)
+        return [piece.mapped(lambda x, y: (x + x0, y + y0)) for piece in pieces]
+
+    name = f"office_{seed}" if name is None else name
+    header = {
+        "name": name,
+        "seed": int(seed),
+        "generator_version": OFFICE_GENERATOR_VERSION,
+        "plan": plan,
+    }
+    surfaces = _surfaces_by_kind(look_rng, rooms)
+    return _built(header, layout, dims, rooms, wall_height, surfaces, furnish_alike)
+
+
+def _built(
+    header: dict,
+    layout: _Layout,
+    dims: _Dimensions,
+    rooms: list[_Room],
+    wall_height: float,
+    surfaces: dict[str, Surface],
+    furnish_room: Callable[[_Room, list[Rect]], list[_Piece]],
+) -> House:
+    """The building of a drawn plan: its meshes (floors, ceilings, door floors, walls, and the
+    furniture ``furnish_room`` gives each room, room by room) and its info, ``header`` first."""
     builder = _MeshBuilder()
     for room in rooms:
         x0, y0, x1, y1 = room.floor
@@ -164,8 +321,7 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
             builder.add_box(box, material_of)
     furniture = []
     for index, room in enumerate(rooms):
-        zones = _door_zones(index, room, layout)
-        for piece in furnish(furniture_rng, room.kind, room.interior, zones, wall_height):
+        for piece in furnish_room(room, _door_zones(index, room, layout)):
             for part in piece.parts:
                 builder.add_box(part.box, _furniture_face_material(part.material, part.box))
             z_min, z_max = piece.z_range
@@ -180,7 +336,6 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
             )
     scene = builder.scene(surfaces)
 
-    name = f"house_{seed}" if name is None else name
     cells = np.array([room.cell for room in rooms])
     half = dims.outer_wall / 2
     bounds = [
@@ -190,9 +345,7 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
         cells[:, 3].max() + half,
     ]
     info = {
-        "name": name,
-        "seed": int(seed),
-        "generator_version": GENERATOR_VERSION,
+        **header,
         "bounds": [_r(v) for v in bounds],
         "wall_height": _r(wall_height),
         "wall_thickness": {"inner": dims.inner_wall, "outer": dims.outer_wall},
@@ -204,7 +357,7 @@ def generate_house(seed: int, name: str | None = None, style: HouseStyle = House
         "furniture": furniture,
         "num_triangles": int(sum(len(g.faces) for g in scene.geometry.values())),
     }
-    return House(name=name, seed=int(seed), scene=scene, info=info)
+    return House(name=header["name"], seed=header["seed"], scene=scene, info=info)
 
 
 def _y_up(scene: trimesh.Scene) -> trimesh.Scene:
@@ -244,9 +397,10 @@ def write_house(house: House, out_dir: Path) -> tuple[Path, Path]:
 def generate_houses(
     names: list[str], out: Path, force: bool = False, progress: bool = True
 ) -> list[str]:
-    """Write the generated houses ``names`` into ``out`` (as :func:`write_house`), those it does
-    not hold yet: one there whole, of the same seed, is kept; one left half-written by an
-    interrupted run is redone; ``force`` replaces every one. The names written.
+    """Write the generated houses (or offices) ``names`` into ``out`` (as :func:`write_house`),
+    those it does not hold yet: one there whole, of the same seed, is kept; one left
+    half-written by an interrupted run is redone; ``force`` replaces every one. The names
+    written.
 
     Raises:
         CmnError: ``out`` holds a file of one of the names that is not that house (and not
@@ -270,7 +424,7 @@ def generate_houses(
             if state != "done" or force:
                 todo.append(name)
         for name in tqdm(todo, desc="houses", unit="house", disable=not progress):
-            write_house(generate_house(house_seed(name), name), out)
+            write_house(generate_named(name), out)
     return todo
 
 
@@ -287,7 +441,9 @@ def written_state(folder: Path, name: str, seed: int) -> str:
     if not glb.exists() and not sidecar.exists():
         return "absent"
     if glb.is_file() and not sidecar.exists():
-        ours = glb.read_bytes() == glb_bytes(generate_house(seed, name))
+        found = _registered(name)
+        generate = generate_office if found is not None and found[1] else generate_house
+        ours = glb.read_bytes() == glb_bytes(generate(seed, name))
         return "partial" if ours else "foreign"
     try:
         info = read_json(sidecar, "house sidecar")

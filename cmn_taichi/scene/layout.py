@@ -510,13 +510,16 @@ def _wall_box(wall: _Wall, start: float, end: float, bottom: float, top: float) 
 
 
 def _wall_boxes(wall: _Wall, wall_height: float) -> list[Box]:
-    """Full-height pieces between the openings, and a lintel over each opening."""
+    """Full-height pieces between the openings (none where an opening reaches the wall's end,
+    as where an office's corridors meet), and a lintel over each opening."""
     boxes, cursor = [], wall.start
     for start, end in sorted(wall.openings):
-        boxes.append(_wall_box(wall, cursor, start, 0.0, wall_height))
+        if start > cursor:
+            boxes.append(_wall_box(wall, cursor, start, 0.0, wall_height))
         boxes.append(_wall_box(wall, start, end, DOOR_HEIGHT, wall_height))
         cursor = end
-    boxes.append(_wall_box(wall, cursor, wall.end, 0.0, wall_height))
+    if wall.end > cursor:
+        boxes.append(_wall_box(wall, cursor, wall.end, 0.0, wall_height))
     return boxes
 
 

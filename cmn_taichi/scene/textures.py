@@ -1,4 +1,4 @@
-"""Procedural textures and per-house palettes for the generated houses.
+"""Procedural textures and per-house palettes for the generated houses and offices.
 
 Every texture is a small square RGB image (``uint8``, ``TEXTURE_SIZE`` a side) that tiles
 seamlessly: noise is smoothed with wrap-around and every pattern's period divides the image
@@ -162,6 +162,43 @@ def carpet(rng: np.random.Generator, color: RGB, size: int = TEXTURE_SIZE) -> np
     return _image(_shade(color, brightness))
 
 
+CARPET_TILE = 0.5
+"""Side of a carpet tile [m] (the common 50 x 50 cm)."""
+
+
+def carpet_tiles(
+    rng: np.random.Generator, color: RGB, per_side: int, size: int = TEXTURE_SIZE
+) -> np.ndarray:
+    """Carpet tiles laid quarter-turned, as offices lay them: each tile's pile streaks run
+    across its neighbours', so alternate tiles catch the light differently, with a faint seam.
+
+    Args:
+        rng: random source.
+        color: carpet colour.
+        per_side: tiles along each side of the image (divides ``size``).
+        size: image side [px].
+    """
+    pitch = size // per_side
+    index = np.arange(size) // pitch
+    tile_row, tile_col = np.meshgrid(index, index, indexing="ij")
+    turned = (tile_row + tile_col) % 2 == 1
+    along, across = tileable_noise(rng, size, (0.7, 4.0)), tileable_noise(rng, size, (4.0, 0.7))
+    brightness = 1.0 + 0.05 * np.where(turned, across, along)
+    brightness += 0.04 * tileable_noise(rng, size, (0.6, 0.6))
+    brightness *= np.where(turned, rng.uniform(0.92, 0.97), 1.0)
+    seam = np.arange(size) % pitch == 0
+    brightness[seam[:, None] | seam[None, :]] *= 0.85
+    return _image(_shade(color, brightness))
+
+
+def vinyl(rng: np.random.Generator, color: RGB, fleck: RGB, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """Sheet vinyl: a smooth ground with small flecks of a second colour."""
+    image = _shade(color, 1.0 + 0.02 * tileable_noise(rng, size, (6.0, 6.0)))
+    flecks = tileable_noise(rng, size, (0.8, 0.8)) > rng.uniform(1.6, 2.2)
+    image[flecks] = fleck
+    return _image(image)
+
+
 def paint(rng: np.random.Generator, color: RGB, size: int = TEXTURE_SIZE) -> np.ndarray:
     """A plain painted surface with a faint roller texture."""
     brightness = 1.0 + 0.02 * tileable_noise(rng, size, (4.0, 4.0))
@@ -255,12 +292,18 @@ def _pick(rng: np.random.Generator, tones: tuple[RGB, ...]) -> RGB:
 
 
 _FLOOR_STYLES = {
-    # room kind: probabilities of (planks, tiles, carpet)
-    "living_room": (0.6, 0.25, 0.15),
-    "bedroom": (0.45, 0.1, 0.45),
-    "kitchen": (0.25, 0.75, 0.0),
-    "bathroom": (0.0, 1.0, 0.0),
-    "corridor": (0.6, 0.3, 0.1),
+    # room kind: probabilities of (planks, tiles, carpet, carpet tiles, vinyl)
+    "living_room": (0.6, 0.25, 0.15, 0.0, 0.0),
+    "bedroom": (0.45, 0.1, 0.45, 0.0, 0.0),
+    "kitchen": (0.25, 0.75, 0.0, 0.0, 0.0),
+    "bathroom": (0.0, 1.0, 0.0, 0.0, 0.0),
+    "corridor": (0.6, 0.3, 0.1, 0.0, 0.0),
+    "cellular_office": (0.0, 0.0, 0.2, 0.8, 0.0),
+    "open_plan": (0.0, 0.0, 0.0, 0.9, 0.1),
+    "meeting_room": (0.3, 0.0, 0.2, 0.5, 0.0),
+    "toilets": (0.0, 1.0, 0.0, 0.0, 0.0),
+    "stair_core": (0.0, 0.5, 0.0, 0.0, 0.5),
+    "office_corridor": (0.0, 0.2, 0.0, 0.3, 0.5),
 }
 
 _WALL_STYLES = {
@@ -270,26 +313,42 @@ _WALL_STYLES = {
     "kitchen": (0.45, 0.05, 0.05, 0.45),
     "bathroom": (0.2, 0.0, 0.0, 0.8),
     "corridor": (0.6, 0.25, 0.15, 0.0),
+    "cellular_office": (0.85, 0.15, 0.0, 0.0),
+    "open_plan": (0.85, 0.15, 0.0, 0.0),
+    "meeting_room": (0.6, 0.2, 0.2, 0.0),
+    "toilets": (0.2, 0.0, 0.0, 0.8),
+    "stair_core": (1.0, 0.0, 0.0, 0.0),
+    "office_corridor": (1.0, 0.0, 0.0, 0.0),
 }
+_WET_ROOMS = ("bathroom", "toilets")  # small floor tiles
 
 
 def floor_surface(rng: np.random.Generator, name: str, kind: str, palette: Palette) -> Surface:
-    """A floor material suited to a room of ``kind`` (wood, tiles or carpet)."""
-    style = int(rng.choice(3, p=_FLOOR_STYLES[kind]))
+    """A floor material suited to a room of ``kind`` (wood, tiles, carpet, carpet tiles or
+    vinyl)."""
+    style = int(rng.choice(5, p=_FLOOR_STYLES[kind]))
     if style == 0:
         texture = wood_planks(rng, _pick(rng, palette.wood_tones))
         if rng.random() < 0.5:
             texture = np.ascontiguousarray(texture.transpose(1, 0, 2))
         return Surface(name, WHITE, texture, float(rng.uniform(0.8, 1.5)))
     if style == 1:
-        per_side = int(rng.choice([2, 4])) if kind != "bathroom" else int(rng.choice([4, 8]))
+        per_side = int(rng.choice([2, 4])) if kind not in _WET_ROOMS else int(rng.choice([4, 8]))
         color = _pick(rng, palette.tile_tones)
         checker = _pick(rng, palette.tile_tones) if rng.random() < 0.3 else None
         grout = hsv(0.0, 0.0, rng.uniform(0.3, 0.9))
         texture = tiles(rng, color, grout, per_side, checker)
         return Surface(name, WHITE, texture, float(per_side * rng.uniform(0.2, 0.4)))
-    texture = carpet(rng, _pick(rng, palette.carpet_tones))
-    return Surface(name, WHITE, texture, float(rng.uniform(0.5, 1.0)))
+    if style == 2:
+        texture = carpet(rng, _pick(rng, palette.carpet_tones))
+        return Surface(name, WHITE, texture, float(rng.uniform(0.5, 1.0)))
+    if style == 3:
+        per_side = int(rng.choice([2, 4]))
+        texture = carpet_tiles(rng, _pick(rng, palette.carpet_tones), per_side)
+        return Surface(name, WHITE, texture, per_side * CARPET_TILE)
+    fleck = hsv(0.0, 0.0, rng.uniform(0.2, 0.9))
+    texture = vinyl(rng, _pick(rng, palette.tile_tones), fleck)
+    return Surface(name, WHITE, texture, float(rng.uniform(1.0, 2.0)))
 
 
 def wall_surface(rng: np.random.Generator, name: str, kind: str, palette: Palette) -> Surface:

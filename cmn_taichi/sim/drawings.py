@@ -24,14 +24,15 @@ def drawing_cells(width: float, depth: float) -> int:
 
 
 def use_sketch(world, seed: int, style: str = "thin"):
-    """``world`` (a generated house) handed its hand-drawn map (:meth:`World.use_drawing`),
-    drawn in ``style`` (one of :data:`cmn_taichi.maps.sketch_styles.STYLES`) from ``seed``,
-    photographed and imported at cells of about HD_MPP; the world."""
+    """``world`` (a generated house or office) handed its hand-drawn map
+    (:meth:`World.use_drawing`), drawn in ``style`` (one of
+    :data:`cmn_taichi.maps.sketch_styles.STYLES`) from ``seed``, photographed and imported at
+    cells of about HD_MPP; the world."""
     from cmn_taichi.maps.sketch import hand_drawn_map
     from cmn_taichi.maps.sketch_styles import named_style
-    from cmn_taichi.scene.houses import generate_house, house_seed
+    from cmn_taichi.scene.houses import generate_named
 
-    info = generate_house(house_seed(world.name), world.name).info
+    info = generate_named(world.name).info
     x_min, y_min, x_max, y_max = info["bounds"]
     cells = drawing_cells(x_max - x_min, y_max - y_min)
     drawn = hand_drawn_map(info, seed, cells, named_style(style))

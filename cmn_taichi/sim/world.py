@@ -270,8 +270,9 @@ def load_world(
 
     Args:
         ref: a mesh file (.glb/.gltf/.obj/.ply); or a house name, looked up as ``NAME.glb`` in
-            ``search_dirs`` and then among the bundled houses, and otherwise, for a house of the
-            fixed generated set (``train_00`` .. ``test_08``), built in memory from its seed;
+            ``search_dirs`` and then among the bundled houses, and otherwise, for a house or an
+            office of the fixed generated sets (``train_00`` .. ``test_08``,
+            ``office_train_00`` .. ``office_test_08``), built in memory from its seed;
             None for the default bundled house.
         up: the mesh file's up axis (see :func:`cmn_taichi.scene.loading.load_mesh`).
         units: the mesh file's length unit (m, cm or mm).
@@ -286,7 +287,7 @@ def load_world(
             on the mesh.
     """
     from cmn_taichi.scene.catalog import DEFAULT_HOUSE, resolve_house
-    from cmn_taichi.scene.houses import house_names
+    from cmn_taichi.scene.houses import is_generated
     from cmn_taichi.scene.loading import load_mesh
 
     ref = DEFAULT_HOUSE if ref is None else ref
@@ -298,7 +299,7 @@ def load_world(
     try:
         path = resolve_house(ref, search_dirs)
     except CmnError:
-        if Path(ref).suffix or str(ref) not in house_names("all"):
+        if Path(ref).suffix or not is_generated(str(ref)):
             raise
         world = World(str(ref), generated_mesh(str(ref)), navigable_config, coarse_config)
         return world if navmesh is None else _with_navmesh(world, Path(navmesh), "given")
@@ -340,9 +341,9 @@ def _with_navmesh(world: World, path: Path, how: str) -> World:
 
 
 def generated_mesh(name: str) -> TriangleMesh:
-    """A house of the fixed generated set, built in memory from its seed."""
-    from cmn_taichi.scene.houses import generate_house, house_seed
+    """A house or office of the fixed generated sets, built in memory from its seed."""
+    from cmn_taichi.scene.houses import generate_named
     from cmn_taichi.scene.loading import mesh_from_scene
 
-    house = generate_house(house_seed(name), name)
+    house = generate_named(name)
     return mesh_from_scene(house.scene, up="z", source=name)

@@ -42,6 +42,27 @@ def test_list_names_the_fixed_splits(capsys):
     assert {h["name"] for h in houses if h["bundled"]} == set(bundled_houses())
 
 
+def test_list_names_the_office_set_with_its_rooms_and_floor_areas(capsys):
+    """The offices' rows, from their floor plans alone, say what the built offices hold."""
+    from cmn_taichi.scene.houses import generate_named
+
+    assert main(["houses", "list", "--split", "office_test", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["houses"]
+    assert [r["name"] for r in rows] == [f"office_test_{i:02d}" for i in range(9)]
+    assert [r["seed"] for r in rows] == list(range(5000, 5009))
+    for row in rows[:2]:
+        rooms = generate_named(row["name"]).info["rooms"]
+        floor = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in (r["bounds"] for r in rooms))
+        assert row["kind"] == "office" and row["rooms"] == len(rooms)
+        assert row["floor_area"] == pytest.approx(floor, abs=0.01)
+
+
+def test_offices_are_a_split_not_a_kind(capsys):
+    assert main(["houses", "generate", "--kind", "office", "--split", "test", "--out", "x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--split office_train or office_test" in err[0]
+
+
 @pytest.mark.skipif(not bundled_houses(), reason="no bundled houses")
 def test_show_writes_a_figure_of_the_default_house(tmp_path, capsys):
     figure = tmp_path / "house.png"

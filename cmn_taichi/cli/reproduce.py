@@ -37,7 +37,9 @@ def register(subparsers) -> None:
         "--tables",
         default=",".join(PAPER_TABLES),
         help="the tables to run, comma-separated, from " + ", ".join(PAPER_TABLES) + " "
-        "(default %(default)s)",
+        "(default %(default)s); or buildings alone: CMN, RMN, MCSE and RND on the generated "
+        "office test split, Tasks CG and CI at MPP 0.3 and 0.5, by trip length (2-10, 10-25 "
+        "and 25-100 m), with the horizon scaled to the trip, into buildings.md",
     )
     parser.add_argument(
         "--quick",
@@ -70,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         tables_markdown,
     )
 
+    if args.tables.strip().lower() == "buildings":
+        return _buildings(args)
     reproduction = Reproduction(
         args.out, tuple(paper_tables(args.tables)), args.quick, args.seed, args.model, args.force
     )
@@ -89,3 +93,24 @@ def run(args: argparse.Namespace) -> int:
         [text.rstrip(), f"wrote {args.out / TABLES}"],
     )
     return 0
+
+
+def _buildings(args: argparse.Namespace) -> int:
+    """``--tables buildings``: the buildings table (see :mod:`cmn_taichi.evaluation.buildings`)."""
+    from cmn_taichi.evaluation.buildings import TABLE, Buildings, markdown
+
+    buildings = Buildings(args.out, ("CG", "CI"), args.quick, args.seed, args.model, args.force)
+    try:
+        results, seconds = buildings.run(executor(args), not args.json, args.arch)
+    except KeyboardInterrupt:
+        print(
+            f"error: interrupted; the finished episodes are kept in {args.out}: run the same "
+            "command to resume",
+            file=sys.stderr,
+        )
+        return 130
+    text = markdown(results, seconds, args.quick)
+    data = {"results": results, "seconds": seconds, "out": str(args.out)}
+    emit(args, data, [text.rstrip(), f"wrote {args.out / TABLE}"])
+    return 0
+

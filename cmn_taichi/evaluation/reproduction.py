@@ -32,7 +32,9 @@ def paper_tables(text: str) -> list[PaperTable]:
     unknown = [n for n in names if n not in PAPER_TABLES]
     if unknown or not names:
         what = ", ".join(unknown) if unknown else repr(text)
-        raise CmnError(f"unknown table {what}; choose from {', '.join(PAPER_TABLES)}")
+        raise CmnError(
+            f"unknown table {what}; choose from {', '.join(PAPER_TABLES)} (or buildings, alone)"
+        )
     return [PAPER_TABLES[n] for n in names]
 
 
@@ -216,9 +218,9 @@ def tables_markdown(parts: list[dict], seconds: float, quick: bool) -> str:
                 f"{row['spl'] - row['paper_spl']:+.1f} | {row['episodes']} ({row['houses']}) | "
                 f"{_bounds(row.get('sr_interval'))} | {_bounds(row.get('spl_interval'))} |"
             )
-        lines += ["", f"Its jobs took {_duration(part['job_seconds'])} ({part['folder']}).", ""]
+        lines += ["", f"Its jobs took {duration(part['job_seconds'])} ({part['folder']}).", ""]
     lines.append(
-        f"Wall-clock time of the whole reproduction: {_duration(seconds)} (the jobs' times add up "
+        f"Wall-clock time of the whole reproduction: {duration(seconds)} (the jobs' times add up "
         "to more where workers ran them side by side)."
     )
     return "\n".join(lines) + "\n"
@@ -228,6 +230,7 @@ def _bounds(interval: list[float] | None) -> str:
     return "-" if interval is None else f"{interval[0]:.1f}-{interval[1]:.1f}"
 
 
-def _duration(seconds: float) -> str:
+def duration(seconds: float) -> str:
+    """``seconds`` as minutes and seconds: "36 min 37 s"."""
     minutes, rest = divmod(round(seconds), 60)
     return f"{minutes} min {rest} s" if minutes else f"{rest} s"

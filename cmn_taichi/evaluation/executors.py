@@ -77,6 +77,34 @@ def run_here(function: Callable, jobs: Sequence[Job]) -> Iterator[tuple[int, Any
         yield index, function(*arguments)
 
 
+def die_with_parent(parent: int) -> None:
+    """In a worker process: end when ``parent`` (the run) ends, however it ends. A run killed
+    by SIGTERM or SIGKILL runs no clean-up, and its workers (and the resource tracker, which
+    waits for them) would live on under PID 1, each with its house and model in memory. On
+    Linux the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``); elsewhere a
+    thread watches for the parent to go."""
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signal.SIGTERM, 0, 0, 0) == 0:  # PR_SET_PDEATHSIG
+            if os.getppid() != parent:  # it died before the call: end now
+                os._exit(1)
+            return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="die_with_parent").start()
+
+
 def run_in_processes(
     function: Callable, jobs: Sequence[Job], workers: int
 ) -> Iterator[tuple[int, Any]]:
@@ -90,7 +118,9 @@ def run_in_processes(
     tries = 0
     context = multiprocessing.get_context("spawn")
     while waiting:
-        with futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        with futures.ProcessPoolExecutor(
+            workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             running = {pool.submit(function, *waiting[i]): i for i in sorted(waiting)}
             try:
                 for future in futures.as_completed(running):

@@ -438,3 +438,59 @@ def test_a_run_without_home_runs_and_leaves_no_lock(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     assert len(_records(out)) == 2
     assert not list(out.glob("*.lock"))
+
+
+def _children(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    found = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.add(int(stat.parent.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.slow  # 10-20 s: two worker processes started, then their run killed
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+@pytest.mark.parametrize("signal_name", ["SIGKILL", "SIGTERM"])
+def test_the_workers_of_a_killed_run_end_with_it(tmp_path, signal_name):
+    """evaluate --workers 2, killed once its workers run: within 15 s no process it started
+    is left (they lived on under PID 1 before, about 400 MB each, with the resource tracker)."""
+    import signal
+    import time
+
+    env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
+    argv = ["evaluate", "--task", "CG", "--split", "test", "--episodes", "50", "--workers", "2"]
+    run = subprocess.Popen(
+        [sys.executable, "-m", "cmn_taichi", *argv, "--out", str(tmp_path / "run")],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    started: set[int] = set()
+    deadline = time.monotonic() + 120
+    while len(started) < 3 and time.monotonic() < deadline:  # 2 workers and the tracker
+        started |= _children(run.pid)
+        time.sleep(0.2)
+    assert len(started) >= 3, started
+    time.sleep(2.0)  # the workers past their start-up, into their jobs
+    run.send_signal(getattr(signal, signal_name))
+    run.wait(timeout=30)
+    deadline = time.monotonic() + 15
+    while any(_alive(p) for p in started) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [p for p in started if _alive(p)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"left alive: {left}"

@@ -44,6 +44,18 @@ def partial_path(path: Path) -> Path:
     return path.with_name(name)
 
 
+def sweep_partials(paths) -> list[Path]:
+    """Remove what a run killed mid-write (SIGKILL runs no clean-up) left of ``paths``: their
+    temporary names (:func:`partial_path`), no other file; the ones removed."""
+    swept = []
+    for path in paths:
+        partial = partial_path(Path(path))
+        if partial.is_file() and not partial.is_symlink():
+            partial.unlink()
+            swept.append(partial)
+    return swept
+
+
 def read_json(path: str | Path, what: str, shape: dict[str, type | tuple] | None = None):
     """The JSON object in ``path``, or None where there is no such file.
 

@@ -183,6 +183,28 @@ def check_output_folder(path: Path) -> Path:
     return path
 
 
+RUN_RECORDS = {
+    "run.json": "an evaluation",
+    "manifest.json": "a dataset",
+    "reproduction.json": "a reproduction",
+    "buildings.json": "a buildings table",
+}
+"""The file that marks a folder as another command's run, and what run it is."""
+
+
+def refuse_run_folder(path: Path) -> None:
+    """Refuse to write loose files (maps, houses, navigate's episodes) into a folder that holds
+    an evaluation, a dataset or a reproduction: they would mix with its records, where
+    ``evaluate``, ``dataset`` and ``reproduce`` themselves refuse a folder of another run.
+
+    Raises:
+        CmnError: ``path`` holds another command's run.
+    """
+    for name, what in RUN_RECORDS.items():
+        if (Path(path) / name).is_file():
+            raise CmnError(f"--out {path} holds {what} ({name}); choose another --out")
+
+
 def _check_folder_can_hold(folder: Path) -> None:
     """``folder`` exists and is writable, or its nearest existing ancestor is a writable folder
     (so that it can be made)."""

@@ -20,7 +20,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
-from cmn_taichi.folders import check_output_folder, check_writable
+from cmn_taichi.folders import check_output_folder, check_writable, refuse_run_folder
 from cmn_taichi.scene.mesh import mesh_frame
 
 SPLIT_CHOICES = ("train", "val", "test", "all", "office_train", "office_test")
@@ -218,6 +218,7 @@ def run_sketch(args: argparse.Namespace) -> int:
             "house's layout (train_00 .. test_08, office_train_00 .. office_test_08)"
         )
     check_output_folder(args.out)
+    refuse_run_folder(args.out)
     info = generate_named(args.house).info
     imported, files = write_sketch(
         info, args.seed, args.style, args.cells, args.out / args.house, args.force

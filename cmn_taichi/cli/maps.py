@@ -23,7 +23,7 @@ from cmn_taichi.cli.common import (
 )
 from cmn_taichi.config import DEFAULT_MPPS
 from cmn_taichi.errors import CmnError
-from cmn_taichi.folders import check_output_folder, check_writable
+from cmn_taichi.folders import check_output_folder, check_writable, refuse_run_folder
 from cmn_taichi.scene.mesh import mesh_frame
 
 
@@ -96,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is None:
         raise CmnError("give an output folder with --out")
     check_output_folder(args.out)
+    refuse_run_folder(args.out)
     mpps = args.mpp or DEFAULT_MPPS
     stems = {"metric": args.out / "metric"}
     stems.update({f"{mpp:g}": args.out / f"coarse_{mpp:g}" for mpp in mpps})

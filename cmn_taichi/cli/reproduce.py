@@ -113,4 +113,3 @@ def _buildings(args: argparse.Namespace) -> int:
     data = {"results": results, "seconds": seconds, "out": str(args.out)}
     emit(args, data, [text.rstrip(), f"wrote {args.out / TABLE}"])
     return 0
-

@@ -274,9 +274,11 @@ class Navigation:
             CmnError: ``out`` not a folder we may write into, or one of the files already there
                 (unless ``force``) or a folder.
         """
-        from cmn_taichi.folders import check_output_folder
+        from cmn_taichi.files import sweep_partials
+        from cmn_taichi.folders import check_output_folder, refuse_run_folder
 
         check_output_folder(out)
+        refuse_run_folder(out)
         files = []
         for i in range(self.spec.first, self.spec.first + self.spec.episodes):
             paths = {"record": out / f"episode_{i:03d}.json"}
@@ -294,6 +296,7 @@ class Navigation:
         folders = [p for p in existing if p.is_dir()]
         if folders:
             raise CmnError(f"{folders[0]} is a folder; choose another --out")
+        sweep_partials(p for paths in files for p in paths.values())  # a killed run's
         return files
 
     def write(

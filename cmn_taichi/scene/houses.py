@@ -408,10 +408,11 @@ def generate_houses(
     """
     from tqdm import tqdm
 
-    from cmn_taichi.folders import check_output_folder, hold
+    from cmn_taichi.folders import check_output_folder, hold, refuse_run_folder
 
     out = Path(out)
     check_output_folder(out)
+    refuse_run_folder(out)
     with hold(out):  # for the run's life: a second run into the folder is refused
         todo = []
         for name in names:

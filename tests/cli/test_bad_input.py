@@ -49,6 +49,17 @@ CASES = [
         "not allowed with",
     ),
     ("a folder as mesh", ["maps", "folder", "--out", "m"], "is a folder"),
+    ("maps into an evaluation", ["maps", HOUSE, "--out", "evaluated"], "holds an evaluation"),
+    (
+        "navigate into a dataset",
+        ["navigate", "--task", "CG", "--out", "rendered"],
+        "holds a dataset (manifest.json)",
+    ),
+    (
+        "houses into a reproduction",
+        ["houses", "generate", "--split", "val", "--out", "reproduced"],
+        "holds a reproduction",
+    ),
     ("empty glb", ["maps", "empty.glb", "--out", "m"], "cannot read mesh"),
     ("20-byte glb", ["maps", "short.glb", "--out", "m"], "cannot read mesh"),
     ("garbage obj", ["maps", "garbage.obj", "--out", "m"], "mesh"),
@@ -623,6 +634,11 @@ def _make_files(folder: Path) -> None:
 
     (folder / "folder").mkdir()
     (folder / "folder" / "something.txt").write_text("not an evaluation\n")
+    for run, record in (("evaluated", "run.json"), ("rendered", "manifest.json")):
+        (folder / run).mkdir()
+        (folder / run / record).write_text("{}\n")
+    (folder / "reproduced").mkdir()
+    (folder / "reproduced" / "reproduction.json").write_text("{}\n")
     (folder / "folder.png").mkdir()
     (folder / "afile").write_text("a file\n")
     (folder / "exists.png").write_bytes(b"\x89PNG not really")

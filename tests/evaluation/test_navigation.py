@@ -46,3 +46,21 @@ def test_a_start_heading_that_is_not_one_of_the_four_is_refused(degrees):
     with pytest.raises(cmn.CmnError, match="one of four headings"):
         cmn.NavigationSpec(start=(1.0, 1.0, degrees))
     cmn.NavigationSpec(start=(1.0, 1.0, -90.0))  # south, as 270
+
+
+def test_what_a_killed_run_left_half_written_is_swept_and_nothing_else(tmp_path):
+    """A navigate killed while it encoded its MP4 leaves the hidden partial file: the next run
+    into the folder removes it before it starts, and leaves every other file alone."""
+    from cmn_taichi.evaluation.navigation import Navigation, NavigationSpec
+    from cmn_taichi.files import partial_path
+    from cmn_taichi.sim.world_spec import WorldSpec
+
+    navigation = Navigation(NavigationSpec(WorldSpec("test_00"), task="CG", episodes=2))
+    left = partial_path(tmp_path / "animation_001.mp4")
+    left.write_bytes(b"half an mp4")
+    others = [tmp_path / ".animation_001.mp4.keep", tmp_path / "notes.txt"]
+    for other in others:
+        other.write_text("the user's")
+    files = navigation.output_files(tmp_path, pictures=True)
+    assert [paths["mp4"].name for paths in files] == ["animation_000.mp4", "animation_001.mp4"]
+    assert not left.exists() and all(p.read_text() == "the user's" for p in others)

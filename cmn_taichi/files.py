@@ -28,6 +28,10 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield partial
         os.replace(partial, path)
+    except OSError as exc:  # a full disk, a quota, a file too large: say which file
+        if exc.errno is not None and exc.filename in (None, str(partial)):
+            exc.filename = str(path)
+        raise
     finally:
         partial.unlink(missing_ok=True)
 

@@ -145,9 +145,14 @@ def append_text(path: Path, text: str) -> None:
         if exc.errno == errno.ELOOP:
             raise CmnError(f"{path} is a symbolic link; a run never writes through one") from None
         raise
-    with os.fdopen(handle, "a") as stream:
-        stream.write(text)
-        stream.flush()
+    try:
+        with os.fdopen(handle, "a") as stream:
+            stream.write(text)
+            stream.flush()
+    except OSError as exc:  # a full disk: say which file
+        if exc.errno is not None and exc.filename is None:
+            exc.filename = str(path)
+        raise
 
 
 def holds_files(folder: Path) -> bool:

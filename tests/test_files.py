@@ -88,3 +88,19 @@ def test_small_text_files_are_read_bounded_and_only_when_regular(tmp_path):
         read_yaml(tmp_path / "t.yaml", "ROS map")
     (tmp_path / "ok.yaml").write_text("resolution: 0.05\norigin: [1, 2, 0]\n")
     assert read_yaml(tmp_path / "ok.yaml", "ROS map") == {"resolution": 0.05, "origin": [1, 2, 0]}
+
+
+def test_a_failed_write_names_its_file(tmp_path, monkeypatch):
+    """A full disk (ENOSPC) or a file too large (EFBIG) raised by a write names no file; the
+    error says which output it was, not the hidden temporary name."""
+    import errno
+    from pathlib import Path
+
+    def full(self, data):
+        raise OSError(errno.EFBIG, "File too large")
+
+    monkeypatch.setattr(Path, "write_bytes", full)
+    with pytest.raises(OSError) as failed:
+        write_atomically(tmp_path / "results.json", "{}")
+    assert failed.value.filename == str(tmp_path / "results.json")
+    assert not list(tmp_path.iterdir())

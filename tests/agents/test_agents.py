@@ -175,12 +175,16 @@ def test_an_estimate_at_the_goal_restarts_only_that_belief():
         np.arange(2), np.array([goal, goal]), [np.random.default_rng(b) for b in (0, 1)]
     )
     observations = {"heading": np.array([EAST, EAST]), "grid": np.zeros((2, 3, 3), np.uint8)}
-    actions = navigator.act(observations, np.array([True, True]))
-    assert localizer.restarted == [[0]]
-    assert actions[0] in ACTIONS and actions[1] == MOVE_FORWARD  # east along the corridor
+    lost = [int(navigator.act(observations, np.array([True, True]))[0]) for _ in range(6)]
+    assert localizer.restarted == [[0]] * 6
+    # the lost robot's action: a uniform draw from its own episode's stream (the authors'
+    # np.random.choice), the same draws a generator of the episode's seed makes
+    stream = np.random.default_rng(0)
+    assert lost == [int(stream.choice(ACTIONS)) for _ in range(6)]
+    assert len(set(lost)) > 1
     localizer.estimates = [(1, 2), (1, 3)]
-    navigator.act(observations, np.array([True, True]))
-    assert localizer.restarted[-1] == []
+    actions = navigator.act(observations, np.array([True, True]))
+    assert localizer.restarted[-1] == [] and actions[1] == MOVE_FORWARD  # east along the corridor
 
 
 def test_the_authors_rmn_map_is_bilinear_and_occupied_from_0_8():

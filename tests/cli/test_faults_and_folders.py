@@ -123,6 +123,44 @@ def test_every_method_resumes_and_a_rerun_changes_nothing(tmp_path, capsys, taic
     assert json.loads(capsys.readouterr().out)["results"] == results
 
 
+RESULT_OPTIONS = [
+    (["--tree-depth", "3"], "tree_depth"),
+    (["--likelihood", "exact"], "likelihood"),
+    (["--transition-p", "step"], "transition_p"),
+    (["--no-sliding"], "sliding"),
+    (["--spl-reference", "geodesic"], "spl_reference"),
+    (["--lagged-update"], "lagged_update"),
+    (["--path-connectivity", "4"], "path_connectivity"),
+    (["--crop-at", "nearest-free"], "crop_at"),
+    (["--cell-offset", "authors"], "cell_offset"),
+    (["--actuation-noise", "locobot"], "actuation_noise"),
+    (["--heading", "unknown"], "heading"),
+    (["--max-steps", "400"], "max_steps"),
+    (["--max-steps", "scaled"], "horizon_scale"),
+    (["--geodesic-range", "1,20"], "geodesic_range"),
+    (["--seed", "1"], "seed"),
+    (["--coarse-method", "area"], "coarse_map_config"),
+]
+
+
+@pytest.mark.parametrize(("option", "setting"), RESULT_OPTIONS, ids=[s for _, s in RESULT_OPTIONS])
+def test_a_rerun_with_an_option_that_changes_results_is_refused(
+    tmp_path, capsys, taichi_cpu, option, setting
+):
+    """Every option that changes what a run's episodes give, changed between a run and its
+    rerun into the same folder: refused, naming the setting, rather than one folder mixing two
+    kinds of records (a changed tree depth would have mixed two depths)."""
+    out = tmp_path / "run"
+    argv = [*CG[:-1], "1", "--method", "cmn", "--out", str(out)]
+    assert main(argv) == 0
+    records = (out / "episodes.jsonl").read_bytes()
+    capsys.readouterr()
+    assert main([*argv, *option]) == 2
+    err = capsys.readouterr().err
+    assert "holds a run with other settings" in err and f"{setting}:" in err, err
+    assert (out / "episodes.jsonl").read_bytes() == records
+
+
 # --- 3. one run per folder
 
 

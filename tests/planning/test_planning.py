@@ -104,3 +104,54 @@ def test_four_connected_paths_move_along_the_axes_only():
     assert all(abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 for a, b in itertools.pairwise(path))
     with pytest.raises(ValueError, match="4 or 8"):
         ShortestPaths(room, (4, 4), connectivity=6)
+
+
+def _oracle_action(heading: int, h: np.ndarray, depth: int) -> int:
+    """The lookahead tree by brute force, on complex numbers: a heading is i^k, a forward step
+    adds it, a left turn multiplies it by i; the first action of the earliest sequence in
+    (forward, left, right) order whose displacement has the largest cosine with h (turns alone,
+    which go nowhere, never win)."""
+    target = complex(h[0], h[1])
+    best, chosen = -np.inf, MOVE_FORWARD
+    for actions in itertools.product((MOVE_FORWARD, TURN_LEFT, TURN_RIGHT), repeat=depth):
+        facing, where = 1j**heading, 0j
+        for action in actions:
+            if action == MOVE_FORWARD:
+                where += facing
+            else:
+                facing *= 1j if action == TURN_LEFT else -1j
+        if abs(where) < 1e-12:
+            continue
+        cosine = (where.conjugate() * target).real / abs(where) / abs(target)
+        if cosine > best + 1e-9:
+            best, chosen = cosine, actions[0]
+    return chosen
+
+
+@pytest.mark.parametrize("depth", [1, 2, 3, 4])
+def test_the_tree_planner_plans_at_its_depth(depth):
+    """At every heading and 72 heuristic directions 5 degrees apart, the action is the brute
+    force's at the same depth; and the depth matters: depths 2 and 3 choose differently for
+    some directions at every heading (so --tree-depth 3 cannot silently plan at depth 2)."""
+    angles = np.radians(np.arange(0, 360, 5) + 2.5)  # off the ties of exact diagonals
+    directions = np.column_stack([np.cos(angles), np.sin(angles)])
+    for heading in (EAST, NORTH, WEST, SOUTH):
+        for h in directions:
+            assert plan_action(heading, h, depth) == _oracle_action(heading, h, depth)
+    if depth == 3:
+        for heading in (EAST, NORTH, WEST, SOUTH):
+            differ = sum(
+                plan_action(heading, h, 2) != plan_action(heading, h, 3) for h in directions
+            )
+            assert differ >= 8, (heading, differ)
+
+
+def test_ties_between_equally_short_next_cells_go_to_the_straight_move_then_north_first():
+    """Worked by hand on an open 3 x 3 map. Goal (0, 2) from (1, 0): east to (1, 1) then
+    north-east, or north-east to (0, 1) then east, both 1 + sqrt 2: the straight move wins.
+    With 4 moves, goal (0, 1) from (1, 0): north then east, or east then north, both 2: the
+    moves are tried north, east, south, west, so north wins."""
+    free = np.zeros((3, 3), np.uint8)
+    assert ShortestPaths(free, (0, 2)).next_cell((1, 0)) == (1, 1)
+    assert ShortestPaths(free, (0, 1), connectivity=4).next_cell((1, 0)) == (0, 0)
+    assert ShortestPaths(free, (0, 1), connectivity=4).next_cell((2, 2)) == (1, 2)  # N over W

@@ -281,3 +281,50 @@ def test_pattern_scores_count_mismatched_pixels_as_the_plain_mean():
         for b in range(3):
             expected = 1.0 - np.abs(np.round(predictions[b]) - pattern).mean()
             assert scores[b, code] == pytest.approx(expected, abs=1e-7)
+
+
+def test_a_belief_whose_mass_underflowed_to_zero_restarts_from_the_observation(taichi_cpu):
+    """All the belief on one cell A of an open room (exactly 0 elsewhere, as float32 underflow
+    leaves it), and an observation that A cannot give (every cell of the 3 x 3 occupied, A's
+    crop all free: A's likelihood is 0): no allowed cell has mass, so the floor leaves the
+    likelihood to the power w_obs alone, lik^2 / sum lik^2 (worked from eq. 3: the floored
+    1e-12 ^ w_trans is the same factor on every allowed cell and cancels)."""
+    from cmn_taichi.filter.kernels import BatchBayesFilter
+
+    coarse_map = np.zeros((9, 11), np.uint8)
+    coarse_map[0, :] = coarse_map[-1, :] = coarse_map[:, 0] = coarse_map[:, -1] = 1
+    taichi_filter = BatchBayesFilter(coarse_map, 1)
+    one_hot = np.zeros((1, *coarse_map.shape), np.float32)
+    one_hot[0, 4, 5] = 1.0  # A, two cells from every wall
+    taichi_filter._belief.from_numpy(one_hot.reshape(taichi_filter._belief.shape))
+    observation = np.ones((1, 3, 3), np.float32)
+    taichi_filter.correct(observation)
+    likelihood = bayes.measurement_likelihood(observation[0], coarse_map)
+    assert likelihood[4, 5] == 0.0 and likelihood.max() > 0
+    expected = likelihood**2 / (likelihood**2).sum()
+    np.testing.assert_allclose(taichi_filter.belief()[0], expected, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(
+        bayes.corrected_belief(one_hot[0].astype(np.float64), likelihood), expected, atol=1e-12
+    )
+
+
+def test_predicted_maps_score_the_outside_as_occupied_on_a_map_without_a_border(taichi_cpu):
+    """A user's own coarse map need not have an occupied border: its free edge cells' crops
+    reach outside the map, which counts as occupied, in the kernel as in the plain reference."""
+    from cmn_taichi.filter.kernels import BatchBayesFilter
+
+    rng = np.random.default_rng(5)
+    coarse_map = (rng.random((7, 40)) < 0.25).astype(np.uint8)
+    coarse_map[0, :] = coarse_map[-1, :] = coarse_map[:, 0] = coarse_map[:, -1] = 0
+    predictions = rng.random((2, 32, 32)).astype(np.float32)
+    predictions[1] = 0.0  # all free: the edge cells, whose crops hold the outside, score less
+    taichi_filter = BatchBayesFilter(coarse_map, 2)
+    taichi_filter.correct(predictions)
+    for b in range(2):
+        expected = bayes.predicted_likelihood(predictions[b], coarse_map)
+        np.testing.assert_allclose(taichi_filter.likelihood()[b], expected, atol=1e-6)
+    corner, inside = (
+        taichi_filter.likelihood()[1, 0, 0],
+        bayes.predicted_likelihood(np.zeros((32, 32)), np.zeros((3, 3), np.uint8))[1, 1],
+    )
+    assert corner < inside == 1.0

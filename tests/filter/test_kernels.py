@@ -328,3 +328,22 @@ def test_predicted_maps_score_the_outside_as_occupied_on_a_map_without_a_border(
         bayes.predicted_likelihood(np.zeros((32, 32)), np.zeros((3, 3), np.uint8))[1, 1],
     )
     assert corner < inside == 1.0
+
+
+def test_where_every_free_cell_scores_exactly_zero_the_prediction_is_kept(taichi_cpu):
+    """One free cell, and a predicted map that is the exact complement of its upsampled crop:
+    its score is 1 - 1 = 0, so no cell is allowed; the belief is the predictive one, kept
+    rather than divided by a zero total (eq. 3 has no answer there)."""
+    from cmn_taichi.filter.kernels import BatchBayesFilter
+    from cmn_taichi.filter.upsampling import upsample_labels
+
+    coarse_map = np.ones((3, 3), np.uint8)
+    coarse_map[1, 1] = 0
+    crop = upsample_labels(np.pad(coarse_map, 1, constant_values=1)[1:4, 1:4].astype(float))
+    complement = (1.0 - np.round(crop)).astype(np.float32)[None]
+    taichi_filter = BatchBayesFilter(coarse_map, 1)
+    before = taichi_filter.belief().copy()
+    taichi_filter.correct(complement)
+    assert taichi_filter.likelihood()[0, 1, 1] == 0.0
+    np.testing.assert_array_equal(taichi_filter.belief(), before)
+    assert np.all(np.isfinite(taichi_filter.belief())) and before[0, 1, 1] == 1.0

@@ -174,5 +174,23 @@ def use_own_coarse_map(world: World, path: Path, mpp: float | None, origin=None)
         x_min, _, _, y_max = world.space.navigable_bounds()
         origin = world.to_file_frame(x_min, y_max)
     coarse_map = load_map(path, meters_per_cell=mpp, origin=origin)
+    if not _same_turn(world.turn, coarse_map.turn):  # a map on other axes than the robot's
+        raise CmnError(
+            f"coarse map {path} is {_turned(coarse_map.turn)} and the world "
+            f"{_turned(world.turn)}: make both with maps --metric (--deskew for both, or "
+            "neither)"
+        )
     world.use_coarse_map(coarse_map.spec.cell_size, coarse_map)
     return coarse_map
+
+
+def _turned(turn) -> str:
+    return "not turned" if turn is None else f"turned by {turn.angle_deg:+.2f} degrees"
+
+
+def _same_turn(a, b) -> bool:
+    """Two maps' turns (or None) that put them on the same axes, up to rounding [deg, m]."""
+    if a is None or b is None:
+        return a is b
+    shift = max(abs(a.shift[0] - b.shift[0]), abs(a.shift[1] - b.shift[1]))
+    return abs(a.angle_deg - b.angle_deg) < 1e-6 and shift < 1e-6

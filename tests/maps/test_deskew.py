@@ -165,3 +165,21 @@ def test_deskew_is_refused_without_a_metric_map(tmp_path, capsys):
         from cmn_taichi.sim.world_spec import WorldSpec
 
         WorldSpec("test_00", deskew=True)
+
+
+def test_a_coarse_map_goes_only_with_a_world_on_its_axes(tilted_map, tmp_path, capsys):
+    """maps --metric --deskew writes coarse maps on the turned axes, carrying the turn: handed
+    to a deskewed world of the same map they run; to the map as it was read, refused (the
+    robot's four headings would not be the map's)."""
+    out = tmp_path / "maps"
+    assert (
+        main(["maps", str(tilted_map), "--metric", "--deskew", "--mpp", "0.5", "--out", str(out)])
+        == 0
+    )
+    coarse = str(out / "coarse_0.5.npy")
+    argv = ["navigate", "--metric-map", str(tilted_map), "--coarse-map", coarse, "--task", "CG"]
+    argv += ["--no-figures", "--out", str(tmp_path / "nav")]
+    assert main([*argv, "--deskew"]) == 0
+    capsys.readouterr()
+    assert main([*argv, "--force"]) == 2
+    assert "is turned by +20" in capsys.readouterr().err

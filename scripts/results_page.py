@@ -9,7 +9,9 @@ folder that ``reproduce`` wrote, summarises its records as ``evaluate`` does (SR
 stamped with who made the run (``made_by`` of its run.json files: version, commit and date,
 where the run recorded them) and who wrote the page (this package's version, commit and the
 date now). ``--readme`` also rewrites the headline tables of a README, between its
-``<!-- paper-tables -->`` and ``<!-- /paper-tables -->`` lines. ``--json`` prints ``tables``
+``<!-- paper-tables -->`` and ``<!-- /paper-tables -->`` lines; ``--cg-variants POINT AREA
+PAGE`` the Task CG tables of a results page, between its ``<!-- cg-variants -->`` lines, from
+two evaluate folders (point and area maps). ``--json`` prints ``tables``
 (each table's rows), ``run_made_by``, ``made_by`` and ``out``.
 """
 
@@ -93,12 +95,84 @@ def headline(shown: dict) -> str:
 
 def rewrite_readme(path: Path, shown: dict) -> None:
     """Replace the lines between BEGIN and END of ``path`` with :func:`headline`."""
-    text = path.read_text()
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"{path} has no {BEGIN} ... {END} lines to write the tables between")
-    before, rest = text.split(BEGIN, 1)
-    after = rest.split(END, 1)[1]
-    path.write_text(f"{before}{BEGIN}\n\n{headline(shown)}{END}{after}")
+    rewrite_between(path, BEGIN, END, headline(shown))
+
+
+def rewrite_between(path: Path, begin: str, end: str, text: str) -> None:
+    """Replace the lines between ``begin`` and ``end`` of ``path`` with ``text``."""
+    page_text = path.read_text()
+    if begin not in page_text or end not in page_text:
+        raise SystemExit(f"{path} has no {begin} ... {end} lines to write the tables between")
+    before, rest = page_text.split(begin, 1)
+    after = rest.split(end, 1)[1]
+    path.write_text(f"{before}{begin}\n\n{text}{end}{after}")
+
+
+CG_BEGIN, CG_END = "<!-- cg-variants -->", "<!-- /cg-variants -->"
+CG_PROTOCOL = ("rnd", "rmn", "cmn")  # the authors' protocol table: ours, then the paper's rows
+CG_VARIANTS = (  # (label, run, method, which SPL)
+    ("RMN, matched (ours), point maps", "point", "rmn-matched", "spl"),
+    ("CMN, point maps, geodesic SPL", "point", "cmn", "spl_geodesic"),
+    ("RMN, point maps, geodesic SPL", "point", "rmn", "spl_geodesic"),
+    ("CMN, area maps", "area", "cmn", "spl"),
+    ("RMN, area maps", "area", "rmn", "spl"),
+    ("RMN, matched (ours), area maps", "area", "rmn-matched", "spl"),
+)
+
+
+def cg_variants(point: Path, area: Path) -> str:
+    """The results page's Task CG tables from two evaluate run folders: the authors' protocol
+    (``evaluate --task CG --split test --episodes 50 --seed 0 --method cmn,rmn,rmn-matched,rnd``)
+    and the same with ``--coarse-method area`` (cmn, rmn, rmn-matched): ours beside the paper's
+    Table III, then our variants, every cell with its 95 % interval where there is one, and who
+    made each run."""
+    from cmn_taichi.evaluation.methods import METHODS
+    from cmn_taichi.evaluation.report import with_interval
+
+    results, stamps = {}, {}
+    for name, folder in (("point", point), ("area", area)):
+        records = [json.loads(line) for line in (folder / "episodes.jsonl").open()]
+        results[name] = summarise(records).get("CG", {})
+        stamps[name] = json.loads((folder / "run.json").read_text()).get("made_by")
+    mpps = ("0.3", "0.4", "0.5")
+    header = "| {} | " + " | ".join(f"MPP = {m} SR | SPL" for m in mpps) + " |"
+    rule = "|---|" + "---:|" * (2 * len(mpps))
+
+    def cells(entry: dict | None, spl: str = "spl") -> list[str]:
+        if entry is None:
+            return ["-", "-"]
+        return [
+            with_interval(entry["sr"], entry.get("sr_interval"), "%"),
+            with_interval(entry[spl], entry.get(f"{spl}_interval"), "%"),
+        ]
+
+    lines = [header.format("Method"), rule]
+    for method in CG_PROTOCOL:
+        row = [c for m in mpps for c in cells(results["point"].get(method, {}).get(m))]
+        lines.append(f"| {METHODS[method].label} | " + " | ".join(row) + " |")
+    table = PAPER_TABLES["III"]
+    for method in ("cmn", "rmn"):
+        row = [f"{v:.1f}%" for m in mpps for v in table.numbers[method][m]]
+        lines.append(f"| {METHODS[method].label}, paper (Gibson) | " + " | ".join(row) + " |")
+    lines += [
+        "",
+        "**Our variants** (`rmn-matched` and geodesic SPL from the run above, on its episodes, "
+        "with SPL taken against the geodesic distance that every record keeps; area maps from "
+        "the same command with `--coarse-method area`, whose episodes are drawn on those maps):",
+        "",
+        header.format("Variant"),
+        rule,
+    ]
+    for label, run, method, spl in CG_VARIANTS:
+        row = [c for m in mpps for c in cells(results[run].get(method, {}).get(m), spl)]
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    lines += [
+        "",
+        f"Written by `scripts/results_page.py --cg-variants` from the runs (point maps: "
+        f"{_made(stamps['point'])}; area maps: {_made(stamps['area'])}), with {_made(made_by())}.",
+        "",
+    ]
+    return "\n".join(lines)
 
 
 def _made(stamp: dict | None) -> str:
@@ -113,8 +187,20 @@ def main() -> None:
     parser.add_argument("folder", type=Path, help="the folder that reproduce wrote")
     parser.add_argument("--out", type=Path, required=True, help="the page to write (.md)")
     parser.add_argument("--readme", type=Path, default=None, help="a README to update as well")
+    parser.add_argument(
+        "--cg-variants",
+        nargs=3,
+        type=Path,
+        metavar=("POINT", "AREA", "PAGE"),
+        default=None,
+        help="also write the Task CG tables of PAGE (between its cg-variants lines) from the "
+        "evaluate folders of point and area maps",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
+    if args.cg_variants is not None:
+        point, area, target = args.cg_variants
+        rewrite_between(target, CG_BEGIN, CG_END, cg_variants(point, area))
     text, shown = page(args.folder)
     args.out.write_text(text)
     if args.readme is not None:

@@ -417,6 +417,19 @@ def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
     for row in rows:
         low, high = row["sr_interval"]
         assert f"| {row['mpp']} | {row['sr']:.1f} [{low:.1f}-{high:.1f}] |" in headline
+    # the Task CG tables of a results page, from the same run as point maps and as area maps
+    page = tmp_path / "results.md"
+    page.write_text("intro\n<!-- cg-variants -->\npasted\n<!-- /cg-variants -->\nafter\n")
+    point = folder / "table_III"
+    run_json("results_page", str(folder), "--out", str(out), "--cg-variants", str(point),
+             str(point), str(page))  # fmt: skip
+    written = page.read_text()
+    assert "pasted" not in written and written.startswith("intro\n<!-- cg-variants -->")
+    assert written.endswith("<!-- /cg-variants -->\nafter\n")
+    cmn = next(r for r in rows if r["method"] == "cmn" and r["mpp"] == "0.3")
+    assert f"| CMN | {cmn['sr']:.1f}% [" in written  # ours, as Table III's row gives it
+    assert "| CMN, paper (Gibson) | 94.7% | 58.0% |" in written
+    assert "| CMN, area maps | " in written and "| RND | - | - |" in written  # RND not run
 
 
 def test_bench_scale_times_every_stage_on_tiled_houses():

@@ -45,6 +45,7 @@ _PUBLIC = {
     "run_experiments": "cmn_taichi.evaluation.experiment",
     "Executor": "cmn_taichi.evaluation.executors",
     "Reproduction": "cmn_taichi.evaluation.reproduction",
+    "Buildings": "cmn_taichi.evaluation.buildings",
     # episodes watched one by one (navigate)
     "NavigationSpec": "cmn_taichi.evaluation.navigation",
     "Navigation": "cmn_taichi.evaluation.navigation",

@@ -210,8 +210,8 @@ MUTANTS = (
     Mutant(
         "world to cell rounds instead of flooring",
         "cmn_taichi/grid.py",
-        "return np.floor(row).astype(np.int64), np.floor(col).astype(np.int64)",
-        "return np.floor(row).astype(np.int64), np.round(col).astype(np.int64)",
+        "    floor = np.floor(coordinate)\n",
+        "    floor = np.round(coordinate)\n",
         ("tests/test_grid.py", "tests/maps"),
     ),
     # --- meshes, runs and data
@@ -481,8 +481,8 @@ MUTANTS = (
     Mutant(
         "truncated one step after the horizon",
         "cmn_taichi/sim/simulator.py",
-        "truncated = ~success & (self.steps[indices] >= self.config.horizon)",
-        "truncated = ~success & (self.steps[indices] > self.config.horizon)",
+        "truncated = ~success & (self.steps[indices] >= self.horizons[indices])",
+        "truncated = ~success & (self.steps[indices] > self.horizons[indices])",
         EPISODE_RULES,
     ),
 )

@@ -111,28 +111,10 @@ def _resident_bytes() -> int:
         return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-class Stages:
-    """Seconds per stage: :meth:`wrap` times a bound method under a stage's name."""
-
-    def __init__(self):
-        self.seconds: dict[str, float] = defaultdict(float)
-
-    def wrap(self, owner, name: str, stage: str) -> None:
-        method = getattr(owner, name)
-
-        def timed(*args, **kwargs):
-            start = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                self.seconds[stage] += time.perf_counter() - start
-
-        setattr(owner, name, timed)
-
-
 def measure(world, task: str, mpp: float, episodes, steps: int, rounds: int, model) -> dict:
     """Median milliseconds per agent-step of each stage, and of the per-episode set-up."""
     from cmn_taichi.evaluation.runs import build_run
+    from cmn_taichi.evaluation.stages import Stages
 
     batch = len(episodes)
     built = build_run(world, task, "cmn", mpp, episodes=episodes, seed=0, models=model)

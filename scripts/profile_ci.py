@@ -37,30 +37,12 @@ import numpy as np
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 
-class Stages:
-    """Seconds spent per stage; :meth:`wrap` times a bound method under a stage's name."""
-
-    def __init__(self):
-        self.seconds: dict[str, float] = defaultdict(float)
-
-    def wrap(self, owner, name: str, stage: str) -> None:
-        method = getattr(owner, name)
-
-        def timed(*args, **kwargs):
-            start = time.perf_counter()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                self.seconds[stage] += time.perf_counter() - start
-
-        setattr(owner, name, timed)
-
-
 def profile(world, mpp: float, batch: int, steps: int, models, seed: int, rounds: int) -> dict:
     """Agent-steps per second of ``steps`` lockstep steps of ``batch`` CMN episodes, their
     stages' shares, and the panoramas per second of rendering their poses alone: the median of
     ``rounds`` rounds, each the loop and then its poses alone."""
     from cmn_taichi.evaluation.runs import build_run, episode_set
+    from cmn_taichi.evaluation.stages import Stages
 
     episodes = episode_set(world, "CI", mpp, batch, seed)
     built = build_run(world, "CI", "cmn", mpp, episodes=episodes, seed=seed, models=models)

@@ -80,12 +80,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         parts, seconds = reproduction.run(executor(args), not args.json, args.arch)
     except Interrupted as stop:
-        print(
-            f"error: interrupted; {stop.kept} episodes are kept in {args.out}: run the same "
-            "command to resume",
-            file=sys.stderr,
-        )
-        return 130
+        return _interrupted(stop, args.out)
     text = tables_markdown(parts, seconds, args.quick)
     emit(
         args,
@@ -98,18 +93,24 @@ def run(args: argparse.Namespace) -> int:
 def _buildings(args: argparse.Namespace) -> int:
     """``--tables buildings``: the buildings table (see :mod:`cmn_taichi.evaluation.buildings`)."""
     from cmn_taichi.evaluation.buildings import TABLE, Buildings, markdown
+    from cmn_taichi.evaluation.reproduction import Interrupted
 
     buildings = Buildings(args.out, ("CG", "CI"), args.quick, args.seed, args.model, args.force)
     try:
         results, seconds = buildings.run(executor(args), not args.json, args.arch)
-    except KeyboardInterrupt:
-        print(
-            f"error: interrupted; the finished episodes are kept in {args.out}: run the same "
-            "command to resume",
-            file=sys.stderr,
-        )
-        return 130
+    except Interrupted as stop:
+        return _interrupted(stop, args.out)
     text = markdown(results, seconds, args.quick)
     data = {"results": results, "seconds": seconds, "out": str(args.out)}
     emit(args, data, [text.rstrip(), f"wrote {args.out / TABLE}"])
     return 0
+
+
+def _interrupted(stop, out: Path) -> int:
+    """Ctrl-C's one line: how many episodes are kept, and how to resume them."""
+    print(
+        f"error: interrupted; {stop.kept} episodes are kept in {out}: run the same command to "
+        "resume",
+        file=sys.stderr,
+    )
+    return 130

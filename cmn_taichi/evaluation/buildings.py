@@ -79,15 +79,22 @@ class Buildings:
         Raises:
             CmnError: ``out`` is a file or another run holds it, or a part's folder holds a
                 run of other inputs.
+            Interrupted: Ctrl-C; the finished episodes are kept, and the same call resumes.
         """
         from cmn_taichi.evaluation.experiment import Experiment, run_experiments
+        from cmn_taichi.evaluation.reproduction import Interrupted
 
         check_output_folder(self.out)
         with hold(self.out):
             parts = self.folders()
             experiments = [Experiment(self.spec(t, b), f, self.force) for t, b, f in parts]
             began = time.perf_counter()
-            outcomes = run_experiments(experiments, executor, progress, arch, name="buildings")
+            try:
+                outcomes = run_experiments(experiments, executor, progress, arch, name="buildings")
+            except KeyboardInterrupt:  # as a reproduction says it: the episodes kept
+                self._add_time(time.perf_counter() - began)
+                kept = sum(len(e.folder.records) for e in experiments if e.folder is not None)
+                raise Interrupted(kept) from None
             seconds = self._add_time(time.perf_counter() - began)
             results: dict = {}
             for (task, band, _), outcome in zip(parts, outcomes, strict=True):

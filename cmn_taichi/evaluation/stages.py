@@ -10,7 +10,7 @@ from collections import defaultdict
 class Stages:
     """Seconds spent per stage; :meth:`wrap` times a bound method under a stage's name."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
 
     def wrap(self, owner, name: str, stage: str) -> None:

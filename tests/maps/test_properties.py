@@ -24,8 +24,10 @@ SETTINGS = settings(
 )
 
 
-def _folder() -> Path:
-    return Path(tempfile.mkdtemp(prefix="cmn_prop_"))
+def _folder(tmp_path: Path) -> Path:
+    """A fresh folder for one example, inside the test's own `tmp_path` (which pytest prunes):
+    Hypothesis runs many examples in one call of the test, so `tmp_path` alone is shared."""
+    return Path(tempfile.mkdtemp(dir=tmp_path))
 
 
 @SETTINGS
@@ -34,8 +36,8 @@ def _folder() -> Path:
         np.uint8, hnp.array_shapes(min_dims=2, max_dims=2, max_side=12), elements=st.integers(0, 1)
     )
 )
-def test_a_0_1_grid_comes_back_as_it_was_or_is_refused_for_having_no_free_cell(grid):
-    path = _folder() / "grid.npy"
+def test_a_0_1_grid_comes_back_as_it_was_or_is_refused_for_having_no_free_cell(tmp_path, grid):
+    path = _folder(tmp_path) / "grid.npy"
     for stored in (grid, grid.astype(bool), grid.astype(np.float32)):
         np.save(path, stored)
         if not (grid == 0).any():
@@ -54,8 +56,8 @@ def test_a_0_1_grid_comes_back_as_it_was_or_is_refused_for_having_no_free_cell(g
         hnp.array_shapes(min_dims=0, max_dims=4, min_side=0, max_side=5),
     )
 )
-def test_any_numeric_array_loads_or_is_refused(array):
-    path = _folder() / "any.npy"
+def test_any_numeric_array_loads_or_is_refused(tmp_path, array):
+    path = _folder(tmp_path) / "any.npy"
     try:
         np.save(path, array)
     except (ValueError, OverflowError):
@@ -70,8 +72,8 @@ def test_any_numeric_array_loads_or_is_refused(array):
 
 @SETTINGS
 @given(st.binary(max_size=200), st.sampled_from([".npy", ".png", ".yaml"]))
-def test_any_bytes_in_a_map_file_are_refused_in_our_words(data, suffix):
-    path = _folder() / f"map{suffix}"
+def test_any_bytes_in_a_map_file_are_refused_in_our_words(tmp_path, data, suffix):
+    path = _folder(tmp_path) / f"map{suffix}"
     path.write_bytes(data)
     try:
         load_map(path, meters_per_cell=0.3)
@@ -86,8 +88,8 @@ def test_any_bytes_in_a_map_file_are_refused_in_our_words(data, suffix):
         st.one_of(st.floats(allow_nan=True), st.integers(-5, 20), st.text(max_size=3), st.none()),
     )
 )
-def test_any_sidecar_places_the_grid_it_describes_or_is_refused(grid_fields):
-    folder = _folder()
+def test_any_sidecar_places_the_grid_it_describes_or_is_refused(tmp_path, grid_fields):
+    folder = _folder(tmp_path)
     grid = np.zeros((4, 5), np.uint8)
     np.save(folder / "m.npy", grid)
     (folder / "m.json").write_text(json.dumps({"grid": grid_fields}))
@@ -108,10 +110,12 @@ def test_any_sidecar_places_the_grid_it_describes_or_is_refused(grid_fields):
     st.integers(1, 400),
     st.sampled_from([0, 1]),
 )
-def test_any_ros_yaml_reads_as_map_server_would_or_is_refused(resolution, thresh, h, w, negate):
+def test_any_ros_yaml_reads_as_map_server_would_or_is_refused(
+    tmp_path, resolution, thresh, h, w, negate
+):
     from PIL import Image
 
-    folder = _folder()
+    folder = _folder(tmp_path)
     pixels = np.full((min(h, 6), min(w, 6)), 254, np.uint8)
     Image.fromarray(pixels, mode="L").save(folder / "m.pgm")
     (folder / "m.yaml").write_text(

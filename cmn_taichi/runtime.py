@@ -36,6 +36,11 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
     Returns:
         The backend that runs: Taichi falls back to the CPU where the one asked for is missing,
         and then a warning on stderr says so.
+
+    A runtime this function made, asked the same again (the CLI's commands run one after the
+    other in a notebook or a test), is kept: a new one would compile every kernel again and
+    leave what others hold unusable. Before a new one replaces another, the old runtime's
+    ndarrays are kept from being deleted on the new one (see :func:`_park_ndarrays`).
     """
     os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
     if not os.environ.get("HOME"):  # Taichi's C++ side reads it for its cache, and aborts
@@ -47,20 +52,48 @@ def init_taichi(arch: str = "cpu", num_threads: int | None = None, debug: bool =
 
     if arch not in ARCHS:
         raise CmnError(f"unknown Taichi arch {arch!r}; choose one of {', '.join(ARCHS)}")
+    from taichi.lang import impl
+
+    asked = (arch, num_threads, debug)
+    program = impl.get_runtime().prog
+    if program is not None and _initialised.get("program") is program:
+        if _initialised["asked"] == asked:  # as asked already: keep it, and what it holds
+            return _initialised["running"]
+    if program is not None:
+        _park_ndarrays()
     kwargs: dict = {"arch": getattr(ti, arch), "debug": debug, "log_level": ti.WARN}
     if num_threads is not None and arch == "cpu":
         kwargs["cpu_max_num_threads"] = num_threads
     with stdout_to_stderr():
         ti.init(**kwargs)
-    from taichi.lang import impl
 
     running = impl.current_cfg().arch.name  # x64, arm64, cuda, vulkan, metal, opengl
     running = "cpu" if running in ("x64", "arm64") else running
+    _initialised.update(program=impl.get_runtime().prog, asked=asked, running=running)
     if arch not in (running, "gpu") or (arch == "gpu" and running == "cpu"):
         print(
             f"warning: Taichi has no {arch} backend here; running on the {running}", file=sys.stderr
         )
     return running
+
+
+_initialised: dict[str, Any] = {}  # the runtime init_taichi made last, what it was asked, what runs
+_PARKED: list[Any] = []  # ndarrays of runtimes that a later ti.init replaced
+
+
+def _park_ndarrays() -> None:
+    """Before a ti.init replaces the runtime: keep every ndarray of the old one from ever being
+    deleted. Taichi 1.7 deletes an ndarray on the runtime current when its Python object dies,
+    so one made before a ti.init and collected after it is deleted on the new runtime, and
+    where its freed address has been reused, that deletes a live ndarray of the new one: a later
+    kernel launch then fails ("argument not found") or reads freed memory. Garbage is
+    collected first, so that what can be deleted is deleted on its own runtime."""
+    import gc
+
+    from taichi.lang._ndarray import Ndarray
+
+    gc.collect()
+    _PARKED.extend(o for o in gc.get_objects() if isinstance(o, Ndarray))
 
 
 def _home() -> str:
@@ -117,6 +150,7 @@ def _forked_child() -> None:
     if program is not None:
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(program))
         _INHERITED.append(program)
+    _initialised.clear()  # the parent's runtime is no runtime of this process's asking
 
 
 if hasattr(os, "register_at_fork"):  # not on Windows, which cannot fork

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,16 @@ refused before it is allocated."""
 MIN_CELL_SIZE = 0.001
 """The finest cell of a map file [m]: a millimetre, finer than any SLAM map or floor plan; the
 robot's radius in cells, and so every dilation by it, grows as the cells shrink."""
+
+
+def option(default: Any, help: str, **cli: Any) -> Any:
+    """A config field that a command-line option sets (``navigate`` and ``evaluate`` give one
+    for each such field of EnvConfig and AgentConfig). ``help`` says what the field means: it
+    is both the option's help and the field's documentation. ``cli`` holds how the option is
+    spelt where that is not ``--field-name`` (``flag``; a bool's flag sets the opposite of its
+    default), its ``choices``, or the ``bounds`` (low, high) of its number, with ``why`` the upper
+    bound is where it is."""
+    return field(default=default, metadata={"help": help, **cli})
 
 
 @dataclass(frozen=True)
@@ -88,6 +99,7 @@ ACTUATION_NOISES = ("none", "locobot", "locobot-lite")  # the models of cmn_taic
 HEADINGS = ("known", "unknown")
 CROP_AT = ("sample", "nearest-free")
 CELL_OFFSETS = ("sample", "authors")
+MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 MAX_HORIZON = 100_000  # [steps]: 15 km of forward steps, more than any building asks
 HORIZON_SCALE = 13.0
 """The steps a scaled horizon allows per forward step of the trip (``--max-steps scaled``):
@@ -121,25 +133,56 @@ class EnvConfig:
     # episodes drawn only where the start's geodesic distance to the goal lies in [min, max] [m]
     # (as PointNav sets split easy, medium and hard); None: any distance (the paper's)
     geodesic_range: tuple[float, float] | None = None
-    sliding: bool = True  # a blocked forward step slides along the obstacle (Habitat's agents)
+    sliding: bool = option(
+        True,
+        "blocked forward steps stop where they are (default: they slide along the obstacle, as "
+        "Habitat's agents' do)",
+        flag="--no-sliding",
+    )
     grid_observation_size: int = 3  # Task CG: n x n coarse cells around the robot [cells]
     max_sampling_tries: int = 10_000  # start/goal draws before episode sampling gives up
-    spl_reference: str = "actions"  # l of SPL: "actions" (the authors') or "geodesic"
-    # Task CG's crop, and the goal's cell: around the robot's cell ("sample"), or around the
-    # free cell nearest to it where that cell is occupied ("nearest-free", the authors' code)
-    crop_at: str = "sample"
-    # the robot's cell: the one of the nearest sample point ("sample"), or the authors' code's
-    # floor((x - min) / MPP) + 2 with its border, half a cell south-east of it ("authors")
-    cell_offset: str = "sample"
-    # Beyond the paper, a real robot's terms (off by default: the paper's protocol):
-    # each action's true motion drawn from a LoCoBot noise model (cmn_taichi.sim.actuation),
-    # its noise multiplied by actuation_noise_scale; the robot observes the heading it intended
-    # (its turns counted) unless it has a compass, which gives the true one's nearest quarter
-    actuation_noise: str = "none"
-    actuation_noise_scale: float = 1.0
-    compass: bool = False
-    # "unknown": the robot is not told its heading at all (no heading observation)
-    heading: str = "known"
+    spl_reference: str = option(
+        "actions",
+        "l of SPL: actions, 0.15 m per forward action of a greedy geodesic follower, as the "
+        "authors measured it; geodesic, the geodesic distance (kept in every record either way)",
+        choices=SPL_REFERENCES,
+    )
+    crop_at: str = option(
+        "sample",
+        "Task CG's crop, and the goal's cell: around the robot's cell (sample), or around the "
+        "free cell nearest to it where that cell is occupied, as the authors' code",
+        choices=CROP_AT,
+    )
+    cell_offset: str = option(
+        "sample",
+        "the robot's cell: the nearest sample point's, or the authors' code's "
+        "floor((x - min) / MPP) + 2 with its border, half a cell south-east",
+        choices=CELL_OFFSETS,
+    )
+    # Beyond the paper, a real robot's terms (off by default: the paper's protocol)
+    actuation_noise: str = option(
+        "none",
+        "each action's true motion drawn from habitat-sim's PyRobot noise model of the LoCoBot "
+        "or LoCoBot-Lite (ILQR controller; cmn_taichi.sim.actuation), or none, the paper's "
+        "exact 0.15 m and 90 degrees",
+        choices=ACTUATION_NOISES,
+    )
+    actuation_noise_scale: float = option(
+        1.0,
+        "multiplier of the actuation noise, habitat-sim's noise_multiplier",
+        bounds=(0.0, 100.0),
+    )
+    compass: bool = option(
+        False,
+        "with actuation noise: the robot observes its true heading's nearest quarter (default: "
+        "the heading it intended, its turns counted)",
+    )
+    heading: str = option(
+        "known",
+        "unknown: the robot is not told its heading (no heading observation); CMN's belief is "
+        "then over cell and heading",
+        choices=HEADINGS,
+    )
 
     def __post_init__(self) -> None:
         if not (isinstance(self.horizon, int) and 1 <= self.horizon <= MAX_HORIZON):
@@ -173,6 +216,8 @@ class EnvConfig:
                 f"the actuation noise scale must be finite and >= 0, got "
                 f"{self.actuation_noise_scale}"
             )
+        if self.actuation_noise == "none" and self.actuation_noise_scale != 1.0:
+            raise CmnError("an actuation noise scale scales a noise model; give actuation noise")
         if self.heading not in HEADINGS:
             raise CmnError(f"unknown heading {self.heading!r}; use known or unknown")
         if self.compass and self.actuation_noise == "none":
@@ -249,19 +294,41 @@ class AgentConfig:
 
     w_obs: float = 2.0  # weight of the measurement log-likelihood in eq. 3
     w_trans: float = 1.0  # weight of the predictive log-belief in eq. 3
-    tree_depth: int = 2  # k of the lookahead tree (3^k leaves)
-    likelihood: str = "soft"  # "soft": eq. 2; "exact": the authors' grid score (1.01 / 0.01)
-    # the heuristic path's moves: 8-connected, or 4-connected as the authors' Dijkstra
-    path_connectivity: int = 8
-    # the authors' code scores the observation from before the action, after moving the belief
-    # by it (and chooses the first action from the uniform belief); ours, the one after
-    lagged_update: bool = False
-    # eq. 1's p for CMN: "uniform", drawn U[0, 1] at every forward step (the paper's); "step",
-    # the share of a cell one forward step covers (forward step / MPP), a test of whether CMN's
-    # mean move of half a cell is what costs it at large cells
-    transition_p: str = "uniform"
+    tree_depth: int = option(
+        2,
+        "k of the lookahead tree (3^k leaves per step)",
+        bounds=(1, MAX_TREE_DEPTH),
+        why=f"3^k leaves per step, {3**MAX_TREE_DEPTH:,} at k = {MAX_TREE_DEPTH}",
+    )
+    likelihood: str = option(
+        "soft",
+        "CMN's measurement model: soft, the paper's eq. 2; exact, the authors' grid-observation "
+        "score (1.01 for an exact match, 0.01 otherwise)",
+        choices=LIKELIHOODS,
+    )
+    transition_p: str = option(
+        "uniform",
+        "CMN's p of eq. 1: uniform, drawn U[0, 1] at every forward step as the paper's; step, "
+        "the share of a cell one forward step covers (0.15 / MPP), a test of whether CMN's mean "
+        "move of half a cell is what costs it at large cells",
+        choices=TRANSITION_PS,
+    )
+    path_connectivity: int = option(
+        8, "moves of the heuristic path: 4, as the authors' Dijkstra, or 8", choices=(4, 8)
+    )
+    lagged_update: bool = option(
+        False,
+        "weigh the belief, moved by the last action, by the observation from before it, as the "
+        "authors' code does, which chooses its first action from the uniform belief (default: "
+        "the observation after it)",
+    )
 
     def __post_init__(self) -> None:
+        if not 1 <= self.tree_depth <= MAX_TREE_DEPTH:
+            raise CmnError(
+                f"the tree depth must be 1 to {MAX_TREE_DEPTH} (3^k leaves per step), got "
+                f"{self.tree_depth!r}"
+            )
         if self.likelihood not in LIKELIHOODS:
             raise CmnError(f"unknown likelihood {self.likelihood!r}; use soft or exact")
         if self.transition_p not in TRANSITION_PS:

@@ -1,5 +1,6 @@
-"""MkDocs hooks: the command-line reference written from the argparse parsers themselves, and
-the figures of meshes/ served beside the pages, so that neither can drift from the code."""
+"""MkDocs hooks: the command-line reference written from the argparse parsers themselves, the
+configs' option fields from their declarations, and the figures of meshes/ served beside the
+pages, so that none of them can drift from the code."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from mkdocs.structure.files import File
 
 ROOT = Path(__file__).resolve().parents[1]
 MARKER = "<!-- the command-line reference -->"
+FIELDS_MARKER = "<!-- the config fields of {} -->"
 
 
 def on_files(files, config):
@@ -27,9 +29,28 @@ def on_files(files, config):
 
 
 def on_page_markdown(markdown, page, config, files):
+    from cmn_taichi.config import AgentConfig, EnvConfig
+
+    for kind in (EnvConfig, AgentConfig):
+        marker = FIELDS_MARKER.format(kind.__name__)
+        if marker in markdown:
+            markdown = markdown.replace(marker, config_fields(kind))
     if MARKER not in markdown:
         return markdown
     return markdown.replace(MARKER, cli_reference())
+
+
+def config_fields(kind) -> str:
+    """A table of the fields of the config class ``kind`` that declare a command-line option:
+    each field's default, option and meaning (:func:`cmn_taichi.config.option`)."""
+    from dataclasses import fields
+
+    out = ["| field | default | option | what it is |", "|---|---|---|---|"]
+    for f in fields(kind):
+        if "help" in f.metadata:
+            flag = f.metadata.get("flag", "--" + f.name.replace("_", "-"))
+            out.append(f"| `{f.name}` | `{f.default!r}` | `{flag}` | {f.metadata['help']} |")
+    return "\n".join(out)
 
 
 def cli_reference() -> str:

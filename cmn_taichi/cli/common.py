@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import fields, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from cmn_taichi.config import (
-    ACTUATION_NOISES,
-    CELL_OFFSETS,
     COARSE_METHODS,
-    CROP_AT,
-    HEADINGS,
     HORIZON_SCALE,
     MAX_HORIZON,
     MAX_SAMPLES,
@@ -302,182 +300,70 @@ def note_navmesh(world) -> None:
         print(world.navmesh_note, file=sys.stderr)
 
 
-def add_protocol_options(parser) -> None:
-    """The authors' code's four choices that ours differ from, one by one or all at once
-    (``--protocol authors-code``)."""
+def add_method_options(parser) -> None:
+    """The options of the method and the robot that ``evaluate`` and ``navigate`` share: one
+    for each field of AgentConfig and EnvConfig that declares one (:func:`cmn_taichi.config.
+    option`, where their help lives), ``--protocol``, ``--max-steps`` and ``--geodesic-range``.
+    :func:`run_config` reads them into one RunConfig, so that ``navigate`` replays
+    ``evaluate``'s episodes with the same settings step for step."""
     parser.add_argument(
         "--protocol",
         choices=PROTOCOLS,
         default="ours",
-        help="authors-code: all four of the authors' code's choices below at once (default "
-        "%(default)s)",
+        help="authors-code: the authors' code's four choices that ours differ from at once "
+        "(--lagged-update --path-connectivity 4 --crop-at nearest-free --cell-offset authors; "
+        "each option given overrides its own) (default %(default)s)",
     )
-    parser.add_argument(
-        "--lagged-update",
-        action="store_true",
-        help="weigh the belief, moved by the last action, by the observation from before it, "
-        "as the authors' code does (default: the observation after it)",
-    )
-    parser.add_argument(
-        "--path-connectivity",
-        type=int,
-        choices=(4, 8),
-        default=None,
-        help="moves of the heuristic path: 4 as the authors' Dijkstra, or 8 (default 8)",
-    )
-    parser.add_argument(
-        "--crop-at",
-        choices=CROP_AT,
-        default=None,
-        help="Task CG's crop around the robot's cell (sample), or around the free cell nearest "
-        "to it where that is occupied, as the authors' code (default sample)",
-    )
-    parser.add_argument(
-        "--cell-offset",
-        choices=CELL_OFFSETS,
-        default=None,
-        help="the robot's cell: the nearest sample point's, or the authors' code's "
-        "floor((x - min) / MPP) + 2, half a cell south-east (default sample)",
-    )
-
-
-def protocol_configs(args: argparse.Namespace, env: EnvConfig, agent: AgentConfig):
-    """``env`` and ``agent`` with the ``add_protocol_options`` choices: each given one, and
-    with ``--protocol authors-code`` the authors' code's for the rest."""
-    base = RunConfig(env=env, agent=agent).with_protocol(getattr(args, "protocol", "ours"))
-    env = replace(
-        base.env,
-        crop_at=args.crop_at or base.env.crop_at,
-        cell_offset=args.cell_offset or base.env.cell_offset,
-    )
-    agent = replace(
-        base.agent,
-        path_connectivity=args.path_connectivity or base.agent.path_connectivity,
-        lagged_update=args.lagged_update or base.agent.lagged_update,
-    )
-    return env, agent
-
-
-def add_method_options(parser) -> None:
-    """The options of the method and the robot that ``evaluate`` and ``navigate`` share, read
-    by :func:`run_config` into one RunConfig, so that ``navigate`` replays ``evaluate``'s
-    episodes with the same settings step for step."""
-    from cmn_taichi.config import LIKELIHOODS, SPL_REFERENCES, TRANSITION_PS
-    from cmn_taichi.evaluation.spec import MAX_TREE_DEPTH
-
-    parser.add_argument(
-        "--tree-depth",
-        type=integer(1, MAX_TREE_DEPTH, f"3^k leaves per step, {3**MAX_TREE_DEPTH:,} at k = 8"),
-        default=AgentConfig.tree_depth,
-        help=f"k of the lookahead tree, 1 to {MAX_TREE_DEPTH} (default %(default)s)",
-    )
-    parser.add_argument(
-        "--likelihood",
-        choices=LIKELIHOODS,
-        default=AgentConfig.likelihood,
-        help="CMN's measurement model: soft, the paper's eq. 2 (default); exact, the authors' "
-        "grid-observation score (1.01 for an exact match, 0.01 otherwise)",
-    )
-    parser.add_argument(
-        "--transition-p",
-        choices=TRANSITION_PS,
-        default=AgentConfig.transition_p,
-        help="CMN's p of eq. 1: uniform, drawn U[0, 1] at every forward step as the paper "
-        "(default %(default)s); step, the share of a cell one step covers (0.15 / MPP)",
-    )
-    parser.add_argument("--no-sliding", action="store_true", help="blocked steps do not slide")
-    parser.add_argument(
-        "--spl-reference",
-        choices=SPL_REFERENCES,
-        default=EnvConfig.spl_reference,
-        help="l of SPL: actions, 0.15 m per forward action of a greedy geodesic follower, as the "
-        "authors measured it (default); geodesic, the geodesic distance (kept in every record "
-        "either way)",
-    )
+    for config in (AgentConfig, EnvConfig):
+        for f in fields(config):
+            if "help" in f.metadata:
+                _add_field_option(parser, f)
     add_max_steps_option(parser)
-    add_protocol_options(parser)
-    add_robot_options(parser)
+
+
+def _add_field_option(parser, f) -> None:
+    """The option of the config field ``f``, default None: a value only where it is given."""
+    meta, help = f.metadata, f.metadata["help"]
+    flag = meta.get("flag", "--" + f.name.replace("_", "-"))
+    if f.type == "bool":
+        action = "store_true" if not f.default else "store_false"
+        parser.add_argument(flag, dest=f.name, action=action, default=None, help=help)
+        return
+    kind = {"int": int, "float": float, "str": str}[f.type]
+    parse: Callable[[str], Any] = kind
+    if "bounds" in meta:
+        low, high = meta["bounds"]
+        parse = integer(low, high, meta.get("why", "")) if kind is int else number(low, high)
+    parser.add_argument(
+        flag,
+        dest=f.name,
+        type=parse,
+        choices=meta.get("choices"),
+        default=None,
+        help=f"{help} (default {f.default})",
+    )
 
 
 def run_config(args: argparse.Namespace) -> RunConfig:
-    """The RunConfig of ``add_method_options``."""
-    env, agent = protocol_configs(
-        args,
-        robot_config(
-            args,
-            EnvConfig(
-                sliding=not args.no_sliding,
-                spl_reference=args.spl_reference,
-                horizon=EnvConfig.horizon if args.max_steps == "scaled" else args.max_steps,
-                horizon_scale=HORIZON_SCALE if args.max_steps == "scaled" else 0.0,
-                geodesic_range=args.geodesic_range,
-            ),
-        ),
-        AgentConfig(
-            tree_depth=args.tree_depth,
-            likelihood=args.likelihood,
-            transition_p=args.transition_p,
-        ),
-    )
-    return RunConfig(env=env, agent=agent)
+    """The RunConfig of ``add_method_options``: the protocol's, with each option given."""
+    base = RunConfig().with_protocol(args.protocol)
 
+    def given(config) -> dict:
+        return {
+            f.name: getattr(args, f.name)
+            for f in fields(config)
+            if "help" in f.metadata and getattr(args, f.name) is not None
+        }
 
-def add_robot_options(parser) -> None:
-    """A real robot's terms, beyond the paper (off by default): noisy actuation, a compass, an
-    unknown heading."""
-    parser.add_argument(
-        "--actuation-noise",
-        choices=ACTUATION_NOISES,
-        default=EnvConfig.actuation_noise,
-        help="each action's true motion drawn from habitat-sim's PyRobot noise model of the "
-        "LoCoBot or LoCoBot-Lite (ILQR controller), or none, the paper's exact 0.15 m and 90 "
-        "degrees (default %(default)s)",
+    scaled = args.max_steps == "scaled"
+    env = replace(
+        base.env,
+        **given(EnvConfig),
+        horizon=EnvConfig.horizon if scaled else args.max_steps,
+        horizon_scale=HORIZON_SCALE if scaled else 0.0,
+        geodesic_range=args.geodesic_range,
     )
-    parser.add_argument(
-        "--actuation-noise-scale",
-        type=number(0.0, 100.0),
-        default=None,
-        help="multiplier of the actuation noise, habitat-sim's noise_multiplier (default 1)",
-    )
-    parser.add_argument(
-        "--compass",
-        action="store_true",
-        help="with actuation noise: the robot observes its true heading's nearest quarter "
-        "(default: the heading it intended, its turns counted)",
-    )
-    parser.add_argument(
-        "--heading",
-        choices=HEADINGS,
-        default=EnvConfig.heading,
-        help="unknown: the robot is not told its heading; CMN's belief is then over cell and "
-        "heading (default %(default)s)",
-    )
-
-
-def robot_config(args: argparse.Namespace, env: EnvConfig) -> EnvConfig:
-    """``env`` with the ``add_robot_options`` choices.
-
-    Raises:
-        CmnError: a noise scale or compass without actuation noise, or a compass with an
-            unknown heading.
-    """
-    noisy = args.actuation_noise != "none"
-    if args.actuation_noise_scale is not None and not noisy:
-        raise CmnError("--actuation-noise-scale scales a noise model; give --actuation-noise")
-    if args.compass and not noisy:
-        raise CmnError(
-            "--compass corrects a heading that actuation noise turned; give --actuation-noise"
-        )
-    scale = EnvConfig.actuation_noise_scale
-    return replace(
-        env,
-        actuation_noise=args.actuation_noise,
-        actuation_noise_scale=scale
-        if args.actuation_noise_scale is None
-        else args.actuation_noise_scale,
-        compass=args.compass,
-        heading=args.heading,
-    )
+    return replace(base, env=env, agent=replace(base.agent, **given(AgentConfig)))
 
 
 def add_sketch_style_option(

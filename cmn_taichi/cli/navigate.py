@@ -50,7 +50,6 @@ from cmn_taichi.scene.mesh import mesh_frame
 DEFAULT_MPP = 0.3
 MAX_MPP = 2.0  # a coarser cell holds a whole room: no map to localise on
 MAX_EPISODES = 1000
-MAX_TREE_DEPTH = 8
 
 
 def register(subparsers) -> None:

@@ -52,7 +52,6 @@ VARIANT_FIELDS = (
 """Options that vary the method, the robot or the episodes (the authors' code's choices, eq. 1's
 p, a real robot's terms, a scaled horizon, a band of trip lengths), kept in run.json where a run
 takes them (and out of the code's digest, whose defaults they do not change)."""
-MAX_TREE_DEPTH = 8  # 3^8 = 6,561 leaves scored per step and episode
 SPLITS = ("train", "val", "test", "all", "office_train", "office_test")
 
 
@@ -151,11 +150,6 @@ class EvaluationSpec:
         if len(set(keys)) != len(keys):
             twice = next(k for k in keys if keys.count(k) > 1)
             raise CmnError(f"two MPPs are both {twice} as results name them; give each once")
-        if not 1 <= self.run.agent.tree_depth <= MAX_TREE_DEPTH:
-            raise CmnError(
-                f"--tree-depth must be 1 to {MAX_TREE_DEPTH} (3^k leaves per step), got "
-                f"{self.run.agent.tree_depth}"
-            )
         if self.deskew and not self.metric_maps:
             raise CmnError("--deskew turns a metric map; give it with --metric-map")
         if self.meshes and self.metric_maps:

@@ -99,3 +99,90 @@ def test_a_band_of_trips_is_refused_with_an_episodes_file(tmp_path, capsys):
     argv = ["evaluate", "--episodes-file", str(episodes), "--geodesic-range", "1,5"]
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2
     assert "--episodes-file gives its own" in capsys.readouterr().err
+
+
+EVALUATE = ["evaluate", "--out", "o"]  # parsed, not run
+
+# Each option of the method and the robot, with a value other than its default, and the
+# RunConfig it should give, written out by hand: the oracle of the options made from the
+# configs' fields (cmn_taichi.config.option).
+FIELD_OPTIONS = [
+    (["--tree-depth", "3"], "agent", {"tree_depth": 3}),
+    (["--likelihood", "exact"], "agent", {"likelihood": "exact"}),
+    (["--transition-p", "step"], "agent", {"transition_p": "step"}),
+    (["--path-connectivity", "4"], "agent", {"path_connectivity": 4}),
+    (["--lagged-update"], "agent", {"lagged_update": True}),
+    (["--no-sliding"], "env", {"sliding": False}),
+    (["--spl-reference", "geodesic"], "env", {"spl_reference": "geodesic"}),
+    (["--crop-at", "nearest-free"], "env", {"crop_at": "nearest-free"}),
+    (["--cell-offset", "authors"], "env", {"cell_offset": "authors"}),
+    (["--heading", "unknown"], "env", {"heading": "unknown"}),
+    (
+        ["--actuation-noise", "locobot", "--actuation-noise-scale", "0.5", "--compass"],
+        "env",
+        {"actuation_noise": "locobot", "actuation_noise_scale": 0.5, "compass": True},
+    ),
+]
+
+
+@pytest.mark.parametrize("command", ["evaluate", "navigate"])
+@pytest.mark.parametrize(("options", "part", "changed"), FIELD_OPTIONS)
+def test_each_method_option_changes_its_field_and_no_other(command, options, part, changed):
+    from dataclasses import replace
+
+    from cmn_taichi.cli import build_parser
+    from cmn_taichi.cli.common import run_config
+    from cmn_taichi.config import RunConfig
+
+    out = ["--out", "o"] if command == "evaluate" else []
+    got = run_config(build_parser().parse_args([command, *out, *options]))
+    expected = replace(RunConfig(), **{part: replace(getattr(RunConfig(), part), **changed)})
+    assert got == expected
+    assert run_config(build_parser().parse_args([command, *out])) == RunConfig()
+
+
+def test_every_option_field_has_its_option_in_both_commands():
+    """A field declared with an option (its help beside it) is an option of evaluate and of
+    navigate, under its name: none is declared and left out."""
+    from dataclasses import fields
+
+    from cmn_taichi.cli import build_parser
+    from cmn_taichi.config import AgentConfig
+
+    declared = [f for c in (AgentConfig, EnvConfig) for f in fields(c) if "help" in f.metadata]
+    assert len(declared) == 13
+    tested = {name for options, _, changed in FIELD_OPTIONS for name in changed}
+    assert tested == {f.name for f in declared}
+    for command in ("evaluate", "navigate"):
+        out = ["--out", "o"] if command == "evaluate" else []
+        parsed = build_parser().parse_args([command, *out])  # None: not given, the protocol's holds
+        assert all(getattr(parsed, f.name) is None for f in declared)
+
+
+def test_the_authors_code_protocol_is_its_four_choices_and_an_option_given_overrides_one():
+    from cmn_taichi.cli import build_parser
+    from cmn_taichi.cli.common import run_config
+
+    authors = run_config(build_parser().parse_args([*EVALUATE, "--protocol", "authors-code"]))
+    assert (authors.env.crop_at, authors.env.cell_offset) == ("nearest-free", "authors")
+    assert (authors.agent.path_connectivity, authors.agent.lagged_update) == (4, True)
+    argv = [*EVALUATE, "--protocol", "authors-code", "--path-connectivity", "8"]
+    mixed = run_config(build_parser().parse_args(argv))
+    assert mixed.agent.path_connectivity == 8 and mixed.agent.lagged_update
+    assert mixed.env == authors.env
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--tree-depth", "9"], "must be at most 8"),
+        (["--path-connectivity", "6"], "invalid choice"),
+        (["--actuation-noise-scale", "nan"], "finite"),
+    ],
+)
+def test_a_method_option_out_of_its_range_is_a_usage_error(capsys, options, message):
+    from cmn_taichi.cli import build_parser
+
+    with pytest.raises(SystemExit) as exit_:
+        build_parser().parse_args([*EVALUATE, *options])
+    assert exit_.value.code == 2 and message in capsys.readouterr().err

@@ -210,8 +210,8 @@ def test_wrong_robot_options_are_refused(options, message):
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
-        (["--compass"], "--compass corrects a heading"),
-        (["--actuation-noise-scale", "2"], "--actuation-noise-scale scales"),
+        (["--compass"], "a compass corrects a heading"),
+        (["--actuation-noise-scale", "2"], "noise scale scales a noise model"),
         (["--actuation-noise", "locobot", "--compass", "--heading", "unknown"], "compass"),
     ],
 )

@@ -123,7 +123,7 @@ def markdown(results: dict, seconds: float, quick: bool) -> str:
     """buildings.md: per task, a row per method and band, SR and SPL per MPP with their 95 %
     intervals, and the episodes (offices) behind each pair."""
     from cmn_taichi.evaluation.methods import METHODS as TABLE_OF_METHODS
-    from cmn_taichi.evaluation.report import with_interval
+    from cmn_taichi.evaluation.report import result_cells
     from cmn_taichi.evaluation.reproduction import duration
 
     offices, episodes = (QUICK_OFFICES, QUICK_EPISODES) if quick else (9, EPISODES)
@@ -146,15 +146,7 @@ def markdown(results: dict, seconds: float, quick: bool) -> str:
             for band in BANDS:
                 cells = []
                 for mpp in MPPS:
-                    entry = by_band.get(band, {}).get(method, {}).get(f"{mpp:g}")
-                    if entry is None:
-                        cells += ["-", "-", "0"]
-                        continue
-                    cells += [
-                        with_interval(entry["sr"], entry.get("sr_interval"), "%"),
-                        with_interval(entry["spl"], entry.get("spl_interval"), "%"),
-                        f"{entry['episodes']} ({entry['houses']})",
-                    ]
+                    cells += result_cells(by_band.get(band, {}).get(method, {}).get(f"{mpp:g}"))
                 label = TABLE_OF_METHODS[method].label
                 lines.append(f"| {label} | {band} | " + " | ".join(cells) + " |")
         lines.append("")

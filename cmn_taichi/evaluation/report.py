@@ -114,19 +114,23 @@ def markdown_table(results: dict, task: str, methods: list[str], mpps: list[str]
     for method in methods:
         cells = []
         for mpp in mpps:
-            entry = results.get(task, {}).get(method, {}).get(mpp)
-            if entry is None:
-                cells += ["-", "-", "0"]
-                continue
-            cells += [
-                with_interval(entry["sr"], entry.get("sr_interval"), "%"),
-                with_interval(entry["spl"], entry.get("spl_interval"), "%"),
-                f"{entry['episodes']} ({entry['houses']})",
-            ]
+            cells += result_cells(results.get(task, {}).get(method, {}).get(mpp))
         label = METHODS[method].label if method in METHODS else method
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lines += ["", "95 % intervals in brackets; n: the episodes (houses) behind each pair."]
     return "\n".join(lines) + "\n"
+
+
+def result_cells(entry: dict | None) -> list[str]:
+    """One cell of a results table as its three columns: SR and SPL with their 95 % intervals,
+    and the episodes (houses) behind them; "-", "-", "0" where no episode ran."""
+    if entry is None:
+        return ["-", "-", "0"]
+    return [
+        with_interval(entry["sr"], entry.get("sr_interval"), "%"),
+        with_interval(entry["spl"], entry.get("spl_interval"), "%"),
+        f"{entry['episodes']} ({entry['houses']})",
+    ]
 
 
 def with_interval(value: float, bounds: list[float] | None, unit: str = "") -> str:

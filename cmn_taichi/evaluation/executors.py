@@ -178,19 +178,23 @@ def run_on_ray(
     """The jobs as Ray tasks: on the cluster at ``address`` (``ray start --head`` there, then
     workers joined to it), or with ``None`` on a Ray started here for this run. Each task asks
     for one CPU; Ray reruns a task whose worker died."""
+    from cmn_taichi.evaluation.reaper import start_reaper, stop_reaper
+
     ray = require_ray()
     started = not ray.is_initialized()
     if started and address is not None:
         check_reachable(address)
-    if started:
-        try:
-            if address is None:
-                ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False)
-            else:
-                ray.init(address=address, log_to_driver=False, configure_logging=False)
-        except ConnectionError as exc:
-            raise CmnError(f"no Ray cluster at {address}: {exc}") from None
+    # the processes of a Ray started here end with the run, however it ends
+    reaper = start_reaper() if started and address is None else None
     try:
+        if started:
+            try:
+                if address is None:
+                    ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False)
+                else:
+                    ray.init(address=address, log_to_driver=False, configure_logging=False)
+            except ConnectionError as exc:
+                raise CmnError(f"no Ray cluster at {address}: {exc}") from None
         task = ray.remote(num_cpus=1, max_retries=RETRIES)(function)
         pending = {task.remote(*arguments): i for i, arguments in enumerate(jobs)}
         while pending:
@@ -214,3 +218,4 @@ def run_on_ray(
     finally:
         if started:
             ray.shutdown()
+        stop_reaper(reaper)

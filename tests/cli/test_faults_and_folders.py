@@ -8,6 +8,7 @@ run into a held folder is refused while the first holds it.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -524,6 +525,60 @@ def test_the_workers_of_a_killed_run_end_with_it(tmp_path, signal_name):
     assert len(started) >= 3, started
     time.sleep(2.0)  # the workers past their start-up, into their jobs
     run.send_signal(getattr(signal, signal_name))
+    run.wait(timeout=30)
+    deadline = time.monotonic() + 15
+    while any(_alive(p) for p in started) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [p for p in started if _alive(p)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"left alive: {left}"
+
+
+def _descendants(pid: int) -> set[int]:
+    found, todo = set(), [pid]
+    while todo:
+        children = _children(todo.pop()) - found
+        found |= children
+        todo += children
+    return found
+
+
+@pytest.mark.slow  # 15-25 s: a Ray started, its run killed
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
+def test_the_ray_of_a_killed_run_ends_with_it(tmp_path):
+    """evaluate --ray (a Ray started for the run), SIGKILLed once its Ray tasks run: within
+    15 s no process of that Ray is left (its dashboard and runtime-env agents lived on for about
+    two minutes before, one spinning a core, waiting for the GCS that died with the run)."""
+    pytest.importorskip("ray")
+    import signal
+    import time
+
+    env = dict(os.environ, TI_SKIP_VERSION_CHECK="ON")
+    argv = ["evaluate", "--task", "CG", "--split", "test", "--episodes", "50", "--ray"]
+    run = subprocess.Popen(
+        [sys.executable, "-m", "cmn_taichi", *argv, "--out", str(tmp_path / "run")],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+
+    def tasks_run(pids: set[int]) -> bool:
+        names = []
+        for pid in pids:
+            with contextlib.suppress(OSError):
+                names.append(Path(f"/proc/{pid}/cmdline").read_bytes())
+        return any(name.startswith(b"ray::evaluation_job") for name in names)
+
+    started: set[int] = set()
+    deadline = time.monotonic() + 120
+    while not tasks_run(started) and time.monotonic() < deadline:
+        started |= _descendants(run.pid)
+        time.sleep(0.2)
+    assert tasks_run(started), "Ray's tasks did not start"
+    started |= _descendants(run.pid)
+    assert len(started) >= 6, started  # the GCS, the raylet, the agents, the tasks, ...
+    run.kill()
     run.wait(timeout=30)
     deadline = time.monotonic() + 15
     while any(_alive(p) for p in started) and time.monotonic() < deadline:

@@ -11,8 +11,11 @@ where the run recorded them) and who wrote the page (this package's version, com
 date now). ``--readme`` also rewrites the headline tables of a README, between its
 ``<!-- paper-tables -->`` and ``<!-- /paper-tables -->`` lines; ``--cg-variants POINT AREA
 PAGE`` the Task CG tables of a results page, between its ``<!-- cg-variants -->`` lines, from
-two evaluate folders (point and area maps). ``--json`` prints ``tables``
-(each table's rows), ``run_made_by``, ``made_by`` and ``out``.
+two evaluate folders (point and area maps); ``--buildings FOLDER PAGE`` the office tables of a
+results page, between its ``<!-- buildings -->`` lines, from what ``reproduce --tables
+buildings`` wrote (the reproduction's folder may then be left out). ``--json`` prints ``tables``
+(each table's rows), ``run_made_by``, ``made_by``, ``out`` and ``rewritten`` (the pages whose
+sections were written).
 """
 
 from __future__ import annotations
@@ -175,6 +178,24 @@ def cg_variants(point: Path, area: Path) -> str:
     return "\n".join(lines)
 
 
+BUILDINGS_BEGIN, BUILDINGS_END = "<!-- buildings -->", "<!-- /buildings -->"
+
+
+def buildings(folder: Path) -> str:
+    """The office tables of ``reproduce --tables buildings`` (its ``buildings.md``, whose
+    headings become the page's sub-headings), with who made the run and who wrote the page."""
+    from cmn_taichi.evaluation.buildings import RUN as BUILDINGS_RUN
+    from cmn_taichi.evaluation.buildings import TABLE as BUILDINGS_TABLE
+
+    text = (folder / BUILDINGS_TABLE).read_text()
+    body = text.split("\n", 1)[1].strip().replace("\n## ", "\n### ")  # below "# CMN in ..."
+    stamp = json.loads((folder / BUILDINGS_RUN).read_text()).get("made_by")
+    return (
+        f"{body}\n\nWritten by `scripts/results_page.py --buildings` from the run "
+        f"({_made(stamp)}), with {_made(made_by())}.\n\n"
+    )
+
+
 def _made(stamp: dict | None) -> str:
     if not stamp:
         return "made by a version that did not record itself (before 0.2)"
@@ -184,8 +205,10 @@ def _made(stamp: dict | None) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("folder", type=Path, help="the folder that reproduce wrote")
-    parser.add_argument("--out", type=Path, required=True, help="the page to write (.md)")
+    parser.add_argument(
+        "folder", type=Path, nargs="?", default=None, help="the folder that reproduce wrote"
+    )
+    parser.add_argument("--out", type=Path, default=None, help="the page to write (.md)")
     parser.add_argument("--readme", type=Path, default=None, help="a README to update as well")
     parser.add_argument(
         "--cg-variants",
@@ -196,19 +219,41 @@ def main() -> None:
         help="also write the Task CG tables of PAGE (between its cg-variants lines) from the "
         "evaluate folders of point and area maps",
     )
+    parser.add_argument(
+        "--buildings",
+        nargs=2,
+        type=Path,
+        metavar=("FOLDER", "PAGE"),
+        default=None,
+        help="also write the office tables of PAGE (between its buildings lines) from the "
+        "folder of reproduce --tables buildings",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
+    if (args.folder is None) != (args.out is None):
+        parser.error("give the reproduction's folder and --out together")
+    if args.folder is None and args.cg_variants is None and args.buildings is None:
+        parser.error("nothing to write: give a reproduction's folder, --cg-variants or --buildings")
+    rewritten = []
     if args.cg_variants is not None:
         point, area, target = args.cg_variants
         rewrite_between(target, CG_BEGIN, CG_END, cg_variants(point, area))
-    text, shown = page(args.folder)
-    args.out.write_text(text)
-    if args.readme is not None:
-        rewrite_readme(args.readme, shown)
+        rewritten.append(str(target))
+    if args.buildings is not None:
+        folder, target = args.buildings
+        rewrite_between(target, BUILDINGS_BEGIN, BUILDINGS_END, buildings(folder))
+        rewritten.append(str(target))
+    shown: dict = {"rewritten": rewritten}
+    if args.folder is not None:
+        text, tables = page(args.folder)
+        args.out.write_text(text)
+        if args.readme is not None:
+            rewrite_readme(args.readme, tables)
+        shown.update(tables, out=str(args.out))
     if args.json:
-        print(json.dumps({**shown, "out": str(args.out)}, indent=2))
+        print(json.dumps(shown, indent=2))
     else:
-        print(f"wrote {args.out}")
+        print(f"wrote {', '.join(filter(None, [shown.get('out'), *rewritten]))}")
 
 
 if __name__ == "__main__":

@@ -457,3 +457,30 @@ def test_bench_scale_times_every_stage_on_tiled_houses():
         ratio = report["growth"][task][str(large)]["1"]["step"]
         steps = [report["ms_per_agent_step"][task][c]["1"]["step"] for c in worlds]
         assert ratio == pytest.approx(steps[1] / steps[0] / (large / small))
+
+
+def test_the_office_tables_are_written_from_a_buildings_folder(tmp_path):
+    """A folder as ``reproduce --tables buildings`` leaves it (its buildings.md and
+    buildings.json, here of two made-up cells): the page gets the tables between its markers,
+    under sub-headings, with the run's stamp; the rest of the page stays."""
+    from cmn_taichi.evaluation.buildings import markdown
+
+    entry = {"sr": 0.5, "spl": 0.25, "episodes": 4, "houses": 2}
+    results = {"CG": {"near": {"cmn": {"0.3": {**entry, "sr_interval": [0.2, 0.8]}}}}}
+    folder = tmp_path / "buildings"
+    folder.mkdir()
+    (folder / "buildings.md").write_text(markdown(results, 61.0, quick=True))
+    stamp = {"version": "9.9.9", "commit": "abc", "date": "2026-01-01T00:00:00+00:00"}
+    (folder / "buildings.json").write_text(json.dumps({"made_by": stamp}))
+    page = tmp_path / "results.md"
+    page.write_text("# Results\n\n<!-- buildings -->\nold\n<!-- /buildings -->\n\nafter\n")
+    shown = run_json("results_page", "--buildings", str(folder), str(page))
+    assert shown["rewritten"] == [str(page)]
+    text = page.read_text()
+    assert text.startswith("# Results\n\n<!-- buildings -->\n") and "old" not in text
+    assert text.endswith("<!-- /buildings -->\n\nafter\n")
+    assert "### Task CG" in text and "# CMN in office buildings" not in text
+    assert "| CMN | near | 50.0% [20.0, 80.0] | 25.0% | 4 (2) | - | - | 0 |" in text
+    assert "| MCSE | far | - | - | 0 |" in text
+    assert "cmn_taichi 9.9.9, commit abc, 2026-01-01T00:00:00+00:00" in text
+    assert "Wall-clock time of the run: 1 min 1 s." in text

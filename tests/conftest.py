@@ -12,3 +12,14 @@ def taichi_cpu():
 
     init_taichi("cpu")
     yield
+
+
+@pytest.fixture(scope="session")
+def ray_here():
+    """A Ray on this machine (two CPUs) for the tests that run jobs on one from this process:
+    started once per test process, not once per test (8-10 s each here). Tests that use it are
+    in the xdist group "ray", so that one worker starts it."""
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()

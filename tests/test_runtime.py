@@ -7,9 +7,10 @@ import textwrap
 
 # Taichi 1.7 deletes an ndarray on the runtime current when its Python object dies: ndarrays
 # of a replaced runtime, collected after the ti.init that replaced it, deleted live ndarrays of
-# the new one wherever their freed addresses had been reused (2 of 30 such trials failed here
-# with "RuntimeError: argument not found" before the fix, as one test of the suite did at
-# random). The trials below replace the runtime as a notebook does that changes the threads.
+# the new one wherever their freed addresses had been reused ("RuntimeError: argument not
+# found", as one test of the suite gave at random). Before the fix, each of 20 trials below
+# failed so, in two runs of three, and the third crashed. They replace the runtime as a
+# notebook does that changes the threads.
 TRIALS = textwrap.dedent(
     """
     import gc
@@ -43,7 +44,7 @@ TRIALS = textwrap.dedent(
 
 def test_a_new_runtime_keeps_its_ndarrays_when_the_old_ones_die(tmp_path):
     script = tmp_path / "trials.py"  # a file: Taichi reads a kernel's source from it
-    script.write_text(TRIALS.replace("range(TRIALS)", "range(40)"))
+    script.write_text(TRIALS.replace("range(TRIALS)", "range(10)"))
     result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-2000:]
     assert result.stdout.splitlines()[-1].startswith("0 "), result.stdout

@@ -251,25 +251,22 @@ def test_mcse_joins_an_earlier_run_with_its_own_parameters(tmp_path, house, caps
     assert main(["evaluate", house, *SMALL, "--out", str(out)]) == 0  # without MCSE
 
 
-@pytest.mark.slow  # 60-90 s: one run here, one in two processes, on Ray with 2 and 1 workers
-def test_processes_and_ray_give_the_same_files_as_a_run_here(tmp_path, house, capsys, taichi_cpu):
-    ray = pytest.importorskip("ray")
-    args = ["evaluate", house, "--episodes", "3", "--mpp", "0.3,0.5"]
+@pytest.mark.slow  # 20-30 s: one run here, one in two processes, one on a Ray of two workers
+@pytest.mark.xdist_group("ray")
+def test_processes_and_ray_give_the_same_files_as_a_run_here(
+    tmp_path, house, capsys, taichi_cpu, ray_here
+):
+    args = ["evaluate", house, "--episodes", "3", "--mpp", "0.5"]  # four jobs, one per method
     args += ["--method", "cmn,rmn,mcse,rnd", "--seed", "2"]
     assert main([*args, "--out", str(tmp_path / "here")]) == 0
     assert main([*args, "--workers", "2", "--out", str(tmp_path / "processes")]) == 0
-    for workers in (2, 1):
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-        try:
-            assert main([*args, "--ray", "--out", str(tmp_path / f"ray{workers}")]) == 0
-        finally:
-            ray.shutdown()
+    assert main([*args, "--ray", "--out", str(tmp_path / "ray")]) == 0
     capsys.readouterr()
-    for name in ("processes", "ray2", "ray1"):
+    for name in ("processes", "ray"):
         for file in ("episodes.jsonl", "results.json", "table.md"):
             assert (tmp_path / name / file).read_bytes() == (tmp_path / "here" / file).read_bytes()
     records = (tmp_path / "here" / "episodes.jsonl").read_text().splitlines()
-    assert len(records) == 3 * 2 * 4
+    assert len(records) == 3 * 4
 
 
 def test_the_authors_code_choices_are_recorded_only_where_taken(

@@ -131,18 +131,16 @@ def test_predict_reads_a_photo_panorama_in_any_order_and_size(tmp_path, capsys, 
     assert report["label"] is None and out.is_file()
 
 
-@pytest.mark.slow  # 15-20 s: one dataset here, in two processes and on a Ray of two workers
-def test_a_dataset_rendered_in_processes_or_on_ray_is_the_one_rendered_here(tmp_path, capsys):
+@pytest.mark.slow  # 10-20 s: one dataset here, in two processes and on a Ray of two workers
+@pytest.mark.xdist_group("ray")
+def test_a_dataset_rendered_in_processes_or_on_ray_is_the_one_rendered_here(
+    tmp_path, capsys, ray_here
+):
     """Shards are jobs: the same manifest, content hash by content hash, and the same arrays."""
-    ray = pytest.importorskip("ray")
     args = ["dataset", "--split", "val", "--mpp", "0.5", "--samples", "12", "--shard-size", "4"]
     assert main([*args, "--out", str(tmp_path / "here")]) == 0
     assert main([*args, "--workers", "2", "--out", str(tmp_path / "processes")]) == 0
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        assert main([*args, "--ray", "--out", str(tmp_path / "ray")]) == 0
-    finally:
-        ray.shutdown()
+    assert main([*args, "--ray", "--out", str(tmp_path / "ray")]) == 0
     capsys.readouterr()
     here = json.loads((tmp_path / "here" / "manifest.json").read_text())
     assert len(here["shards"]) == 3 and all(s["sha256"] for s in here["shards"])

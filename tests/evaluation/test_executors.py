@@ -42,9 +42,12 @@ def test_a_jobs_error_reaches_the_caller_from_a_worker_process():
         list(executors.run_in_processes(square_or_refuse, [(v,) for v in range(4)], 2))
 
 
-@pytest.mark.slow  # 15-30 s: Ray starts and stops
-def test_on_ray_a_dead_worker_loses_only_its_job_which_runs_again(tmp_path):
-    ray = pytest.importorskip("ray")
+@pytest.mark.slow  # 5-10 s on the tests' Ray
+@pytest.mark.xdist_group("ray")
+def test_on_ray_a_dead_worker_loses_only_its_job_which_runs_again(tmp_path, ray_here):
+    """On a Ray already started (run_on_ray's own start is the Ray of a killed run's test,
+    tests/cli/test_faults_and_folders.py)."""
+    ray = ray_here
     import sys
 
     # Ray's workers cannot import this test module: send its functions by value.

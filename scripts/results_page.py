@@ -13,7 +13,9 @@ date now). ``--readme`` also rewrites the headline tables of a README, between i
 PAGE`` the Task CG tables of a results page, between its ``<!-- cg-variants -->`` lines, from
 two evaluate folders (point and area maps); ``--buildings FOLDER PAGE`` the office tables of a
 results page, between its ``<!-- buildings -->`` lines, from what ``reproduce --tables
-buildings`` wrote (the reproduction's folder may then be left out). ``--json`` prints ``tables``
+buildings`` wrote; ``--sensitivity FILE PAGE`` its table of what drives the numbers, between
+its ``<!-- sensitivity -->`` lines, from what ``scripts/sensitivity.py --json`` printed into
+FILE (with any of these, the reproduction's folder may be left out). ``--json`` prints ``tables``
 (each table's rows), ``run_made_by``, ``made_by``, ``out`` and ``rewritten`` (the pages whose
 sections were written).
 """
@@ -179,6 +181,32 @@ def cg_variants(point: Path, area: Path) -> str:
 
 
 BUILDINGS_BEGIN, BUILDINGS_END = "<!-- buildings -->", "<!-- /buildings -->"
+SENSITIVITY_BEGIN, SENSITIVITY_END = "<!-- sensitivity -->", "<!-- /sensitivity -->"
+
+
+def sensitivity(report_file: Path) -> str:
+    """The results page's sensitivity table from what ``scripts/sensitivity.py --json`` printed
+    (kept in ``report_file``), with the correlations with house area and who made the run."""
+    import importlib.util
+
+    # the sibling script, by its path: scripts/ is no package, nor on sys.path under CI's
+    # PYTHONSAFEPATH
+    spec = importlib.util.spec_from_file_location(
+        "sensitivity", Path(__file__).with_name("sensitivity.py")
+    )
+    assert spec is not None and spec.loader is not None
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    shown = json.loads(report_file.read_text())
+    report = shown["variants"]
+    houses = len(next(iter(report.values())))
+    return (
+        f"{script.variant_table(report)}\n\n{script.area_correlations(report)} (by house, "
+        f"the fixed set).\n\nWritten by `scripts/results_page.py --sensitivity` from "
+        f"`scripts/sensitivity.py --episodes {shown['episodes']} --seed {shown['seed']} --json` "
+        f"({houses} house{'s' if houses != 1 else ''}, {shown['seconds'] / 60:.0f} min; "
+        f"{_made(shown.get('made_by'))}), with {_made(made_by())}.\n\n"
+    )
 
 
 def buildings(folder: Path) -> str:
@@ -228,12 +256,24 @@ def main() -> None:
         help="also write the office tables of PAGE (between its buildings lines) from the "
         "folder of reproduce --tables buildings",
     )
+    parser.add_argument(
+        "--sensitivity",
+        nargs=2,
+        type=Path,
+        metavar=("FILE", "PAGE"),
+        default=None,
+        help="also write the sensitivity table of PAGE (between its sensitivity lines) from "
+        "the JSON that scripts/sensitivity.py --json printed into FILE",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
     if (args.folder is None) != (args.out is None):
         parser.error("give the reproduction's folder and --out together")
-    if args.folder is None and args.cg_variants is None and args.buildings is None:
-        parser.error("nothing to write: give a reproduction's folder, --cg-variants or --buildings")
+    if args.folder is None and not (args.cg_variants or args.buildings or args.sensitivity):
+        parser.error(
+            "nothing to write: give a reproduction's folder, --cg-variants, --buildings or "
+            "--sensitivity"
+        )
     rewritten = []
     if args.cg_variants is not None:
         point, area, target = args.cg_variants
@@ -242,6 +282,10 @@ def main() -> None:
     if args.buildings is not None:
         folder, target = args.buildings
         rewrite_between(target, BUILDINGS_BEGIN, BUILDINGS_END, buildings(folder))
+        rewritten.append(str(target))
+    if args.sensitivity is not None:
+        report_file, target = args.sensitivity
+        rewrite_between(target, SENSITIVITY_BEGIN, SENSITIVITY_END, sensitivity(report_file))
         rewritten.append(str(target))
     shown: dict = {"rewritten": rewritten}
     if args.folder is not None:

@@ -3,6 +3,10 @@ house area, under the authors' protocol (point-sampled maps, their RMN and SPL).
 
     python scripts/sensitivity.py [--episodes 20] [--houses N] [--variants N] [--json]
 
+``--json`` prints ``variants`` (per variant and house: the navigable area and each method's SR
+per MPP), ``episodes``, ``seed``, ``seconds`` and ``made_by``; ``scripts/results_page.py
+--sensitivity FILE PAGE`` writes the results page's table from that object.
+
 Each variant rebuilds the nine test houses from their seeds with other dimensions
 (:class:`cmn_taichi.scene.layout.HouseStyle`), one factor at a time, and runs the same seeded
 episodes per house and MPP; house area is read off the default variant, house by house. A
@@ -15,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import time
 
 import numpy as np
 
@@ -72,6 +77,7 @@ def main() -> None:
     from cmn_taichi.runtime import init_taichi
     from cmn_taichi.scene.houses import house_names
 
+    began = time.perf_counter()
     init_taichi("cpu")
     houses = house_names("test")[: args.houses]
     styles = dict(list(variants().items())[: args.variants])
@@ -83,26 +89,48 @@ def main() -> None:
                 report[label][name] = evaluate_house(name, style, args.episodes, args.seed)
                 bar.update(1)
     if args.json:
-        print(json.dumps(report, indent=2))
+        from cmn_taichi.provenance import made_by
+
+        seconds = round(time.perf_counter() - began, 1)
+        summary = {"variants": report, "episodes": args.episodes, "seed": args.seed}
+        print(json.dumps({**summary, "seconds": seconds, "made_by": made_by()}, indent=2))
         return
-    columns = [f"{m} {mpp:g}" for m in METHODS for mpp in MPPS]
-    print("| variant | " + " | ".join(f"{c} SR" for c in columns) + " |")
-    print("|---|" + "---:|" * len(columns))
-    for label, by_house in report.items():
-        means = [np.mean([h[c] for h in by_house.values()]) for c in columns]
-        print(f"| {label} | " + " | ".join(f"{100 * v:.1f}%" for v in means) + " |")
+    print(variant_table(report))
     default = next(iter(report.values()))
     by_area = sorted(default.items(), key=lambda item: item[1]["area"])
-    print("\n| house (default) | navigable area | " + " | ".join(columns) + " |")
-    print("|---|---:|" + "---:|" * len(columns))
+    print("\n| house (default) | navigable area | " + " | ".join(COLUMNS) + " |")
+    print("|---|---:|" + "---:|" * len(COLUMNS))
     for name, h in by_area:
-        cells = " | ".join(f"{100 * h[c]:.0f}%" for c in columns)
+        cells = " | ".join(f"{100 * h[c]:.0f}%" for c in COLUMNS)
         print(f"| {name} | {h['area']:.0f} m² | {cells} |")
-    areas = np.array([h["area"] for _, h in by_area])
-    for c in columns:
-        rates = np.array([h[c] for _, h in by_area])
+    print(area_correlations(report))
+
+
+COLUMNS = [f"{m} {mpp:g}" for m in METHODS for mpp in MPPS]
+
+
+def variant_table(report: dict) -> str:
+    """SR per variant, method and MPP, averaged over the houses, as a markdown table."""
+    labels = [f"{m.upper()} {mpp:g} SR" for m in METHODS for mpp in MPPS]
+    lines = ["| Houses built with | " + " | ".join(labels) + " |"]
+    lines.append("|---|" + "---:|" * len(COLUMNS))
+    for label, by_house in report.items():
+        means = [np.mean([h[c] for h in by_house.values()]) for c in COLUMNS]
+        lines.append(f"| {label} | " + " | ".join(f"{100 * v:.1f}%" for v in means) + " |")
+    return "\n".join(lines)
+
+
+def area_correlations(report: dict) -> str:
+    """The correlation of each method's SR per MPP with the houses' navigable area, on the
+    first variant's houses (the fixed set)."""
+    default = next(iter(report.values()))
+    areas = np.array([h["area"] for h in default.values()])
+    parts = []
+    for c in COLUMNS:
+        rates = np.array([h[c] for h in default.values()])
         r = np.corrcoef(areas, rates)[0, 1] if rates.std() > 0 else float("nan")
-        print(f"correlation of {c} SR with navigable area: {r:+.2f}")
+        parts.append(f"{c} {r:+.2f}")
+    return "correlation of SR with navigable area: " + ", ".join(parts)
 
 
 if __name__ == "__main__":

@@ -255,13 +255,16 @@ def test_map_stats_gives_every_house_s_maps_and_facts():
         assert facts["navigable_fraction"] > 0
 
 
-def test_sensitivity_gives_each_variant_s_area_and_success_rates():
+def test_sensitivity_gives_each_variant_s_area_and_success_rates(tmp_path):
     """One episode per MPP on the first test house, the first two variants (the fixed set and
     one changed factor): each has that house's navigable area and the success of CMN and RMN at
-    each MPP, each 0 or 1 (one episode)."""
+    each MPP, each 0 or 1 (one episode); the results page's table is written from it."""
     from cmn_taichi.scene.houses import house_names
 
-    report = run_json("sensitivity", "--episodes", "1", "--houses", "1", "--variants", "2")
+    shown = run_json("sensitivity", "--episodes", "1", "--houses", "1", "--variants", "2")
+    assert (shown["episodes"], shown["seed"]) == (1, 0) and shown["seconds"] > 0
+    assert shown["made_by"]["version"]
+    report = shown["variants"]
     assert len(report) == 2
     for label, by_house in report.items():
         assert set(by_house) == {house_names("test")[0]}, label
@@ -270,6 +273,19 @@ def test_sensitivity_gives_each_variant_s_area_and_success_rates():
             for method in ("cmn", "rmn"):
                 for mpp in MPPS:
                     assert row[f"{method} {mpp}"] in (0.0, 1.0), (label, method, mpp)
+    # the page's table: a row per variant, each SR the one house's, in percent
+    (tmp_path / "sensitivity.json").write_text(json.dumps(shown))
+    page = tmp_path / "results.md"
+    page.write_text("intro\n<!-- sensitivity -->\nold\n<!-- /sensitivity -->\nafter\n")
+    run_json("results_page", "--sensitivity", str(tmp_path / "sensitivity.json"), str(page))
+    text = page.read_text()
+    assert "old" not in text and text.endswith("<!-- /sensitivity -->\nafter\n")
+    assert "| Houses built with | CMN 0.3 SR |" in text
+    for label, by_house in report.items():
+        (row,) = by_house.values()
+        cells = [f"{100 * row[f'{m} {mpp}']:.1f}%" for m in ("cmn", "rmn") for mpp in MPPS]
+        assert f"| {label} | " + " | ".join(cells) + " |" in text, label
+    assert "sensitivity.py --episodes 1 --seed 0 --json` (1 house, " in text
 
 
 def test_sweep_mcse_gives_the_one_setting_asked_for():

@@ -13,7 +13,8 @@ from cmn_taichi.errors import CmnError
 DEFAULT_MPPS = (0.3, 0.4, 0.5)  # coarse-map meters per pixel examined in the paper [m]
 TASKS = ("CG", "CI", "HD")  # the paper's tasks (Table I)
 IMAGE_TASKS = ("CI", "HD")  # the tasks whose local occupancy is predicted from the panorama
-SKETCH_STYLES = ("thin", "filled")  # how Task HD's drawings are drawn (cmn_taichi.maps.sketch)
+# how Task HD's drawings are drawn (cmn_taichi.maps.sketch_styles)
+SKETCH_STYLES = ("thin", "filled", "pad")
 HD_MPP = 0.3  # Task HD: a drawing is imported at cells of this size on average [m], and read
 # by this MPP's local-occupancy model
 MAX_GRID_CELLS = 100_000_000

@@ -375,8 +375,9 @@ def add_sketch_style_option(
         choices=SKETCH_STYLES,
         default=SKETCH_STYLES[0],
         help=f"{what}: thin, pen outlines and furniture as boxes on plain paper; filled, "
-        "marker bands and hatched furniture on a notebook page, doorways in the outer wall "
-        "(default %(default)s)",
+        "marker bands and hatched furniture on a notebook page, doorways in the outer wall; "
+        "pad, a broad marker's thick streaky walls, desks with chairs and pillars on a squared "
+        "pad sheet (default %(default)s)",
     )
 
 

@@ -93,8 +93,12 @@ def register(subparsers) -> None:
         "uneven light, shadow, noise) and import the photo as `maps import` does. Style "
         "`filled` draws as with a marker on a notebook page: walls as thick bands, furniture "
         "hatched, doorways left open in the outer wall, a lined page with a header, a margin "
-        "line and punched holes. Writes HOUSE_sheet.png and HOUSE_photo.jpg, then imports the "
-        "photo and writes HOUSE_drawn.npy (the grid) and HOUSE_preview.png.",
+        "line and punched holes. Style `pad` draws as with one broad marker on a squared pad "
+        "sheet: thick outer walls coloured in with streaky strokes, desks with chairs, "
+        "pillars, a grid, a header and holes along the top, the back's writing showing "
+        "through, photographed square-on under warm light. Writes HOUSE_sheet.png and "
+        "HOUSE_photo.jpg, then imports the photo and writes HOUSE_drawn.npy (the grid) and "
+        "HOUSE_preview.png.",
     )
     sketch.add_argument(
         "house",

@@ -86,9 +86,10 @@ def register(subparsers) -> None:
         default=None,
         metavar="IMAGE",
         help="a photo or scan of your drawing of the house (JPG/PNG, north up; a red mark is "
-        "the goal), imported as `maps import` does and stretched over the house's navigable "
-        "bounds for the evaluator: Task HD (default: none; Task HD without it draws a "
-        "generated house's map with `houses sketch`)",
+        "the goal), imported as `maps import` does, or the grid (.npy) `maps import` wrote of "
+        "it (after your corrections: give the goal with --goal-cell), stretched over the "
+        "house's navigable bounds for the evaluator: Task HD (default: none; Task HD without "
+        "it draws a generated house's map with `houses sketch`)",
     )
     add_sketch_style_option(where)
     where.add_argument(

@@ -50,7 +50,8 @@ class NavigationSpec:
         start: (x [m], y [m], heading [deg]) in the file's frame; goal: (x, y) [m];
             goal_cell: (row, col) of the coarse map; None: drawn.
         drawing: Task HD: a photo or scan of the user's drawing of the house (its red mark the
-            goal unless one is given), imported at ``drawing_cells`` on its long side; None:
+            goal unless one is given), imported at ``drawing_cells`` on its long side, or the
+            grid (.npy) that ``maps import`` wrote of it; None:
             the generated house's sketch, drawn in ``sketch_style``.
     """
 
@@ -188,10 +189,10 @@ class Navigation:
                     f"test_08), not {named}; give your drawing with --hand-drawn"
                 )
             return use_sketch(world, spec.seed, spec.sketch_style)
-        imported = use_photo(world, spec.drawing, spec.drawing_cells)
-        self.warnings = [f"{spec.drawing}: {w}" for w in imported.warnings]
-        if "goal" in imported.marks and spec.goal is None and spec.goal_cell is None:
-            row, col = (int(v) for v in imported.marks["goal"])
+        marks, warnings = use_photo(world, spec.drawing, spec.drawing_cells)
+        self.warnings = [f"{spec.drawing}: {w}" for w in warnings]
+        if "goal" in marks and spec.goal is None and spec.goal_cell is None:
+            row, col = (int(v) for v in marks["goal"])
             self.marked_goal = (row, col)
         return world
 

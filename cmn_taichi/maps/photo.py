@@ -21,6 +21,9 @@ def photograph(
     holes: np.ndarray | None = None,
     rim: bool = False,
     drop_shadow: bool = False,
+    warm: tuple[float, float] | None = None,
+    desk: bool = False,
+    jpeg: tuple[int, int] | None = None,
 ) -> np.ndarray:
     """A phone photo of ``sheet`` lying on a wooden table: a pinhole camera (a phone's main
     camera, :data:`~cmn_taichi.maps.hand_drawn.PHONE_FOCAL` photo long sides of focal length,
@@ -31,11 +34,17 @@ def photograph(
     For a notebook page: ``holes`` (H, W) (1 where the sheet is punched through,
     :func:`~cmn_taichi.maps.paper.punched_holes`) show the table; ``rim`` paints a band of the
     table's edge across one side of the photo in another colour; ``drop_shadow`` casts the
-    sheet's shadow on the table around it (a page that does not lie quite flat). Without them,
-    the photo is the one the thin style has always had, draw for draw."""
+    sheet's shadow on the table around it (a page that does not lie quite flat). ``warm``: the
+    range of a warm white balance (indoor light), red gained by it and blue lost by half of
+    it. ``desk``: the sheet is framed closer and lies against the photo's left, right or
+    bottom edge, running off it by up to 1 % of its side: the desk shows on three sides.
+    ``jpeg``: the range of the JPEG quality the photo is saved at, and read back from. Without
+    them, the photo is the one the thin style has always had, draw for draw."""
     h, w = sheet.shape[:2]
     out_w, out_h = int(w * 1.3), int(h * 1.3)
     warp = _camera_warp(w, h, out_w, out_h, rng, tilt)
+    if desk:
+        warp = _off_the_edge(warp, w, h, out_w, out_h, rng) @ warp
     grain = cv2.resize(rng.normal(0, 1, (out_h // 8 + 1, 4)), (out_w, out_h))
     table = np.array(TABLE_RGB) + 18 * grain[..., None] + rng.normal(0, 4, (out_h, out_w, 1))
     if rim:
@@ -52,7 +61,17 @@ def photograph(
     sx, sy = rng.uniform(0.2, 0.8, 2)
     shadow = 1.0 - 0.3 * np.exp(-(((xx - sx) ** 2 + (yy - sy) ** 2) / 0.02))
     photo = photo * (light * shadow)[..., None] + rng.normal(0, 4, photo.shape)
-    return cv2.GaussianBlur(np.clip(photo, 0, 255).astype(np.uint8), (3, 3), 0.7)
+    if warm is not None:
+        gain = rng.uniform(*warm)
+        photo = photo * np.array([1 + gain, 1.0, 1 - gain / 2])
+    photo = cv2.GaussianBlur(np.clip(photo, 0, 255).astype(np.uint8), (3, 3), 0.7)
+    if jpeg is not None:
+        quality = int(rng.integers(jpeg[0], jpeg[1] + 1))
+        _, data = cv2.imencode(".jpg", photo[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+        decoded = cv2.imdecode(data, cv2.IMREAD_COLOR)
+        assert decoded is not None  # the bytes just encoded
+        photo = decoded[..., ::-1].copy()
+    return photo
 
 
 def _camera_warp(
@@ -72,6 +91,26 @@ def _camera_warp(
     camera = plane @ rotation.T + [0.0, 0.0, 1.4]
     projected = focal * camera[:, :2] / camera[:, 2:] + [out_w / 2, out_h / 2]
     return cv2.getPerspectiveTransform(corners.astype(np.float32), projected.astype(np.float32))
+
+
+def _off_the_edge(
+    warp: np.ndarray, w: int, h: int, out_w: int, out_h: int, rng: np.random.Generator
+) -> np.ndarray:
+    """A zoom and shift (3, 3) of the photo that frames the sheet seen through ``warp`` (a
+    sheet ``w`` by ``h`` into a photo ``out_w`` by ``out_h``) closer, to 85-93 % of the photo,
+    and moves it to the photo's left, right or bottom edge, running off it by up to 1 % of the
+    sheet's side there."""
+    corners = np.array([[[0, 0], [w, 0], [w, h], [0, h]]], np.float32)
+    seen = cv2.perspectiveTransform(corners, warp)[0]
+    low, high = seen.min(axis=0), seen.max(axis=0)
+    zoom = rng.uniform(0.85, 0.93) * min(out_w / (high[0] - low[0]), out_h / (high[1] - low[1]))
+    seen = (seen - low) * zoom
+    size = seen.max(axis=0)
+    side = int(rng.integers(3))  # left, right, bottom
+    over = rng.uniform(0, 0.01) * (size[1] if side < 2 else size[0])
+    dx = (-over, out_w - size[0] + over, (out_w - size[0]) / 2)[side]
+    dy = out_h - size[1] + over if side == 2 else (out_h - size[1]) / 2
+    return np.array([[zoom, 0, dx - zoom * low[0]], [0, zoom, dy - zoom * low[1]], [0, 0, 1]])
 
 
 RIM_RGB = ((40, 40, 45), (55, 105, 70), (45, 65, 115), (170, 45, 40), (190, 150, 50))

@@ -1,7 +1,7 @@
 """Drawings of houses as a person makes them, and the map a photo of one gives the robot: the
 hand-drawn maps of Task HD, made where no person draws.
 
-Two styles (:mod:`cmn_taichi.maps.sketch_styles`):
+Three styles (:mod:`cmn_taichi.maps.sketch_styles`):
 
 * **thin** (:class:`~cmn_taichi.maps.sketch_styles.SketchStyle`): :func:`sketch_house` draws a
   generated house from its layout (the rooms, doors and furniture of its sidecar) with the
@@ -12,12 +12,19 @@ Two styles (:mod:`cmn_taichi.maps.sketch_styles`):
   on a notebook page: :func:`sketch_house_filled` draws the walls as thick filled bands,
   furniture as hatched shapes (an outline and parallel strokes with paper between them) and
   doorways to the outside as gaps in the outer wall.
+* **pad** (:class:`~cmn_taichi.maps.sketch_styles.PadStyle`), as a person draws a floor plan for
+  a robot with one broad marker on a squared pad sheet: :func:`~cmn_taichi.maps.sketch_pad.
+  sketch_house_pad` (thick outer bands coloured in with streaky strokes, desks with chairs,
+  pillars).
+
+Every sketch keeps what it covers with its shapes filled, so that :func:`known_grid` gives the
+grid an importer should read from it, without any image.
 
 :func:`photographed_drawing` puts a drawing on its paper (:mod:`cmn_taichi.maps.paper`: the thin
-style's on plain paper, the filled style's on a lined notebook page) and photographs the sheet on
-a table (:mod:`cmn_taichi.maps.photo`). :func:`imported_map` puts the photo through the importer
-(:mod:`cmn_taichi.maps.hand_drawn`), as a user's would, and lays the grid it gives over the house
-as the drawing shows it.
+style's on plain paper, the filled style's on a lined notebook page, the pad style's on a
+squared pad sheet) and photographs the sheet on a table (:mod:`cmn_taichi.maps.photo`).
+:func:`imported_map` puts the photo through the importer (:mod:`cmn_taichi.maps.hand_drawn`), as
+a user's would, and lays the grid it gives over the house as the drawing shows it.
 """
 
 from __future__ import annotations
@@ -34,9 +41,15 @@ from cmn_taichi.errors import CmnError
 from cmn_taichi.grid import WarpedGridSpec
 from cmn_taichi.maps.coarse import OccupancyMap
 from cmn_taichi.maps.hand_drawn import ImportedDrawing, import_drawing
-from cmn_taichi.maps.paper import marker_sheet, notebook_sheet, punched_holes, sheet_image
+from cmn_taichi.maps.paper import (
+    marker_sheet,
+    notebook_sheet,
+    pad_sheet,
+    punched_holes,
+    sheet_image,
+)
 from cmn_taichi.maps.photo import photograph
-from cmn_taichi.maps.sketch_styles import FilledStyle, SketchStyle
+from cmn_taichi.maps.sketch_styles import FilledStyle, PadStyle, SketchStyle
 
 NOT_DRAWN = ("rug", "wall_cabinet")  # not in the way, or above the robot
 
@@ -49,11 +62,18 @@ class HouseSketch:
         ink: (H, W) bool, the strokes and filled boxes.
         x_knots, y_knots: world coordinates [m] and their places on the sheet [px] (x to the
             right, y down): the drawing's piecewise-linear warp along each axis.
+        solid: (H, W) bool, what the drawing's shapes cover, hatched or streaked shapes filled
+            (None: the ink itself).
+        doorways: (H, W) bool, the gaps cut in its outer wall (None: none).
+        stroke: the width of its thinnest walls [px]: a pen's line, a marker's inner band.
     """
 
     ink: np.ndarray
     x_knots: tuple[np.ndarray, np.ndarray]
     y_knots: tuple[np.ndarray, np.ndarray]
+    solid: np.ndarray | None = None
+    doorways: np.ndarray | None = None
+    stroke: float = 1.0
 
     def to_sheet(self, x, y) -> tuple[np.ndarray, np.ndarray]:
         """World point(s) [m] -> where they are drawn on the sheet (x, y) [px]."""
@@ -100,15 +120,17 @@ def sketch_house(
     sketch = HouseSketch(np.zeros((height, style.sheet_px), bool), x_px, y_px)
     canvas = np.zeros(sketch.ink.shape, np.uint8)
     long_side = style.sheet_px
+    widths = []
     for room in rooms:  # each room's outline, on the middle of its walls
         x0, y0, x1, y1 = room + np.array([-1, -1, 1, 1]) * inner / 2
         corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
         for a, b in zip(corners[:-1], corners[1:], strict=True):
-            width = rng.uniform(*style.stroke) * long_side
-            _stroke(canvas, sketch, a, b, width, style.wobble * long_side, rng)
+            widths.append(rng.uniform(*style.stroke) * long_side)
+            _stroke(canvas, sketch, a, b, widths[-1], style.wobble * long_side, rng)
+    sketch.stroke = float(np.median(widths))
     for door in record["doors"]:  # a gap, moved along its wall, of about the door's width
         _cut_door(canvas, sketch, door, [rooms[i] for i in door["rooms"]], inner, rng, style)
-    for box in _furniture_drawn(record, rng, style):
+    for _, box in _furniture_drawn(record, rng, style):
         px = np.column_stack(sketch.to_sheet(box[:, 0], box[:, 1]))
         cv2.fillPoly(canvas, [np.round(px).astype(np.int32)], 1)
     sketch.ink[:] = canvas > 0
@@ -207,6 +229,7 @@ def sketch_house_filled(
         px_per_mm=mm,
         band=rng.uniform(*style.band) * mm,
     )
+    sketch.stroke = sketch.band
     canvas = np.zeros(shape, np.uint8)
     for room in rooms:  # each room's outline, on the middle of its walls
         x0, y0, x1, y1 = room + np.array([-1, -1, 1, 1]) * inner / 2
@@ -221,19 +244,25 @@ def sketch_house_filled(
         )
         _erase_across(canvas, sketch, centre, axis, half, reach)
         sketch.doors.append({"center": centre, "axis": axis, "width": 2 * half})
-    boxes = _furniture_drawn(record, rng, style)
+    boxes = [box for _, box in _furniture_drawn(record, rng, style)]
     sketch.openings.extend(_outer_openings(rooms, inner, boxes, rng, style))
+    doorways = np.zeros(shape, np.uint8)
     for opening in sketch.openings:
         centre = np.array(opening["center"])
         _erase_across(canvas, sketch, centre, opening["axis"], opening["width"] / 2, reach)
+        _erase_across(doorways, sketch, centre, opening["axis"], opening["width"] / 2, reach, 1)
     angle = rng.uniform(*style.hatch_angle) * rng.choice([-1.0, 1.0])
     stroke = rng.uniform(*style.hatch_stroke) * mm
     gap = rng.uniform(*style.hatch_gap) * mm
+    solid = canvas.copy()
     for box in boxes:
         px = np.column_stack(sketch.to_sheet(box[:, 0], box[:, 1]))
         _hatch(canvas, px, angle + rng.normal(0, 4), stroke, gap, rng)
+        cv2.fillPoly(solid, [np.round(px).astype(np.int32)], 1)
         sketch.boxes.append(px)
     sketch.ink[:] = canvas > 0
+    sketch.solid = (solid > 0) | sketch.ink
+    sketch.doorways = doorways > 0
     return sketch
 
 
@@ -286,25 +315,36 @@ def _band(canvas, sketch: HouseSketch, a, b, width: float, wobble: float, rng) -
 
 
 def _erase_across(
-    canvas, sketch: HouseSketch, centre: np.ndarray, axis: int, half: float, reach: float
+    canvas,
+    sketch: HouseSketch,
+    centre: np.ndarray,
+    axis: int,
+    half: float,
+    reach: float | tuple[float, float],
+    value: int = 0,
 ) -> None:
     """Erase a gap in the wall through ``centre`` [m] running along ``axis`` (0: x): ``half``
     [m] either side of it along the wall, and ``reach`` [px] either side across it (past a
-    band's half width and its drift), whatever the warp's scale there."""
+    band's half width and its drift; two: towards lower and higher coordinates on the sheet),
+    whatever the warp's scale there; ``value`` 1 marks the gap instead."""
     along = np.zeros(2)
     along[axis] = 1.0
     ends = np.array([centre - along * half, centre + along * half])
     px = np.column_stack(sketch.to_sheet(ends[:, 0], ends[:, 1]))
-    across = np.array([0.0, reach]) if axis == 0 else np.array([reach, 0.0])
-    corners = np.array([px[0] - across, px[1] - across, px[1] + across, px[0] + across])
-    cv2.fillPoly(canvas, [np.round(corners).astype(np.int32)], 0)
+    low, high = (reach, reach) if isinstance(reach, float | int) else reach
+    unit = np.array([0.0, 1.0]) if axis == 0 else np.array([1.0, 0.0])
+    corners = np.array(
+        [px[0] - low * unit, px[1] - low * unit, px[1] + high * unit, px[0] + high * unit]
+    )
+    cv2.fillPoly(canvas, [np.round(corners).astype(np.int32)], value)
 
 
 def _furniture_drawn(
     record: dict, rng: np.random.Generator, style: SketchStyle | FilledStyle
-) -> list[np.ndarray]:
-    """The furniture a person draws, each a (4, 2) box [m] with its corners jittered: pieces
-    of at least ``style.min_furniture_area`` that stand in the way, less those forgotten."""
+) -> list[tuple[str, np.ndarray]]:
+    """The furniture a person draws, each its kind and a (4, 2) box [m] with its corners
+    jittered: pieces of at least ``style.min_furniture_area`` that stand in the way, less those
+    forgotten."""
     boxes = []
     for piece in record["furniture"]:
         x0, y0, x1, y1 = piece["bounds"]
@@ -313,7 +353,7 @@ def _furniture_drawn(
         if rng.random() < style.forget:
             continue
         box = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-        boxes.append(box + rng.normal(0, style.box_jitter, box.shape))
+        boxes.append((piece["kind"], box + rng.normal(0, style.box_jitter, box.shape)))
     return boxes
 
 
@@ -516,9 +556,28 @@ def photographed_drawing(
 ) -> PhotographedDrawing:
     """The drawing of the generated house whose sidecar is ``record`` in ``style`` (thin: pen
     lines on plain paper; filled: marker bands and hatches on a notebook page, photographed
-    with the page's holes, a table rim and the page's shadow), and its photo; the same
+    with the page's holes, a table rim and the page's shadow; pad: a broad marker on a squared
+    pad sheet, photographed nearly square-on under warm light, close, its file a JPEG), and
+    its photo; the same
     ``seed`` gives the same drawing and photo, and each house its own."""
     rng = np.random.default_rng([seed, zlib.crc32(record["name"].encode())])
+    if isinstance(style, PadStyle):
+        from cmn_taichi.maps.sketch_pad import sketch_house_pad
+
+        pad = sketch_house_pad(record, rng, style)
+        sheet = pad_sheet(pad.ink, rng, style=style)
+        holes = punched_holes(pad.ink.shape, style)
+        photo = photograph(
+            sheet,
+            rng,
+            style.tilt,
+            holes=holes,
+            drop_shadow=True,
+            warm=style.warm,
+            desk=True,
+            jpeg=style.jpeg,
+        )
+        return PhotographedDrawing(pad, sheet, photo, marker_sheet(pad.ink, rng, style=style))
     if isinstance(style, FilledStyle):
         filled = sketch_house_filled(record, rng, style)
         sheet = notebook_sheet(filled.ink, rng, style=style)
@@ -556,6 +615,35 @@ def imported_map(drawing: PhotographedDrawing, cells: int = 40) -> HandDrawnMap:
     return HandDrawnMap(drawing.sketch, drawing.sheet, drawing.photo, imported, occupancy)
 
 
+def known_grid(sketch: HouseSketch, cells: int, shape: tuple[int, int] | None = None) -> np.ndarray:
+    """The grid a drawing's importer should give, from what was drawn and not from any image:
+    the sketch's shapes (:attr:`HouseSketch.solid`) and the paper outside its outer walls
+    (reached from beyond the drawing without crossing them, its doorways shut) occupied; over
+    the box of its ink (as the importer crops), ``cells`` on the long side; a cell occupied
+    where more than half of what its thinnest wall covers crossing it is covered (half the
+    stroke over the cell, within [0.05, 0.5], the importer's rule with the stroke known).
+    (rows, cols) uint8, 1 = occupied; of ``shape`` where given (the box split into that many
+    rows and columns, as an importer that rounded the box's proportions otherwise did)."""
+    from cmn_taichi.maps.hand_drawn import occupancy_threshold
+
+    ys, xs = np.nonzero(sketch.ink)
+    crop = (slice(ys.min(), ys.max() + 1), slice(xs.min(), xs.max() + 1))
+    solid = (sketch.ink if sketch.solid is None else sketch.solid)[crop]
+    shut = solid if sketch.doorways is None else solid | sketch.doorways[crop]
+    padded = np.pad(~shut, 1, constant_values=True).astype(np.uint8)
+    _, labels = cv2.connectedComponents(padded, connectivity=4)
+    outside = (labels == labels[0, 0])[1:-1, 1:-1]
+    occupied = (solid | outside).astype(np.float32)
+    cell = max(solid.shape) / cells
+    if shape is None:
+        shape = (
+            max(int(round(solid.shape[0] / cell)), 1),
+            max(int(round(solid.shape[1] / cell)), 1),
+        )
+    covered = cv2.resize(occupied, shape[::-1], interpolation=cv2.INTER_AREA)
+    return (covered > occupancy_threshold(sketch.stroke, cell)).astype(np.uint8)
+
+
 def write_sketch(info: dict, seed: int, style: str, cells: int, stem: Path, force: bool):
     """Draw the generated house of ``info`` in ``style`` from ``seed``, photograph and import
     it, and write ``<stem>_sheet.png``, ``_photo.jpg``, ``_drawn.npy`` (the imported grid, 1 =
@@ -569,7 +657,7 @@ def write_sketch(info: dict, seed: int, style: str, cells: int, stem: Path, forc
 
     from cmn_taichi.files import atomic_path
     from cmn_taichi.folders import check_writable
-    from cmn_taichi.maps.hand_drawn import preview_figure
+    from cmn_taichi.maps.import_preview import preview_figure
     from cmn_taichi.maps.sketch_styles import named_style
 
     paths = {

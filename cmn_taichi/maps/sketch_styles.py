@@ -1,6 +1,7 @@
 """The drawing styles of Task HD's hand-drawn maps, by name (:data:`STYLES`): how a person's
 drawing departs from the house, and what it is drawn with and on. :class:`SketchStyle` draws thin
-pen lines on plain paper, :class:`FilledStyle` a marker's bands and hatches on a notebook page.
+pen lines on plain paper, :class:`FilledStyle` a marker's bands and hatches on a notebook page,
+:class:`PadStyle` a broad marker's thick, streaked walls and furniture on a squared pad sheet.
 """
 
 from __future__ import annotations
@@ -66,9 +67,9 @@ class FilledStyle:
         first_rule: range of the first ruled line's distance from the top edge [mm]; the
             header is printed above it.
         margin_line: range of the margin line's distance from the left edge [mm].
-        holes: number of punched holes along the left edge.
-        hole_mm: their diameter, their centres' spacing, and their centres' distance from the
-            left edge [mm] (ISO 838: 6 mm holes 80 mm apart, 12 mm in).
+        holes: number of punched holes along the edge ``holes_edge`` (``left`` or ``top``).
+        hole_mm: their diameter, their centres' spacing, and their centres' distance from that
+            edge [mm] (ISO 838: 6 mm holes 80 mm apart, 12 mm in).
     """
 
     scale_error: float = 0.15
@@ -94,13 +95,73 @@ class FilledStyle:
     margin_line: tuple[float, float] = (26.0, 32.0)
     holes: int = 3
     hole_mm: tuple[float, float, float] = (6.0, 80.0, 12.0)
+    holes_edge: str = "left"
 
 
-STYLES = SKETCH_STYLES  # the drawing styles, by name: SketchStyle and FilledStyle
+@dataclass(frozen=True)
+class PadStyle(FilledStyle):
+    """How a person draws a floor plan with one broad marker on a squared pad sheet, as a
+    real drawing made for a robot was (issue 40; each drawn per house from its seed). Lengths
+    on paper are in mm of a US letter pad sheet (:attr:`page_mm`). The fields of
+    :class:`FilledStyle` keep their meaning where not redefined here.
+
+    Attributes:
+        outer_band: range of the outer walls' thickness along the top and bottom [share of the
+            sheet's short side]: thick bands, drawn outward from the rooms, coloured in with
+            diagonal strokes.
+        side_band: the left and right outer walls' thickness, as a share of the top's (thinner).
+        band: range of an inner wall's band width [mm]: one or two passes of the marker.
+        hatch_stroke: range of the broad marker's stroke width [mm] (a chisel tip).
+        streak: chance that two neighbouring strokes of a coloured-in shape leave paper between
+            them, and the range of that streak's width [mm]; elsewhere they overlap.
+        chairs: range of a chair bump's diameter [m of the house], drawn along a desk's or a
+            table's long sides (one or both); the desk and its bumps are one filled shape.
+        pillars: least and most pillars or notches hung from the outer walls inside, each
+            ``pillar`` [m] square.
+        papers: the pad papers drawn from: ``engineering`` (pale green, a green grid of five
+            squares to the inch printed on the back showing through, a green header) or
+            ``squared`` (white, a blue-grey 5 mm grid, a grey header).
+        grid_alpha: range of the grid's strength (how dark its lines print).
+        bleed_alpha: range of the strength of the text on the sheet's other side showing
+            through, in large letters (0: none).
+        texture: ranges of the chance per pixel of a light spot in the broad marker's fill,
+            and of its strength (the share of the dye left out there).
+        tilt: the camera's largest angle off vertical [degrees]: nearly square-on.
+        jpeg: range of the photo's JPEG quality (a phone's files).
+        warm: range of the photo's white balance: red gained by it, blue lost by half of it.
+    """
+
+    page_mm: tuple[float, float] = (279.4, 215.9)
+    sheet_px: int = 1400
+    outer_band: tuple[float, float] = (0.08, 0.12)
+    side_band: tuple[float, float] = (0.4, 0.7)
+    band: tuple[float, float] = (4.0, 7.0)
+    hatch_stroke: tuple[float, float] = (4.0, 8.0)
+    hatch_angle: tuple[float, float] = (35.0, 55.0)
+    streak: tuple[float, float, float] = (0.35, 0.4, 1.5)
+    marker_hue: tuple[float, float] = (280.0, 315.0)
+    marker_saturation: tuple[float, float] = (0.35, 0.55)
+    marker_value: tuple[float, float] = (0.3, 0.42)
+    chairs: tuple[float, float] = (0.45, 0.6)
+    pillars: tuple[int, int] = (0, 3)
+    pillar: tuple[float, float] = (0.35, 0.6)
+    papers: tuple[str, ...] = ("engineering", "squared")
+    grid_alpha: tuple[float, float] = (0.25, 0.5)
+    bleed_alpha: tuple[float, float] = (0.0, 0.25)
+    holes: int = 3
+    hole_mm: tuple[float, float, float] = (6.35, 108.0, 9.5)
+    holes_edge: str = "top"
+    texture: tuple[float, float, float, float] = (0.02, 0.06, 0.5, 0.8)
+    tilt: float = 8.0
+    warm: tuple[float, float] = (0.04, 0.14)
+    jpeg: tuple[int, int] = (75, 92)
+
+
+STYLES = SKETCH_STYLES  # the drawing styles, by name: SketchStyle, FilledStyle and PadStyle
 
 
 def named_style(name: str) -> SketchStyle | FilledStyle:
     """The default style named ``name`` (one of :data:`STYLES`)."""
     if name not in STYLES:
         raise ValueError(f"no drawing style {name!r}; styles are {', '.join(STYLES)}")
-    return SketchStyle() if name == "thin" else FilledStyle()
+    return {"thin": SketchStyle, "filled": FilledStyle, "pad": PadStyle}[name]()

@@ -65,21 +65,33 @@ def use_drawing(world, grid: np.ndarray) -> OccupancyMap:
     return world.drawing
 
 
-def use_photo(world, path, cells: int | None = None):
+def use_photo(world, path, cells: int | None = None) -> tuple[dict, list[str]]:
     """Hand ``world``'s robot the drawing in the photo or scan ``path``, imported (as ``maps
-    import`` does) at ``cells`` on its long side (None: cells of about HD_MPP over the house)
-    and placed by :func:`use_drawing`; the import, with its marks and warnings.
+    import`` does) at ``cells`` on its long side (None: cells of about HD_MPP over the house),
+    or the grid a ``maps import`` wrote (a .npy, read as it is: after the user's corrections,
+    say), and placed by :func:`use_drawing`; the marks the import found (cells by name) and
+    its warnings (none for a grid).
 
     Raises:
-        CmnError: the image cannot be read, or holds no drawing.
+        CmnError: the image or grid cannot be read, the image holds no drawing, or a grid is
+            given cells.
     """
+    from pathlib import Path
+
     from cmn_taichi.maps.hand_drawn import import_drawing, read_image
 
+    if Path(path).suffix.lower() == ".npy":
+        from cmn_taichi.maps.io import load_map
+
+        if cells is not None:
+            raise CmnError("--cells sizes a photo's import; a grid keeps its own cells")
+        use_drawing(world, load_map(path, meters_per_cell=1.0).grid)  # stretched over the house
+        return {}, []
     photo = read_image(path)
     x_min, x_max, y_min, y_max = world.space.navigable_bounds()
     imported = import_drawing(photo, cells or drawing_cells(x_max - x_min, y_max - y_min))
     use_drawing(world, imported.grid)
-    return imported
+    return imported.marks, imported.warnings
 
 
 def resized_for_rmn(world, drawing: OccupancyMap) -> OccupancyMap:

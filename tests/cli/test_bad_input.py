@@ -580,6 +580,36 @@ CASES = [
         "exists; pass --force",
     ),
     ("import without --out", ["maps", "import", "blank.png"], "required: --out"),
+    (
+        "import with a sheet of three corners",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--sheet", "1,2,3,4,5,6"],
+        "--sheet must be four corners",
+    ),
+    (
+        "import with a crop that is no box",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--crop", "1,2,x,4"],
+        "--crop must be X0,Y0,X1,Y1",
+    ),
+    (
+        "import with a goal of one number",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--goal", "12"],
+        "--goal must be X,Y",
+    ),
+    (
+        "import with an ink threshold above 1",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--ink-threshold", "1.5"],
+        "at most 1",
+    ),
+    (
+        "import with a negative stroke width",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--stroke-width", "-3"],
+        "must be above 0",
+    ),
+    (
+        "import with a sheet beyond the photo",
+        ["maps", "import", "blank.png", "--out", "g.npy", "--sheet", "0,0,900,0,900,300,0,300"],
+        "outside the photo",
+    ),
     ("sketch a house with no layout", ["houses", "sketch", "nosuch", "--out", "s"], "no generated"),
     # --- Task HD
     ("HD with an MPP", ["evaluate", "--task", "HD", "--mpp", "0.4", "--out", "e"], "drop --mpp"),

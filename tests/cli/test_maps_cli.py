@@ -181,3 +181,33 @@ def test_a_house_at_surveyed_coordinates_keeps_the_file_s_frame_outside(
         record = json.loads(line)
         for x, y in (record["start"][:2], record["goal"]):
             assert 0.0 < x - shift[0] < 6.0 and 0.0 < y - shift[1] < 4.0
+
+
+def test_maps_import_takes_corrections_and_reports_its_reading(tmp_path, capsys):
+    """A scan of a two-room house (cells of 30 px, 4 cells of paper around) with a red dot:
+    --no-marks and a goal given in the photo's pixels put the goal where it was given; the
+    strokes' width given is the one used; the JSON says the reading (free share, crop, ink
+    threshold, inside occupied, marks refused) and the corrections; the preview is written."""
+    import cv2
+
+    cells = np.zeros((12, 16), np.uint8)
+    cells[0, :] = cells[-1, :] = cells[:, 0] = cells[:, -1] = cells[:, 8] = 1
+    cells[5:7, 8] = 0
+    ink = np.pad(np.kron(cells, np.ones((30, 30), np.uint8)), 120).astype(bool)
+    sheet = np.full((*ink.shape, 3), 240, np.uint8)
+    sheet[ink] = (70, 45, 80)
+    cv2.circle(sheet, (120 + 3 * 30 + 15, 120 + 4 * 30 + 15), 10, (30, 30, 210), -1)  # BGR red
+    image = tmp_path / "drawing.png"
+    cv2.imwrite(str(image), sheet)
+    grid, preview = tmp_path / "g.npy", tmp_path / "p.png"
+    args = ["maps", "import", str(image), "--out", str(grid), "--preview", str(preview)]
+    args += ["--cells", "16", "--no-marks", "--goal", "555,195", "--stroke-width", "30", "--json"]
+    assert main(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["marks"] == {"goal": [2, 14]}
+    assert report["stroke_width_px"] == 30
+    assert report["corrections"] == {"stroke_width": 30.0, "marks": False, "goal": [555.0, 195.0]}
+    assert report["crop"] == [120, 120, 600, 480] and report["refused_marks"] == 0
+    assert 0.3 <= report["inside_occupied"] <= 0.5 and report["warnings"] == []
+    np.testing.assert_array_equal(np.load(grid), cells)
+    assert preview.stat().st_size > 10_000

@@ -324,3 +324,19 @@ def test_a_hand_drawn_map_with_its_goal_marked(tmp_path, capsys, taichi_cpu):
     assert record["goal_cell"] == [row, col]
     assert np.hypot(record["goal"][0] - x, record["goal"][1] - y) <= 0.3
     _replayed(record, world)
+    # the grid maps import wrote of it, the goal given: the same episode
+    grid = tmp_path / "drawing.npy"
+    assert main(["maps", "import", str(drawing), "--out", str(grid), "--cells", cells]) == 0
+    capsys.readouterr()
+    args = ["test_01", "--hand-drawn", str(grid), "--goal-cell", f"{row},{col}", "--method", "rnd"]
+    args += [
+        "--no-figures",
+        "--json",
+        "--out",
+        str(tmp_path / "grid"),
+        "--seed",
+        str(record["seed"]),
+    ]
+    (again,) = _navigate(capsys, *args)["episodes"]
+    assert again["goal_cell"] == [row, col] and again["goal"] == record["goal"]
+    assert again["start"] == record["start"] and again["steps"] == record["steps"]

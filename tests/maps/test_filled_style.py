@@ -546,9 +546,9 @@ def test_houses_sketch_filled_imports_its_photo(tmp_path, capsys):
 
 
 def test_every_style_name_has_its_style():
-    from cmn_taichi.maps.sketch_styles import STYLES, named_style
+    from cmn_taichi.maps.sketch_styles import STYLES, PadStyle, named_style
 
-    assert [type(named_style(name)) for name in STYLES] == [SketchStyle, FilledStyle]
+    assert [type(named_style(name)) for name in STYLES] == [SketchStyle, FilledStyle, PadStyle]
 
 
 def test_houses_sketch_thin_writes_the_sheet_it_always_has(tmp_path):

@@ -46,6 +46,7 @@ MODEL_INPUT = ("tests/perception/test_model_input.py",)
 TURNS = ("tests/filter/test_turns_leave_belief.py", "tests/agents")
 GEODESIC = ("tests/scene/test_geodesic_by_hand.py", "tests/scene/test_geodesic.py", "tests/sim")
 EPISODE_RULES = ("tests/sim/test_episode_rules.py", "tests/agents", "tests/evaluation")
+PAD = ("tests/maps/test_pad_style.py", "tests/maps")
 
 MUTANTS = (
     # --- the bugs of issue 13
@@ -484,6 +485,35 @@ MUTANTS = (
         "truncated = ~success & (self.steps[indices] >= self.horizons[indices])",
         "truncated = ~success & (self.steps[indices] > self.horizons[indices])",
         EPISODE_RULES,
+    ),
+    # --- issue 40: the importer's version 3, against the pad style's tests first
+    Mutant(
+        "a shape of the drawing's own colour taken for a mark",
+        "cmn_taichi/maps/hand_drawn.py",
+        "_hue_gap(_mean_hue(hue[labels == k]), ink_hue) < INK_HUE",
+        "_hue_gap(_mean_hue(hue[labels == k]), ink_hue) < 0",
+        PAD,
+    ),
+    Mutant(
+        "a squared grid's crossings kept as ink",
+        "cmn_taichi/maps/hand_drawn.py",
+        "rules |= crossings & ink & ~_opened(ink, (thin + 1, thin + 1))",
+        "rules |= crossings & False",
+        PAD,
+    ),
+    Mutant(
+        "a broad marker's pinholes left open",
+        "cmn_taichi/maps/hand_drawn.py",
+        "settled = _ridge_width(mask | (areas <= width * width)[holes])",
+        "settled = _ridge_width(mask)",
+        PAD,
+    ),
+    Mutant(
+        "a room behind a doorway never kept inside",
+        "cmn_taichi/maps/hand_drawn.py",
+        "rooms = np.flatnonzero(unfilled[1:] >= size * size / 4) + 1",
+        "rooms = np.flatnonzero(unfilled[1:] < 0) + 1",
+        PAD,
     ),
 )
 

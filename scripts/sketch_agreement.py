@@ -4,7 +4,7 @@ drawing's known grid (:func:`cmn_taichi.maps.sketch.known_grid`: what was drawn,
 filled and the paper outside its outer walls occupied, cell by cell, without the importer) and
 against the same ink on plain paper scanned clean, through the importer.
 
-    python scripts/sketch_agreement.py [--styles thin,filled,pad] [--seeds 2] [--json]
+    python scripts/sketch_agreement.py [--styles thin,filled,pad] [--seeds 2] [--houses 9] [--json]
 
 Per style: the drawings, how many came back at the known grid's shape, and of those the share
 of cells that agree (min, mean); over all drawings, the known grid at the photo's own shape (a
@@ -25,7 +25,7 @@ import numpy as np
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 
-def agreement(style: str, seeds: int) -> dict:
+def agreement(style: str, seeds: int, houses: int = 9) -> dict:
     """The style's drawings of the test houses against their known grids and clean scans."""
     from cmn_taichi.errors import CmnError
     from cmn_taichi.maps.hand_drawn import import_drawing
@@ -35,7 +35,7 @@ def agreement(style: str, seeds: int) -> dict:
     from cmn_taichi.sim.drawings import drawing_cells
 
     rows = []
-    for name in house_names("test"):
+    for name in house_names("test")[:houses]:
         info = generate_named(name).info
         x0, y0, x1, y1 = info["bounds"]
         cells = drawing_cells(x1 - x0, y1 - y0)
@@ -83,10 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--styles", default="thin,filled,pad")
     parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--houses", type=int, default=9, help="the first N test houses")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
     started = time.perf_counter()
-    results = [agreement(style, args.seeds) for style in args.styles.split(",")]
+    results = [agreement(style, args.seeds, args.houses) for style in args.styles.split(",")]
     if args.json:
         for result in results:
             result["summary"] = summary(result)

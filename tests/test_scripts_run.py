@@ -500,3 +500,16 @@ def test_the_office_tables_are_written_from_a_buildings_folder(tmp_path):
     assert "| MCSE | far | - | - | 0 |" in text
     assert "cmn_taichi 9.9.9, commit abc, 2026-01-01T00:00:00+00:00" in text
     assert "Wall-clock time of the run: 1 min 1 s." in text
+
+
+def test_sketch_agreement_compares_a_drawing_with_its_known_grid():
+    """One house, one seed, the pad style: the drawing read, its shares of agreeing cells and
+    of occupied cells inside its walls in [0, 1], and the summary counting it."""
+    report = run_json("sketch_agreement", "--styles", "pad", "--seeds", "1", "--houses", "1")
+    (style,) = report["styles"]
+    (row,) = style["drawings"]
+    assert style["style"] == "pad" and row["house"] == "test_00" and "error" not in row
+    for key in ("photo_known_any_shape", "inside_occupied"):
+        assert_share(row[key], key)
+    assert style["summary"]["drawings"] == 1 and style["summary"]["failed"] == 0
+    assert_positive(report["seconds"], "seconds")

@@ -203,19 +203,15 @@ def import_drawing(
             "the drawing has no free cell: is it a closed outline on light paper, with the "
             "rooms left blank?"
         )
-    scale = (shape[0] / drawing.shape[0], shape[1] / drawing.shape[1])
     given = {
         name: _on_sheet(warp, point, name)
         for name, point in (("goal", corrections.goal), ("start", corrections.start))
         if point is not None
     }
-    marks = {}
-    for name, (mx, my) in {**marks_px, **given}.items():
-        if name in given and not (x0 <= mx < x1 and y0 <= my < y1):
+    for name, (mx, my) in given.items():
+        if not (x0 <= mx < x1 and y0 <= my < y1):
             raise CmnError(f"the {name} given lies outside the drawing: check the preview")
-        row = int(np.clip((my - y0) * scale[0], 0, shape[0] - 1))
-        col = int(np.clip((mx - x0) * scale[1], 0, shape[1] - 1))
-        marks[name] = (row, col)
+    marks = _in_cells({**marks_px, **given}, (x0, y0, x1, y1), shape)
     outside_share = cv2.resize(
         outside.astype(np.float32), shape[::-1], interpolation=cv2.INTER_AREA
     )
@@ -247,6 +243,20 @@ def import_drawing(
         refused_count,
         inside,
     )
+
+
+def _in_cells(
+    points: dict[str, tuple[float, float]], crop: tuple[int, int, int, int], shape: tuple[int, int]
+) -> dict[str, tuple[int, int]]:
+    """The cell (row, col) of each point (x, y) of the sheet, on a grid of ``shape`` over
+    ``crop`` (x0, y0, x1, y1); a point beyond the crop in its nearest edge cell."""
+    x0, y0, x1, y1 = crop
+    cells = {}
+    for name, (x, y) in points.items():
+        row = int(np.clip((y - y0) * shape[0] / (y1 - y0), 0, shape[0] - 1))
+        col = int(np.clip((x - x0) * shape[1] / (x1 - x0), 0, shape[1] - 1))
+        cells[name] = (row, col)
+    return cells
 
 
 def _rooms_share(enclosed: np.ndarray, cell: float) -> float:

@@ -73,6 +73,11 @@ _PUBLIC = {
     "NavigableConfig": "cmn_taichi.config",
     "RobotConfig": "cmn_taichi.config",
     "PanoramaCamera": "cmn_taichi.config",
+    # hand-drawn maps (Task HD)
+    "import_drawing": "cmn_taichi.maps.hand_drawn",
+    "read_image": "cmn_taichi.maps.hand_drawn",
+    "Corrections": "cmn_taichi.maps.hand_drawn",
+    "ImportedDrawing": "cmn_taichi.maps.hand_drawn",
     # the rest
     "CmnError": "cmn_taichi.errors",
     "init_taichi": "cmn_taichi.runtime",

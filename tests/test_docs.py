@@ -52,7 +52,7 @@ def test_the_readme_example_runs(taichi_cpu, capsys, tmp_path, monkeypatch):
 def test_python_api_examples_run(taichi_cpu, capsys, tmp_path, monkeypatch):
     page = ROOT / "docs" / "python-api.md"
     blocks = _python_blocks(page)
-    assert len(blocks) == 5
+    assert len(blocks) == 6
     monkeypatch.chdir(tmp_path)  # the experiments write their run folders under runs/
     namespace = _run(page, blocks)
     assert namespace["env"].unwrapped.spec.id == "cmn_taichi/CoarseMapNav-v0"
@@ -68,6 +68,13 @@ def test_python_api_examples_run(taichi_cpu, capsys, tmp_path, monkeypatch):
     assert (tmp_path / "runs" / "sweep" / "table.md").read_text() in printed
     assert "left: SR 0.0" in printed
     assert float(re.search(r"CMN at MPP 0.5: SR ([\d.]+)", printed).group(1)) >= 0.5
+    # a drawing read, and read again with the strokes' width given
+    width = int(re.search(r"^strokes (\d+) px; grid \(34, \d+\) \[\]$", printed, re.M).group(1))
+    assert int(re.search(r"^corrected strokes (\d+) px$", printed, re.M).group(1)) in (
+        2 * width - 1,
+        2 * width,
+        2 * width + 1,
+    )
 
 
 @pytest.mark.slow  # 5-10 s: mkdocs with the API pages of mkdocstrings

@@ -116,8 +116,9 @@ class PadStyle(FilledStyle):
             them, and the range of that streak's width [mm]; elsewhere they overlap.
         chairs: range of a chair bump's diameter [m of the house], drawn along a desk's or a
             table's long sides (one or both); the desk and its bumps are one filled shape.
-        pillars: least and most pillars or notches hung from the outer walls inside, each
-            ``pillar`` [m] square.
+        pillars: least and most pillars hung from the outer walls inside (as a drawing shows
+            a building's columns and the notches of its walls).
+        pillar: range of a pillar's side [m of the house].
         papers: the pad papers drawn from: ``engineering`` (pale green, a green grid of five
             squares to the inch printed on the back showing through, a green header) or
             ``squared`` (white, a blue-grey 5 mm grid, a grey header).

@@ -25,8 +25,9 @@ import numpy as np
 os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 
 
-def agreement(style: str, seeds: int, houses: int = 9) -> dict:
-    """The style's drawings of the test houses against their known grids and clean scans."""
+def agreement(style: str, seeds: int, houses: int = 9, bar=None) -> dict:
+    """The style's drawings of the test houses against their known grids and clean scans
+    (``bar``, a tqdm bar, counts them)."""
     from cmn_taichi.errors import CmnError
     from cmn_taichi.maps.hand_drawn import import_drawing
     from cmn_taichi.maps.sketch import known_grid, photographed_drawing
@@ -49,6 +50,8 @@ def agreement(style: str, seeds: int, houses: int = 9) -> dict:
             except CmnError as exc:
                 row["error"] = str(exc)
                 rows.append(row)
+                if bar is not None:
+                    bar.update()
                 continue
             clean = import_drawing(drawing.plain, cells).grid
             row["photo_shape"] = list(photo.shape)
@@ -60,6 +63,8 @@ def agreement(style: str, seeds: int, houses: int = 9) -> dict:
             if clean.shape == photo.shape:
                 row["photo_clean"] = float(np.mean(photo == clean))
             rows.append(row)
+            if bar is not None:
+                bar.update()
     return {"style": style, "drawings": rows}
 
 
@@ -87,7 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = parser.parse_args(argv)
     started = time.perf_counter()
-    results = [agreement(style, args.seeds, args.houses) for style in args.styles.split(",")]
+    from tqdm import tqdm
+
+    styles = args.styles.split(",")
+    total = len(styles) * args.seeds * min(args.houses, 9)
+    with tqdm(total=total, desc="drawings", disable=args.json) as bar:
+        results = [agreement(style, args.seeds, args.houses, bar) for style in styles]
     if args.json:
         for result in results:
             result["summary"] = summary(result)

@@ -345,7 +345,7 @@ def _implausible(grid: np.ndarray, inside: float, refused: int) -> list[str]:
     """What is implausible about an imported grid: a house plan's rooms cover 15-90 % of its
     bounding box (walls and the outside of its notches the rest), and walls and furniture
     leave most of what lies inside its outer walls free (the generated drawings of every style
-    at most 68 % occupied, thick outer bands included); and ``refused`` shapes coloured like a
+    at most 63 % occupied, thick outer bands included); and ``refused`` shapes coloured like a
     mark but in the drawing's own colour."""
     warnings = []
     free = float(np.mean(grid == 0))

@@ -145,3 +145,28 @@ def write_tiny_datasets(folder: Path) -> Path:
         manifest = plan(split, 0.5, samples, DATA_SEEDS[split])
         write_dataset(folder / f"{split}_0.5", manifest, load_world=lambda name: world)
     return folder
+
+
+DRAWING_PX = 30  # pixels per cell of the hand-made drawings
+
+
+def two_room_drawing() -> np.ndarray:
+    """12 x 16 cells: a closed outer wall, an inner wall with a door, two rooms."""
+    g = np.zeros((12, 16), np.uint8)
+    g[0, :] = g[-1, :] = g[:, 0] = g[:, -1] = 1
+    g[:, 8] = 1
+    g[5:7, 8] = 0  # the inner door
+    return g
+
+
+def drawing_sheet(
+    cells: np.ndarray, ink=(25, 25, 30), paper=(240, 238, 230), margin: int = 4
+) -> np.ndarray:
+    """``cells`` drawn as DRAWING_PX-pixel squares of ``ink`` on ``paper`` (RGB), ``margin``
+    cells around."""
+    px = DRAWING_PX
+    mask = np.pad(np.kron(cells, np.ones((px, px), np.uint8)), margin * px).astype(bool)
+    sheet = np.empty((*mask.shape, 3), np.uint8)
+    sheet[:] = paper
+    sheet[mask] = ink
+    return sheet

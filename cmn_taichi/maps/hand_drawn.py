@@ -170,7 +170,8 @@ def import_drawing(
     sheet, warp = rectify(image, corners) if found else (image, np.eye(3))
     dark, level = _ink(sheet, corrections.ink_threshold)
     if corrections.marks:
-        marks_px, mark_pixels, refused = _marks(sheet, _ink_hue(sheet, dark))
+        hsv = cv2.cvtColor(sheet, cv2.COLOR_RGB2HSV)
+        marks_px, mark_pixels, refused = _marks(hsv, _ink_hue(hsv, dark))
     else:
         marks_px, mark_pixels, refused = {}, np.zeros(dark.shape, bool), np.zeros(dark.shape, bool)
     rims = cv2.dilate(mark_pixels.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
@@ -465,7 +466,7 @@ def rectify(
 
 
 def _marks(
-    sheet: np.ndarray, ink_hue: float | None
+    hsv: np.ndarray, ink_hue: float | None
 ) -> tuple[dict[str, tuple[float, float]], np.ndarray, np.ndarray]:
     """The centre (x, y) of the largest red (goal) and green (start) mark, where there is one;
     the pixels of every mark; and those of the shapes refused as marks for being of the
@@ -475,8 +476,7 @@ def _marks(
     is ``ink_hue`` (degrees; None: a colourless pen): :data:`INK_HUE` degrees from it or more.
     A long coloured line (a notebook's margin, a table's rim) is no mark, nor is a dark marker
     of another hue (purple, brown), nor a shape filled with the drawing's own marker that a
-    warm light turned red."""
-    hsv = cv2.cvtColor(sheet, cv2.COLOR_RGB2HSV)
+    warm light turned red. ``hsv``: the rectified sheet in OpenCV's HSV."""
     hue, saturation, value = hsv[..., 0], hsv[..., 1], hsv[..., 2]
     strong = (saturation > 110) & (value > 110)
     half = MARK_HUE // 2  # OpenCV's hue runs 0-180, two degrees a step
@@ -484,9 +484,9 @@ def _marks(
         "goal": strong & ((hue <= half) | (hue >= 180 - half)),
         "start": strong & (np.abs(hue.astype(np.int16) - 60) <= half),
     }
-    long_side = max(sheet.shape[:2])
-    marks, pixels = {}, np.zeros(sheet.shape[:2], bool)
-    refused = np.zeros(sheet.shape[:2], bool)
+    long_side = max(hsv.shape[:2])
+    marks, pixels = {}, np.zeros(hsv.shape[:2], bool)
+    refused = np.zeros(hsv.shape[:2], bool)
     for name, mask in masks.items():
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8))
         compact = [k for k in range(1, count) if _compact(stats[k], long_side)]
@@ -516,17 +516,17 @@ def _hue_gap(a: float, b: float) -> float:
     return float(abs((a - b + 180) % 360 - 180))
 
 
-def _ink_hue(sheet: np.ndarray, dark: np.ndarray) -> float | None:
-    """The hue [degrees] of the drawing's own ink: the mean hue of the ``dark`` pixels,
-    weighted by their saturation; None where the ink is colourless (a black or grey pen, of
-    mean saturation under 0.15, whose hue is noise)."""
+def _ink_hue(hsv: np.ndarray, dark: np.ndarray) -> float | None:
+    """The hue [degrees] of the drawing's own ink: the mean hue of the ``dark`` pixels of
+    ``hsv`` (the sheet in OpenCV's HSV), weighted by their saturation; None where the ink is
+    colourless (a black or grey pen, of mean saturation under 0.15, whose hue is noise)."""
     if not dark.any():
         return None
-    hsv = cv2.cvtColor(sheet, cv2.COLOR_RGB2HSV)[dark]
-    saturation = hsv[:, 1].astype(np.float64) / 255.0
+    inked = hsv[dark]
+    saturation = inked[:, 1].astype(np.float64) / 255.0
     if saturation.mean() < 0.15:
         return None
-    return _mean_hue(hsv[:, 0], saturation)
+    return _mean_hue(inked[:, 0], saturation)
 
 
 def _compact(stats: np.ndarray, long_side: int) -> bool:

@@ -115,9 +115,7 @@ def notebook_sheet(
     paper = notebook_paper(ink.shape, rng, style)
     sheet = _marker_on(paper, ink, marker_colour(rng, style), rng)
     _dots(sheet, marks)
-    holes = punched_holes(ink.shape, style)[..., None]
-    sheet = sheet * (1 - holes) + np.array(HOLE_RGB, float) * holes
-    return np.clip(sheet, 0, 255).astype(np.uint8)
+    return _punched(sheet, style)
 
 
 def notebook_paper(
@@ -201,7 +199,13 @@ def pad_sheet(
     texture = (rng.uniform(*style.texture[:2]), rng.uniform(*style.texture[2:]))
     sheet = _marker_on(paper, ink, marker_colour(rng, style), rng, texture)
     _dots(sheet, marks)
-    holes = punched_holes(ink.shape, style)[..., None]
+    return _punched(sheet, style)
+
+
+def _punched(sheet: np.ndarray, style: FilledStyle) -> np.ndarray:
+    """``sheet`` (float RGB) as uint8 RGB with ``style``'s punched holes through it, showing
+    the table (:data:`HOLE_RGB`)."""
+    holes = punched_holes(sheet.shape[:2], style)[..., None]
     sheet = sheet * (1 - holes) + np.array(HOLE_RGB, float) * holes
     return np.clip(sheet, 0, 255).astype(np.uint8)
 

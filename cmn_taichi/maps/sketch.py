@@ -231,12 +231,7 @@ def sketch_house_filled(
     )
     sketch.stroke = sketch.band
     canvas = np.zeros(shape, np.uint8)
-    for room in rooms:  # each room's outline, on the middle of its walls
-        x0, y0, x1, y1 = room + np.array([-1, -1, 1, 1]) * inner / 2
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-        for a, b in zip(corners[:-1], corners[1:], strict=True):
-            width = sketch.band * (1 + rng.uniform(-style.band_vary, style.band_vary))
-            _band(canvas, sketch, a, b, width, style.wobble * mm, rng)
+    _room_bands(canvas, sketch, rooms, inner, style, rng)
     reach = sketch.band * (1 + style.band_vary) / 2 + (3 * style.wobble + 1) * mm
     for door in record["doors"]:
         centre, axis, half = _door_as_drawn(
@@ -287,6 +282,24 @@ def _on_page(
     x0 = left + rng.uniform(0, right - left - width * scale)
     bottom = low - rng.uniform(0, low - top - height * scale)
     return (h, w), float(scale), float(x0), float(bottom)
+
+
+def _room_bands(
+    canvas: np.ndarray,
+    sketch: FilledSketch,
+    rooms: list[np.ndarray],
+    wall: float,
+    style: FilledStyle,
+    rng: np.random.Generator,
+) -> None:
+    """Each room's outline as a marker draws it on ``canvas``: a band on the middle of each of
+    its walls (``wall`` thick), of the sketch's band width within ``style.band_vary``."""
+    for room in rooms:
+        x0, y0, x1, y1 = room + np.array([-1, -1, 1, 1]) * wall / 2
+        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
+        for a, b in zip(corners[:-1], corners[1:], strict=True):
+            width = sketch.band * (1 + rng.uniform(-style.band_vary, style.band_vary))
+            _band(canvas, sketch, a, b, width, style.wobble * sketch.px_per_mm, rng)
 
 
 def _band(canvas, sketch: HouseSketch, a, b, width: float, wobble: float, rng) -> None:

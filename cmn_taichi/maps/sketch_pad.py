@@ -16,13 +16,13 @@ import numpy as np
 
 from cmn_taichi.maps.sketch import (
     FilledSketch,
-    _band,
     _door_as_drawn,
     _erase_across,
     _free_place,
     _furniture_drawn,
     _outer_openings,
     _outer_wall_places,
+    _room_bands,
     _warp,
 )
 from cmn_taichi.maps.sketch_styles import PadStyle
@@ -58,12 +58,7 @@ def sketch_house_pad(
     sketch.stroke = sketch.band
     solid = np.zeros(shape, np.uint8)  # the shapes as drawn, filled
     outer = _outer_band(sketch, rooms, inner, thick, side, style.wobble * mm, rng)
-    for room in rooms:  # the inner walls: each room's outline, one band on the walls' middle
-        x0, y0, x1, y1 = room + np.array([-1, -1, 1, 1]) * inner / 2
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-        for a, b in zip(corners[:-1], corners[1:], strict=True):
-            band = sketch.band * (1 + rng.uniform(-style.band_vary, style.band_vary))
-            _band(solid, sketch, a, b, band, style.wobble * mm, rng)
+    _room_bands(solid, sketch, rooms, inner, style, rng)  # the inner walls, one pass each
     reach = sketch.band * (1 + style.band_vary) / 2 + (3 * style.wobble + 1) * mm
     for door in record["doors"]:
         centre, axis, half = _door_as_drawn(

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import flatten, room_scene
+from helpers import drawing_sheet, flatten, room_scene, two_room_drawing
 
 from cmn_taichi.cli import main
 
@@ -190,15 +190,11 @@ def test_maps_import_takes_corrections_and_reports_its_reading(tmp_path, capsys)
     threshold, inside occupied, marks refused) and the corrections; the preview is written."""
     import cv2
 
-    cells = np.zeros((12, 16), np.uint8)
-    cells[0, :] = cells[-1, :] = cells[:, 0] = cells[:, -1] = cells[:, 8] = 1
-    cells[5:7, 8] = 0
-    ink = np.pad(np.kron(cells, np.ones((30, 30), np.uint8)), 120).astype(bool)
-    sheet = np.full((*ink.shape, 3), 240, np.uint8)
-    sheet[ink] = (70, 45, 80)
-    cv2.circle(sheet, (120 + 3 * 30 + 15, 120 + 4 * 30 + 15), 10, (30, 30, 210), -1)  # BGR red
+    cells = two_room_drawing()
+    sheet = drawing_sheet(cells, ink=(80, 45, 70), paper=(240, 240, 240))
+    cv2.circle(sheet, (120 + 3 * 30 + 15, 120 + 4 * 30 + 15), 10, (210, 30, 30), -1)
     image = tmp_path / "drawing.png"
-    cv2.imwrite(str(image), sheet)
+    cv2.imwrite(str(image), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
     grid, preview = tmp_path / "g.npy", tmp_path / "p.png"
     args = ["maps", "import", str(image), "--out", str(grid), "--preview", str(preview)]
     args += ["--cells", "16", "--no-marks", "--goal", "555,195", "--stroke-width", "30", "--json"]

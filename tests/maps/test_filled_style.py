@@ -533,13 +533,14 @@ def test_houses_sketch_filled_writes_the_sheet_and_photo_before_importing(tmp_pa
     assert read_image(tmp_path / "test_00_photo.jpg").shape == expected.photo.shape
 
 
-def test_houses_sketch_filled_imports_its_photo(tmp_path, capsys):
+@pytest.mark.parametrize("style", ["filled", "pad"])
+def test_houses_sketch_in_a_marker_style_imports_its_photo(tmp_path, capsys, style):
     from cmn_taichi.cli import main
 
-    args = ["houses", "sketch", "test_00", "--style", "filled", "--out", str(tmp_path), "--json"]
+    args = ["houses", "sketch", "test_00", "--style", style, "--out", str(tmp_path), "--json"]
     assert main(args) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["style"] == "filled"
+    assert report["style"] == style
     grid = np.load(tmp_path / "test_00_drawn.npy")
     assert report["shape"] == list(grid.shape) and max(grid.shape) == 40
     assert (tmp_path / "test_00_preview.png").is_file()

@@ -7,28 +7,12 @@ counted; an implausible result said."""
 import cv2
 import numpy as np
 import pytest
+from helpers import DRAWING_PX, drawing_sheet, two_room_drawing
 
 from cmn_taichi.maps.hand_drawn import import_drawing
 
-PX = 30  # pixels per cell of the known grids
-
-
-def _house() -> np.ndarray:
-    """12 x 16 cells: a closed outer wall, an inner wall with a door, two rooms."""
-    g = np.zeros((12, 16), np.uint8)
-    g[0, :] = g[-1, :] = g[:, 0] = g[:, -1] = 1
-    g[:, 8] = 1
-    g[5:7, 8] = 0  # the inner door
-    return g
-
-
-def _sheet(cells: np.ndarray, ink=(25, 25, 30), paper=(240, 238, 230), margin=4) -> np.ndarray:
-    """``cells`` drawn as PX-pixel squares of ``ink`` on ``paper``, ``margin`` cells around."""
-    mask = np.pad(np.kron(cells, np.ones((PX, PX), np.uint8)), margin * PX).astype(bool)
-    sheet = np.empty((*mask.shape, 3), np.uint8)
-    sheet[:] = paper
-    sheet[mask] = ink
-    return sheet
+PX = DRAWING_PX  # pixels per cell of the known grids
+_house, _sheet = two_room_drawing, drawing_sheet
 
 
 def test_a_dark_purple_marker_is_ink_and_no_mark():

@@ -11,6 +11,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+from helpers import DRAWING_PX, drawing_sheet, two_room_drawing
 
 from cmn_taichi.errors import CmnError
 from cmn_taichi.maps.hand_drawn import Corrections, import_drawing
@@ -20,7 +21,7 @@ from cmn_taichi.maps.sketch_pad import _coloured_in, sketch_house_pad
 from cmn_taichi.maps.sketch_styles import PadStyle
 from cmn_taichi.scene.catalog import BUNDLED_DIR
 
-PX = 30  # pixels per cell of the known grids
+PX = DRAWING_PX  # pixels per cell of the known grids
 
 
 def _record(name: str) -> dict:
@@ -144,36 +145,26 @@ def test_a_pad_drawing_photographed_comes_back_as_its_known_grid(house, seed, ce
 # --- what such a drawing brings, each on its own ----------------------------------------------
 
 
-def _house() -> np.ndarray:
-    """12 x 16 cells: a closed outer wall, an inner wall with a door, two rooms."""
-    g = np.zeros((12, 16), np.uint8)
-    g[0, :] = g[-1, :] = g[:, 0] = g[:, -1] = 1
-    g[:, 8] = 1
-    g[5:7, 8] = 0
-    return g
+PURPLE = (70, 45, 80)  # a dark purple marker
 
 
-def _sheet(cells: np.ndarray, ink=(70, 45, 80), paper=(240, 238, 230), margin=4) -> np.ndarray:
-    mask = np.pad(np.kron(cells, np.ones((PX, PX), np.uint8)), margin * PX).astype(bool)
-    sheet = np.empty((*mask.shape, 3), np.uint8)
-    sheet[:] = paper
-    sheet[mask] = ink
-    return sheet
+def _sheet(cells: np.ndarray, ink=PURPLE) -> np.ndarray:
+    return drawing_sheet(cells, ink=ink)
 
 
 def test_a_broad_markers_pinholes_do_not_make_its_strokes_thin():
     """Walls a cell (30 px) wide whose fill is speckled with light 2 px spots (a broad
     marker's texture, 4 % of its pixels): the strokes read 25-35 px wide, and the grid is the
     house's."""
-    sheet = _sheet(_house())
+    sheet = _sheet(two_room_drawing())
     rng = np.random.default_rng(0)
-    ink = np.all(sheet == (70, 45, 80), axis=2)
+    ink = np.all(sheet == PURPLE, axis=2)
     spots = (rng.random(ink.shape) < 0.04) & ink
     spots = cv2.dilate(spots.astype(np.uint8), np.ones((2, 2), np.uint8)).astype(bool) & ink
     sheet[spots] = (225, 220, 220)
     imported = import_drawing(sheet, cells=16)
     assert 25 <= imported.stroke_width <= 35
-    np.testing.assert_array_equal(imported.grid, _house())
+    np.testing.assert_array_equal(imported.grid, two_room_drawing())
 
 
 @pytest.mark.parametrize("dashed", [False, True], ids=["whole", "broken"])
@@ -181,7 +172,7 @@ def test_a_squared_papers_grid_dark_enough_for_ink_is_left_out(dashed):
     """A 5 mm grid both ways (every 20 px), its lines 2 px wide and dark enough to pass for ink
     (whole, or broken where a photo made it faint): the grid is the plain sheet's, and the
     strokes' width is the walls'."""
-    plain = _sheet(_house(), ink=(25, 25, 30))
+    plain = _sheet(two_room_drawing(), ink=(25, 25, 30))
     page = plain.copy()
     lines = np.zeros(page.shape[:2], bool)
     lines[7::20, :] = lines[8::20, :] = lines[:, 7::20] = lines[:, 8::20] = True
@@ -192,7 +183,7 @@ def test_a_squared_papers_grid_dark_enough_for_ink_is_left_out(dashed):
     imported = import_drawing(page, cells=16)
     expected = import_drawing(plain, cells=16)
     assert imported.crop == expected.crop
-    np.testing.assert_array_equal(imported.grid, _house())
+    np.testing.assert_array_equal(imported.grid, two_room_drawing())
     assert abs(imported.stroke_width - expected.stroke_width) <= 2
 
 
@@ -201,14 +192,14 @@ def test_a_filled_shape_of_the_drawings_own_colour_is_no_mark():
     saturated, bright enough), with a block of furniture filled in the same marker: no goal
     mark, one shape refused and said; a red dot on the same drawing in a blue-purple pen
     (hue 270) is the goal."""
-    house = _house()
+    house = two_room_drawing()
     house[2:4, 2:4] = 1  # a block of furniture, filled: the size of a mark
     reddish = (165, 35, 60)  # hue 348 degrees, saturation 0.79, value 0.65
     imported = import_drawing(_sheet(house, ink=reddish), cells=16)
     assert imported.marks == {} and imported.refused_marks == 1
     assert any("drawing's own colour" in w for w in imported.warnings)
     np.testing.assert_array_equal(imported.grid, house)
-    sheet = _sheet(_house(), ink=(80, 40, 130))
+    sheet = _sheet(two_room_drawing(), ink=(80, 40, 130))
     centre = (4 * PX + 3 * PX + PX // 2, 4 * PX + 4 * PX + PX // 2)  # cell (4, 3)
     cv2.circle(sheet, centre, 10, (210, 30, 30), -1)
     assert import_drawing(sheet, cells=16).marks == {"goal": (4, 3)}
@@ -218,7 +209,7 @@ def test_walls_coloured_in_with_separate_strokes_are_the_drawing_and_its_crop():
     """The outer wall coloured in with diagonal strokes a third of a cell wide that leave
     streaks of paper between some of them (each stroke its own piece of ink), around a large
     filled desk: the crop is the walls', and the grid the house's with the desk."""
-    house = _house()
+    house = two_room_drawing()
     walls = np.pad(np.kron(house, np.ones((PX, PX), np.uint8)), 4 * PX)
     desk = np.zeros_like(walls)
     desk[4 * PX + 3 * PX : 4 * PX + 7 * PX, 4 * PX + 2 * PX : 4 * PX + 6 * PX] = 1
@@ -228,7 +219,7 @@ def test_walls_coloured_in_with_separate_strokes_are_the_drawing_and_its_crop():
     assert pieces - 1 >= 5  # the streaks cut the walls into pieces
     ink |= desk
     sheet = np.full((*ink.shape, 3), 240, np.uint8)
-    sheet[ink > 0] = (70, 45, 80)
+    sheet[ink > 0] = PURPLE
     imported = import_drawing(sheet, cells=16)
     ys, xs = np.nonzero(walls)
     assert imported.crop == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
@@ -241,13 +232,15 @@ def test_a_plan_mostly_occupied_inside_its_walls_is_said():
     """Walls and blocks of furniture two cells deep that fill the rooms but for three
     corridors a cell wide (the strokes' width given: the walls'): 78 % of the cells inside the
     outer wall occupied, which a plan's rooms never are: said."""
-    house = _house()
+    house = two_room_drawing()
     house[1:11, 1:15] = 1
     house[[3, 6, 9], 1:15] = 0
     imported = import_drawing(_sheet(house), 16, Corrections(stroke_width=PX))
     assert imported.inside_occupied > 0.75
     assert any("inside its outer walls" in w for w in imported.warnings)
-    assert not any("inside" in w for w in import_drawing(_sheet(_house()), cells=16).warnings)
+    assert not any(
+        "inside" in w for w in import_drawing(_sheet(two_room_drawing()), cells=16).warnings
+    )
 
 
 # --- corrections ------------------------------------------------------------------------------
@@ -258,7 +251,7 @@ def test_corrections_replace_what_the_importer_reads():
     crop given as the one read, and the stroke width given as the one read change nothing;
     no marks takes no mark; a start and a goal given in the photo's pixels are reported in
     their cells; a threshold below the ink's darkness finds no drawing."""
-    sheet = _sheet(_house())
+    sheet = _sheet(two_room_drawing())
     cv2.circle(sheet, (4 * PX + 3 * PX + 15, 4 * PX + 4 * PX + 15), 10, (210, 30, 30), -1)
     read = import_drawing(sheet, cells=16)
     assert read.marks == {"goal": (4, 3)}
@@ -286,15 +279,3 @@ def test_corrections_replace_what_the_importer_reads():
         import_drawing(sheet, 16, Corrections(crop=(0, 0, w + 10, h)))
     with pytest.raises(CmnError, match="outside the photo"):
         import_drawing(sheet, 16, Corrections(sheet=((0, 0), (w + 50, 0), (w, h), (0, h))))
-
-
-def test_houses_sketch_draws_in_the_pad_style(tmp_path, capsys):
-    from cmn_taichi.cli import main
-
-    args = ["houses", "sketch", "test_00", "--style", "pad", "--out", str(tmp_path), "--json"]
-    assert main(args) == 0
-    report = json.loads(capsys.readouterr().out)
-    assert report["style"] == "pad"
-    grid = np.load(tmp_path / "test_00_drawn.npy")
-    assert report["shape"] == list(grid.shape) and max(grid.shape) == 40
-    assert (tmp_path / "test_00_preview.png").is_file()

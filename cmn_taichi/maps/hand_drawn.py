@@ -39,6 +39,7 @@ reads a drawing wrong (:class:`Corrections`):
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,12 +48,13 @@ import numpy as np
 
 from cmn_taichi.errors import CmnError
 
-IMPORTER_VERSION = 3
+IMPORTER_VERSION = 4
 """Raised whenever the importer reads a drawing otherwise, so that a Task HD run folder of an
 older importer is not resumed (2: marks compact, the drawing alone, doorways closed to a door's
 width, hatches filled, dark ruled lines left out; 3: the stroke width over the ink's area, a
 paper's grid left out in both directions, hatches closed before the outside's fill, marks unlike
-the ink, the drawing grown from its widest piece)."""
+the ink, the drawing grown from its widest piece; 4: the closings by distance transforms, a
+cell here and there)."""
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 MARK_COLOURS = ("goal", "start")  # red and green marks
 MIN_CELLS, MAX_CELLS = 8, 400
@@ -826,9 +828,9 @@ def _outside(drawing: np.ndarray) -> tuple[np.ndarray, int]:
     """
     free = ~drawing
     outside = _reached_from_border(drawing) & free
-    for part in DOOR_SHARES:
-        size = max(int(max(drawing.shape) / part), 3)
-        closed = _closing(drawing, size) | _bridged(drawing, size)
+    sizes = [max(int(max(drawing.shape) / part), 3) for part in DOOR_SHARES]
+    for size, disc in zip(sizes, _closings(drawing, sizes), strict=True):
+        closed = disc | _bridged(drawing, size)
         reached = _reached_from_border(closed) & free
         sealed = outside & ~reached
         if not sealed.any():
@@ -866,8 +868,22 @@ def _bridged(mask: np.ndarray, size: int) -> np.ndarray:
 
 def _closing(mask: np.ndarray, size: int) -> np.ndarray:
     """``mask`` closed by a disc ``size`` px across: gaps narrower than it filled."""
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+    return next(_closings(mask, [size]))
+
+
+def _closings(mask: np.ndarray, sizes: list[int]) -> Iterator[np.ndarray]:
+    """``mask`` closed by a disc of each of ``sizes`` px across (the pixels within half of it,
+    less half a pixel, of a centre), in turn: grown by the disc, where the distance to ``mask``
+    is within its radius, then shrunk by it, where the distance to what did not grow is beyond
+    it (exact Euclidean distances; beyond the image is far from everything, as it is to
+    OpenCV's closing). The distance to ``mask`` is taken once, and each closing costs the same
+    whatever its disc: a door's closing on a photo takes a disc of 100-300 px."""
+    empty = (np.asarray(mask) == 0).astype(np.uint8)
+    far = cv2.distanceTransform(empty, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    for size in sizes:
+        radius = (size - 1) / 2
+        grown = (far <= radius).astype(np.uint8)
+        yield cv2.distanceTransform(grown, cv2.DIST_L2, cv2.DIST_MASK_PRECISE) > radius
 
 
 def _reached_from_border(walls: np.ndarray) -> np.ndarray:

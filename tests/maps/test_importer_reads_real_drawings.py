@@ -86,6 +86,26 @@ def test_doorways_in_the_outer_wall_are_closed_for_the_fill_and_counted(doorways
     assert imported.openings == doorways
 
 
+def test_the_closings_by_distance_are_opencvs_closings_by_the_same_disc():
+    """The closings of the outside's fill, by distance transforms, against OpenCV's
+    morphological closing with the disc as its structuring element (the pixels within
+    (size - 1) / 2 of its centre), on sparse strokes, blots and ink on the image's edge."""
+    from cmn_taichi.maps.hand_drawn import _closings
+
+    rng = np.random.default_rng(4)
+    mask = rng.random((160, 230)) < 0.004
+    mask = cv2.dilate(mask.astype(np.uint8), np.ones((3, 7), np.uint8)) > 0
+    mask[:, :2] |= rng.random((160, 2)) < 0.3  # ink on the edge: beyond it is not ink
+    sizes = [3, 4, 9, 16, 31, 47]
+    for size, closed in zip(sizes, _closings(mask, sizes), strict=True):
+        radius = (size - 1) / 2
+        reach = int(radius)  # the disc on the pixels' lattice, centred on one
+        rows, cols = np.mgrid[-reach : reach + 1, -reach : reach + 1]
+        disc = (np.hypot(rows, cols) <= radius).astype(np.uint8)
+        expected = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, disc) > 0
+        np.testing.assert_array_equal(closed, expected, err_msg=f"disc of {size} px")
+
+
 def test_a_house_plan_that_is_nearly_all_free_is_said_to_be_implausible():
     """One thin-walled room is 95 % free: more than a house plan's 15-90 %."""
     room = np.zeros((40, 40), np.uint8)

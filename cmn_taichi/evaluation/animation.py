@@ -86,7 +86,7 @@ def episode_frames(
         empty, extent=belief_panel.extent, cmap="magma_r", alpha=0.75, vmin=0
     )
     (path_line,) = ax_map.plot([], [], "-", color="tab:blue", lw=1.2)
-    ax_map.plot(*panel.points(*goal), "*", color="tab:red", ms=12)
+    (goal_mark,) = ax_map.plot(*panel.points(*goal), "*", color="tab:red", ms=12)
     (leaves_other,) = ax_map.plot([], [], "o", color="tab:cyan", ms=3)
     (leaves_chosen,) = ax_map.plot([], [], "o", color="tab:orange", ms=5)
     (estimate_mark,) = ax_map.plot([], [], "s", mfc="none", mec="tab:cyan", ms=9, mew=2)
@@ -112,9 +112,21 @@ def episode_frames(
         dx, dy = UNIT_VECTOR[heading] * arrow
         heading_line.set_data([xs[k], xs[k] + dx], [ys[k], ys[k] + panel.north * dy])
 
+    # What changes from step to step is drawn over the rest, drawn once (blitting: the axes,
+    # their ticks and titles took nine tenths of a frame), in the order a whole draw takes.
+    changing = [pano_image, *ax_pano.spines.values(), local_image, *ax_local.spines.values()]
+    changing += [local_title, status, belief_image, path_line, goal_mark, leaves_other]
+    changing += [leaves_chosen, estimate_mark, robot_mark, heading_line, *ax_map.spines.values()]
+    for artist in changing:
+        artist.set_animated(True)
+    canvas = cast("FigureCanvasAgg", fig.canvas)  # the Agg backend's, chosen above
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+
     def frame() -> np.ndarray:
-        fig.canvas.draw()
-        canvas = cast("FigureCanvasAgg", fig.canvas)  # the Agg backend's, chosen above
+        canvas.restore_region(background)
+        for artist in changing:
+            fig.draw_artist(artist)
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     for k, step in enumerate(steps):

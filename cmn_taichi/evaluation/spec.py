@@ -429,10 +429,10 @@ def model_paths(spec: EvaluationSpec) -> dict[float, Path]:
     """The local-occupancy checkpoint each MPP of an image task needs, by MPP: each coarse
     map's, and for rmn-step-model the forward step's (its map's cells), checked to exist and to
     be of that MPP."""
+    if spec.task not in IMAGE_TASKS:
+        return {}  # (before torch is loaded: a Task CG run never needs it)
     from cmn_taichi.perception.checkpoint import find, load_checked
 
-    if spec.task not in IMAGE_TASKS:
-        return {}
     seeing = [METHODS[m] for m in spec.methods if METHODS[m].sees_images]
     mpps = [method.model_mpp(mpp, spec.run) for method in seeing for mpp in spec.mpp_values]
     paths = {mpp: find(mpp, spec.models) for mpp in dict.fromkeys(mpps)}

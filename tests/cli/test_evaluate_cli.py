@@ -201,16 +201,16 @@ def test_task_hd_maps_the_drawing_for_cmn_and_resized_for_rmn():
     assert rmn.spec.origin_y == pytest.approx(bounds[3] + 0.15)
 
 
-@pytest.mark.slow  # 30-34 s: CMN, RMN and MCSE on panoramas, 2 episodes
+@pytest.mark.slow  # 6-9 s: CMN, RMN and MCSE on panoramas, an episode each
 def test_task_hd_hands_cmn_the_drawing_and_rmn_its_resized_map(tmp_path, capsys, taichi_cpu):
     """Task HD on one house, its episodes run: CMN, RMN and MCSE, each handed its map (the test
-    above), face the same episodes, whose goals the drawing marks."""
-    args = ["evaluate", "--task", "HD", "test_01", "--episodes", "2"]
+    above), face the same episode, whose goal the drawing marks."""
+    args = ["evaluate", "--task", "HD", "test_01", "--episodes", "1"]
     args += ["--method", "cmn,rmn,mcse", "--out", str(tmp_path / "hd"), "--json"]
     assert main([*args, "--figures"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert set(report["results"]["HD"]) == {"cmn", "rmn", "mcse"}
-    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_*.png"))) == 6
+    assert len(list((tmp_path / "hd" / "figures").glob("test_01_0.3_*.png"))) == 3
     assert "| Method | SR | SPL |" in (tmp_path / "hd" / "table.md").read_text()
     records = [
         json.loads(line) for line in (tmp_path / "hd" / "episodes.jsonl").read_text().splitlines()

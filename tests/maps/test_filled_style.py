@@ -593,7 +593,7 @@ def test_evaluate_records_the_filled_style_and_draws_with_it(tmp_path):
     from the thin style's (another drawing, so other cells and goals)."""
     from cmn_taichi.cli import main
 
-    base = ["evaluate", "--task", "HD", "--method", "cmn", "--houses", "1", "--episodes", "2"]
+    base = ["evaluate", "--task", "HD", "--method", "cmn", "--houses", "1", "--episodes", "1"]
     filled, thin = tmp_path / "filled", tmp_path / "thin"
     assert main([*base, "--sketch-style", "filled", "--out", str(filled), "--json"]) == 0
     assert main([*base, "--out", str(thin), "--json"]) == 0

@@ -35,6 +35,10 @@ OBSTACLE_BAND = (0.1, 1.5)  # [m]
 SAMPLE = house_names("all")
 
 
+# One worker generates the module's houses once (each worker would, were its tests spread)
+pytestmark = pytest.mark.xdist_group("houses")
+
+
 @pytest.fixture(scope="module")
 def houses():
     return {name: generate_house(house_seed(name), name) for name in house_names("all")}

@@ -40,6 +40,10 @@ LARGE = OfficeStyle(floor_plate=(2000.0, 3000.0))
 TOL = 1e-6
 
 
+# One worker generates the module's offices once (each worker would, were its tests spread)
+pytestmark = pytest.mark.xdist_group("offices")
+
+
 @pytest.fixture(scope="module")
 def offices():
     names = house_names("office_test") + house_names("office_train")

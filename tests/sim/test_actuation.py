@@ -42,12 +42,17 @@ def test_the_models_are_habitat_sims_published_parameters():
             ) == theirs
 
 
-def _draws(action: int, model: str = "locobot", scale: float = 1.0, count: int = 40_000):
-    """``count`` draws of ``action``'s noise, one per episode stream."""
+def _noise(model: str = "locobot", scale: float = 1.0, count: int = 40_000) -> ActuationNoise:
+    """The noise of ``count`` episodes, each with its stream started."""
     noise = ActuationNoise(model, scale, STEP, count)
     episodes = [episode(0.01 * k, 0.0, EAST) for k in range(count)]
     noise.start(np.arange(count), episodes)
-    return noise.draw(np.arange(count), np.full(count, action))
+    return noise
+
+
+def _draws(action: int, model: str = "locobot", scale: float = 1.0, count: int = 40_000):
+    """``count`` draws of ``action``'s noise, one per episode stream."""
+    return _noise(model, scale, count).draw(np.arange(count), np.full(count, action))
 
 
 def _truncnorm(mean, variance, low=None):
@@ -60,9 +65,10 @@ def _truncnorm(mean, variance, low=None):
 
 @pytest.mark.parametrize("model", sorted(NOISE_MODELS))
 def test_draws_have_the_truncated_gaussians_mean_and_spread(model):
-    """Over 40,000 draws the mean and standard deviation of each component agree with scipy's
-    truncated normal of the published parameters (to 4 standard errors), and no draw leaves
-    its truncation."""
+    """Over 40,000 draws (an action's from each of 40,000 episodes' streams, the three
+    actions' one after another) the mean and standard deviation of each component agree with
+    scipy's truncated normal of the published parameters (to 4 standard errors), and no draw
+    leaves its truncation."""
     linear, rotational = NOISE_MODELS[model].linear, NOISE_MODELS[model].rotational
     cases = {
         MOVE_FORWARD: (
@@ -84,8 +90,9 @@ def test_draws_have_the_truncated_gaussians_mean_and_spread(model):
             -1.0,
         ),
     }
+    noise, slots = _noise(model), np.arange(40_000)
     for action, (along, right, rotation, sign) in cases.items():
-        drawn = _draws(action, model)
+        drawn = noise.draw(slots, np.full(len(slots), action))
         for values, law in (
             (drawn.along, along),
             (drawn.right, right),
@@ -231,7 +238,7 @@ def test_a_noise_run_records_its_model_and_scale_and_scale_zero_is_the_noiseless
     whose run.json says it was a noise run (so neither resumes the other)."""
     from cmn_taichi.cli import main
 
-    base = ["evaluate", "--task", "CG", "--houses", "2", "--mpp", "0.4", "--episodes", "6"]
+    base = ["evaluate", "--task", "CG", "--houses", "1", "--mpp", "0.4", "--episodes", "6"]
     plain, zero = tmp_path / "plain", tmp_path / "zero"
     assert main([*base, "--out", str(plain), "--json"]) == 0
     noise = ["--actuation-noise", "locobot", "--actuation-noise-scale", "0"]

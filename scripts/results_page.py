@@ -11,11 +11,14 @@ where the run recorded them) and who wrote the page (this package's version, com
 date now). ``--readme`` also rewrites the headline tables of a README, between its
 ``<!-- paper-tables -->`` and ``<!-- /paper-tables -->`` lines; ``--cg-variants POINT AREA
 PAGE`` the Task CG tables of a results page, between its ``<!-- cg-variants -->`` lines, from
-two evaluate folders (point and area maps); ``--buildings FOLDER PAGE`` the office tables of a
-results page, between its ``<!-- buildings -->`` lines, from what ``reproduce --tables
-buildings`` wrote; ``--sensitivity FILE PAGE`` its table of what drives the numbers, between
-its ``<!-- sensitivity -->`` lines, from what ``scripts/sensitivity.py --json`` printed into
-FILE (with any of these, the reproduction's folder may be left out). ``--json`` prints ``tables``
+two evaluate folders (point and area maps); ``--hd-variants EVERY STYLE=FOLDER ... PAGE`` the
+Task HD table of a results page, between its ``<!-- hd-variants -->`` lines, from the evaluate
+folder of every method on the thin style's drawings and CMN's folder of each other style;
+``--buildings FOLDER PAGE`` the office tables of a results page, between its
+``<!-- buildings -->`` lines, from what ``reproduce --tables buildings`` wrote;
+``--sensitivity FILE PAGE`` its table of what drives the numbers, between its
+``<!-- sensitivity -->`` lines, from what ``scripts/sensitivity.py --json`` printed into FILE
+(with any of these, the reproduction's folder may be left out). ``--json`` prints ``tables``
 (each table's rows), ``run_made_by``, ``made_by``, ``out`` and ``rewritten`` (the pages whose
 sections were written).
 """
@@ -180,6 +183,62 @@ def cg_variants(point: Path, area: Path) -> str:
     return "\n".join(lines)
 
 
+HD_BEGIN, HD_END = "<!-- hd-variants -->", "<!-- /hd-variants -->"
+HD_METHODS = ("rnd", "rmn", "rmn-step-model", "mcse", "cmn")  # the run of every method
+
+
+def hd_variants(every: Path, styles: dict[str, Path]) -> str:
+    """The results page's Task HD table from evaluate run folders: ``every`` the run of
+    :data:`HD_METHODS` on the thin style's drawings (``evaluate --task HD --split test --episodes
+    50 --seed 0 --method rnd,rmn,rmn-step-model,mcse,cmn``), ``styles`` CMN's runs on the other
+    styles' drawings (``--sketch-style STYLE``; any of the methods): SR and SPL with their 95 %
+    intervals beside the paper's Table IV, each row's SR per house, and who made each run."""
+    import numpy as np
+
+    from cmn_taichi.config import HD_MPP
+    from cmn_taichi.evaluation.methods import METHODS
+    from cmn_taichi.evaluation.report import with_interval
+
+    runs = {"thin": every, **styles}
+    records, stamps = {}, {}
+    for style, folder in runs.items():
+        records[style] = [json.loads(line) for line in (folder / "episodes.jsonl").open()]
+        settings = json.loads((folder / "run.json").read_text())
+        if settings.get("sketch_style", "thin") != style:
+            raise SystemExit(f"{folder} holds drawings of another style than {style}")
+        stamps[style] = settings.get("made_by")
+    results = {style: summarise(rows).get("HD", {}) for style, rows in records.items()}
+    rows = [("thin", m) for m in HD_METHODS if m in results["thin"]]
+    rows += [(style, m) for style in styles for m in HD_METHODS if m in results[style]]
+    lines = ["| Method | SR [95 %] | SPL [95 %] | episodes (houses) |", "|---|---:|---:|---:|"]
+    per_house, houses = [], sorted({r["house"] for r in records["thin"]})
+    for style, method in rows:
+        entry = results[style][method][f"{HD_MPP:g}"]
+        label = METHODS[method].label + ("" if style == "thin" else f", the {style} style (ours)")
+        sr = with_interval(entry["sr"], entry["sr_interval"], "%")
+        spl = with_interval(entry["spl"], entry["spl_interval"], "%")
+        lines.append(f"| {label} | {sr} | {spl} | {entry['episodes']} ({entry['houses']}) |")
+        mine = [r for r in records[style] if r["method"] == method]
+        rates = [np.mean([r["success"] for r in mine if r["house"] == h]) for h in houses]
+        per_house.append(f"{label} " + " / ".join(f"{100 * v:.0f}" for v in rates))
+    table = PAPER_TABLES["IV"]
+    for method in table.methods:
+        sr, spl = table.numbers[method][f"{HD_MPP:g}"]
+        lines.append(f"| {METHODS[method].label}, paper (Gibson) | {sr:.1f}% | {spl:.1f}% | - |")
+    made = "; ".join(f"{style}: {_made(stamp)}" for style, stamp in stamps.items())
+    return "\n".join(
+        [
+            *lines,
+            "",
+            f"SR per house ({' / '.join(houses)}), in percent: " + "; ".join(per_house) + ".",
+            "",
+            f"Written by `scripts/results_page.py --hd-variants` from the runs ({made}), with "
+            f"{_made(made_by())}.",
+            "",
+        ]
+    )
+
+
 BUILDINGS_BEGIN, BUILDINGS_END = "<!-- buildings -->", "<!-- /buildings -->"
 SENSITIVITY_BEGIN, SENSITIVITY_END = "<!-- sensitivity -->", "<!-- /sensitivity -->"
 
@@ -248,6 +307,15 @@ def main() -> None:
         "evaluate folders of point and area maps",
     )
     parser.add_argument(
+        "--hd-variants",
+        nargs="+",
+        metavar="FOLDER",
+        default=None,
+        help="also write the Task HD table of PAGE (between its hd-variants lines): EVERY "
+        "STYLE=FOLDER ... PAGE, EVERY the evaluate folder of every method on the thin style's "
+        "drawings, then CMN's folder of each other style (e.g. filled=runs/hd_filled)",
+    )
+    parser.add_argument(
         "--buildings",
         nargs=2,
         type=Path,
@@ -269,16 +337,26 @@ def main() -> None:
     args = parser.parse_args()
     if (args.folder is None) != (args.out is None):
         parser.error("give the reproduction's folder and --out together")
-    if args.folder is None and not (args.cg_variants or args.buildings or args.sensitivity):
+    others = (args.cg_variants, args.hd_variants, args.buildings, args.sensitivity)
+    if args.folder is None and not any(others):
         parser.error(
-            "nothing to write: give a reproduction's folder, --cg-variants, --buildings or "
-            "--sensitivity"
+            "nothing to write: give a reproduction's folder, --cg-variants, --hd-variants, "
+            "--buildings or --sensitivity"
         )
     rewritten = []
     if args.cg_variants is not None:
         point, area, target = args.cg_variants
         rewrite_between(target, CG_BEGIN, CG_END, cg_variants(point, area))
         rewritten.append(str(target))
+    if args.hd_variants is not None:
+        if len(args.hd_variants) < 2:
+            parser.error("--hd-variants takes EVERY [STYLE=FOLDER ...] PAGE")
+        every, *named, target = args.hd_variants
+        if not all("=" in n for n in named):
+            parser.error("--hd-variants: each other style's folder is STYLE=FOLDER")
+        styles = {n.split("=", 1)[0]: Path(n.split("=", 1)[1]) for n in named}
+        rewrite_between(Path(target), HD_BEGIN, HD_END, hd_variants(Path(every), styles))
+        rewritten.append(target)
     if args.buildings is not None:
         folder, target = args.buildings
         rewrite_between(target, BUILDINGS_BEGIN, BUILDINGS_END, buildings(folder))

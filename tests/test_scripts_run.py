@@ -405,16 +405,16 @@ def test_robustness_runs_every_variant_and_scale_zero_is_cmn(tmp_path):
         assert (out / name).is_file(), name
 
 
-def test_results_page_is_written_from_a_reproductions_folders(tmp_path):
+def test_results_page_is_written_from_a_reproductions_folders(tmp_path, capsys, taichi_cpu):
     """A reproduction folder of one table (Table III's methods and MPPs, one house, two
     episodes, as evaluate writes it): the page shows its rows beside the paper's, with the
     run's stamp and the page's own."""
+    from cmn_taichi.cli import main
+
     folder = tmp_path / "paper"
-    argv = [sys.executable, "-m", "cmn_taichi", "evaluate", "--task", "CG", "--method", "rmn,cmn"]
-    argv += ["--houses", "1", "--episodes", "2", "--out", str(folder / "table_III")]
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
-    env["TI_SKIP_VERSION_CHECK"] = "ON"
-    assert subprocess.run(argv, env=env, capture_output=True, timeout=600).returncode == 0
+    argv = ["evaluate", "--task", "CG", "--method", "rmn,cmn", "--houses", "1", "--episodes", "2"]
+    assert main([*argv, "--out", str(folder / "table_III")]) == 0
+    capsys.readouterr()
     out, readme = tmp_path / "page.md", tmp_path / "README.md"
     readme.write_text("# A README\n\n<!-- paper-tables -->\nold\n<!-- /paper-tables -->\n\nend\n")
     shown = run_json("results_page", str(folder), "--out", str(out), "--readme", str(readme))
@@ -513,3 +513,50 @@ def test_sketch_agreement_compares_a_drawing_with_its_known_grid():
         assert_share(row[key], key)
     assert style["summary"]["drawings"] == 1 and style["summary"]["failed"] == 0
     assert_positive(report["seconds"], "seconds")
+
+
+def _hd_folder(folder: Path, style: str, outcomes: dict) -> Path:
+    """A Task HD run folder: ``outcomes[method][house]`` its episodes' successes (SPL 0.5 each
+    success), run.json naming the style as evaluate does (the thin style not at all)."""
+    folder.mkdir(parents=True)
+    with (folder / "episodes.jsonl").open("w") as out:
+        for method, by_house in outcomes.items():
+            for house, successes in by_house.items():
+                for k, success in enumerate(successes):
+                    record = {"task": "HD", "method": method, "mpp": "0.3", "house": house}
+                    record.update(episode=k, success=success, spl=0.5 * success)
+                    record.update(geodesic_distance=4.0, path_length=8.0)
+                    out.write(json.dumps(record) + "\n")
+    settings = {} if style == "thin" else {"sketch_style": style}
+    (folder / "run.json").write_text(json.dumps(settings))
+    return folder
+
+
+def test_results_page_writes_the_task_hd_table_from_its_runs(tmp_path):
+    """Made-up runs of known outcomes (a worked example): CMN succeeds in 2 of 2 episodes of
+    test_00 and 1 of 2 of test_01 (SR 75 %, house-averaged), RND in none; CMN on the pad style in
+    1 of 2 of each (50 %). The page shows each row, the paper's, and the SR per house."""
+    every = _hd_folder(tmp_path / "every", "thin", {
+        "rnd": {"test_00": [False, False], "test_01": [False, False]},
+        "cmn": {"test_00": [True, True], "test_01": [True, False]},
+    })  # fmt: skip
+    halves = {"cmn": {"test_00": [True, False], "test_01": [False, True]}}
+    pad = _hd_folder(tmp_path / "pad", "pad", halves)
+    page = tmp_path / "results.md"
+    page.write_text("intro\n<!-- hd-variants -->\npasted\n<!-- /hd-variants -->\nafter\n")
+    run_json("results_page", "--hd-variants", str(every), f"pad={pad}", str(page))
+    text = page.read_text()
+    assert "pasted" not in text and text.endswith("<!-- /hd-variants -->\nafter\n")
+    rows = [line for line in text.splitlines() if line.startswith("| ")]
+    assert rows[1].startswith("| RND | 0.0% [") and rows[2].startswith("| CMN | 75.0% [")
+    assert rows[3].startswith("| CMN, the pad style (ours) | 50.0% [")
+    assert "| 4 (2) |" in rows[2]
+    assert "| CMN, paper (Gibson) | 75.6% | 36.5% | - |" in text
+    assert "CMN 100 / 50; " in text and "CMN, the pad style (ours) 50 / 50." in text
+    wrong = _hd_folder(tmp_path / "wrong", "filled", {"cmn": {"test_00": [True]}})
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
+    refused = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "results_page.py"), "--hd-variants", str(every),
+         f"pad={wrong}", str(page)], capture_output=True, text=True, env=env, cwd=ROOT,
+    )  # fmt: skip
+    assert refused.returncode != 0 and "another style than pad" in refused.stderr

@@ -515,6 +515,21 @@ MUTANTS = (
         "rooms = np.flatnonzero(unfilled[1:] < 0) + 1",
         PAD,
     ),
+    # --- issue 39: the importer's closings by distance, the animation's blitting
+    Mutant(
+        "the closings' disc half a pixel wider",
+        "cmn_taichi/maps/hand_drawn.py",
+        "radius = (size - 1) / 2",
+        "radius = size / 2",
+        ("tests/maps/test_importer_reads_real_drawings.py", "tests/maps"),
+    ),
+    Mutant(
+        "the animation's panels drawn over their frames",
+        "cmn_taichi/evaluation/animation.py",
+        "changing = [pano_image, *ax_pano.spines.values(), local_image, *ax_local.spines.values()]",
+        "changing = [pano_image, local_image]",
+        ("tests/evaluation/test_animation.py",),
+    ),
 )
 
 

@@ -55,9 +55,10 @@ def agreement(style: str, seeds: int, houses: int = 9, bar=None) -> dict:
                 continue
             clean = import_drawing(drawing.plain, cells).grid
             row["photo_shape"] = list(photo.shape)
-            if photo.shape == known.shape:
+            same = photo.shape == known.shape
+            if same:
                 row["photo_known"] = float(np.mean(photo == known))
-            at_its_shape = known_grid(drawing.sketch, cells, photo.shape)
+            at_its_shape = known if same else known_grid(drawing.sketch, cells, photo.shape)
             row["photo_known_any_shape"] = float(np.mean(photo == at_its_shape))
             row["inside_occupied"] = imported.inside_occupied
             if clean.shape == photo.shape:

@@ -181,10 +181,10 @@ def import_drawing(
     width = corrections.stroke_width or _stroke_width(ink)
     (x0, y0, x1, y1), kept = _drawing_box(ink, width, cells, corrections.crop)
     drawing = (ink & kept)[y0:y1, x0:x1]  # the grid spans the drawing, edge to edge
-    cell = max(drawing.shape) / cells
-    filled = _hatches_filled(drawing, width, cell)
     if not drawing.any():
         raise CmnError("no drawing found on the sheet: no dark strokes or shapes")
+    cell = max(drawing.shape) / cells
+    filled = _hatches_filled(drawing, width, cell)
     _check_strokes(filled, width)
     outside, openings = _outside(filled)
     rooms = _rooms_share(~filled & ~outside, cell)
@@ -791,10 +791,10 @@ def _check_strokes(ink: np.ndarray, width: float) -> None:
 
 
 DOOR_SHARES = (24, 20, 16, 14, 12, 10, 9, 8, 7, 6)
-RING = np.ones((3, 3), np.uint8)  # a pixel's neighbours
 """The closings tried before the outside's fill, narrowest first, as parts of the drawing's long
 side: a door (0.8-1 m) is a sixteenth to a sixth of a house of 5-15 m; steps this fine seal a
 room behind its doorway before a closing is wide enough to fill the room itself."""
+RING = np.ones((3, 3), np.uint8)  # a pixel's neighbours
 
 
 HATCH_GAP = 1.5  # stroke widths: paper between strokes no wider than this is a hatch's ...

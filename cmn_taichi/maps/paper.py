@@ -226,26 +226,11 @@ def pad_paper(
     page = np.broadcast_to(tint, (h, w, 3)) + rng.normal(0, 1.5, (h, w, 1))
     pitch = (25.4 / 5 if kind == "engineering" else 5.0) * mm
     grid = np.zeros(shape, np.float32)
-    for x in np.arange(rng.uniform(0, pitch), w, pitch):  # sub-pixel places: shift 4
-        cv2.line(
-            grid,
-            (int(round(x * 16)), 0),
-            (int(round(x * 16)), (h - 1) * 16),
-            1.0,
-            1,
-            cv2.LINE_AA,
-            shift=4,
-        )
-    for y in np.arange(rng.uniform(0, pitch), h, pitch):
-        cv2.line(
-            grid,
-            (0, int(round(y * 16))),
-            ((w - 1) * 16, int(round(y * 16))),
-            1.0,
-            1,
-            cv2.LINE_AA,
-            shift=4,
-        )
+    for down in (True, False):  # the columns' lines, then the rows'
+        for at in np.arange(rng.uniform(0, pitch), w if down else h, pitch):
+            p = int(round(at * 16))  # sub-pixel places: shift 4
+            ends = ((p, 0), (p, (h - 1) * 16)) if down else ((0, p), ((w - 1) * 16, p))
+            cv2.line(grid, *ends, 1.0, 1, cv2.LINE_AA, shift=4)
     if kind == "engineering":  # printed on the back: it shows through, soft
         grid = cv2.GaussianBlur(grid, (0, 0), 0.6) * 1.6
     page = _printed(page, np.clip(grid, 0, 1), grid_rgb, rng.uniform(*style.grid_alpha))
